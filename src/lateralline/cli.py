@@ -1,0 +1,217 @@
+"""Command-line interface: parse, load the scenario, call the API, write results.
+
+Errors that lateralline raises on purpose are printed as one line on stderr
+with exit status 2; nothing is written to ``--out`` unless the whole study
+succeeded, and every file is written under a temporary name and renamed.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import numpy as np
+import typer
+
+from .errors import LateralLineError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, help="POD-based flow sensing from body pressure sensors.")
+config_app = typer.Typer(no_args_is_help=True, help="Inspect scenarios.")
+app.add_typer(config_app, name="config")
+
+SCENARIO_HELP = "'circle', 'joukowski' or a scenario TOML file."
+SET_HELP = "Override a scenario value, e.g. --set sensors.noise_fraction=0.05 (repeatable)."
+
+
+def _friendly(func):
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except LateralLineError as exc:
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(2) from None
+
+    return wrapper
+
+
+def _progress(desc):
+    from tqdm import tqdm
+
+    bar = tqdm(desc=desc, unit="sample", disable=None, file=sys.stderr, leave=False)
+
+    def update(k, n):
+        if bar.total != n:
+            bar.total = n
+        bar.n = k
+        bar.refresh()
+        if k == n:
+            bar.close()
+
+    return update
+
+
+def _write(path: Path, writer):
+    tmp = path.with_name(path.name + ".part")
+    writer(tmp)
+    tmp.replace(path)
+
+
+def _write_text(path: Path, text: str):
+    _write(path, lambda p: p.write_text(text))
+
+
+def _save_fig(fig, path: Path):
+    import matplotlib.pyplot as plt
+
+    _write(path, lambda p: fig.savefig(p, dpi=130, format="png"))
+    plt.close(fig)
+
+
+def _prepare_out(out: Optional[Path]):
+    if out is None:
+        return None
+    if out.exists() and not out.is_dir():
+        raise typer.BadParameter(f"--out {str(out)!r} exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _emit(summary, as_json: bool, out: Optional[Path], lines):
+    text = json.dumps(summary, indent=None)
+    if out is not None:
+        _write_text(out / "summary.json", text + "\n")
+    if as_json:
+        typer.echo(text)
+    else:
+        for line in lines:
+            typer.echo(line)
+
+
+@app.command()
+@_friendly
+def pod(
+    scenario: str = typer.Argument(..., help=SCENARIO_HELP),
+    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for figures and results."),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+):
+    """POD of the snapshot library: Ē and energy against the number of modes (Table 3.1, Fig. 3.1)."""
+    from .pipeline import run_pod_study
+    from .scenario import load_scenario, scenario_to_toml
+
+    sc = load_scenario(scenario, set_)
+    study = run_pod_study(sc)
+    other = run_pod_study(sc, "speed" if study.formulation == "components" else "components")
+    summary = {
+        "scenario": sc.name,
+        "formulation": study.formulation,
+        "n_modes": study.n_modes.tolist(),
+        "ebar_percent": study.ebar_mean.tolist(),
+        "ebar_max_percent": study.ebar_max.tolist(),
+        "energy_fraction": study.energy_fraction.tolist(),
+        "other_formulation": {
+            "formulation": other.formulation,
+            "ebar_percent": other.ebar_mean.tolist(),
+            "energy_fraction": other.energy_fraction.tolist(),
+        },
+        "n_snapshots": int(study.snapshots.n_snapshots),
+        "n_fluid_points": int(study.snapshots.n_points),
+        "field_grid_m": [sc.field.x_min_m, sc.field.x_max_m, sc.field.y_min_m, sc.field.y_max_m, sc.field.nx, sc.field.ny],
+        "thesis_table_3_1_percent": [2.57, 0.18, 0.16, 0.07],
+    }
+    out = _prepare_out(out)
+    if out is not None:
+        from . import plotting
+
+        _write_text(out / "scenario.toml", scenario_to_toml(sc))
+        _write(out / "snapshots.nc", study.snapshots.save)
+        for st in (study, other):
+            _save_fig(plotting.plot_pod_error_maps(st), out / f"pod_error_maps_{st.formulation}.png")
+            _save_fig(plotting.plot_modes(st), out / f"pod_modes_{st.formulation}.png")
+        _save_fig(plotting.plot_pod_convergence([study, other]), out / "pod_convergence.png")
+    lines = [f"POD of {study.snapshots.n_snapshots} snapshots, {study.snapshots.n_points} fluid points ({sc.name})"]
+    lines.append(f"{'modes':>5} | {study.formulation + ' Ē [%]':>16} | {other.formulation + ' Ē [%]':>16} | thesis [%]")
+    thesis = {1: "2.57", 2: "0.18", 3: "0.16", 4: "0.07"}
+    for k, a, b in zip(study.n_modes, study.ebar_mean, other.ebar_mean):
+        lines.append(f"{k:>5} | {a:>16.4g} | {b:>16.4g} | {thesis.get(int(k), '')}")
+    _emit(summary, as_json, out, lines)
+
+
+@app.command()
+@_friendly
+def estimate(
+    scenario: str = typer.Argument(..., help=SCENARIO_HELP),
+    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for figures and results."),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+):
+    """Chapter-4 study: the robot rotates in a uniform flow; the filter estimates the field (Tables 4.1/4.2)."""
+    from .pipeline import run_estimation_study
+    from .results import estimation_dataset
+    from .scenario import load_scenario, scenario_to_toml
+
+    sc = load_scenario(scenario, set_)
+    study = run_estimation_study(sc, progress=_progress("filtering"))
+    run = study.run
+    upd_ms = float(np.median(run.update_seconds) * 1e3)
+    summary = {
+        "scenario": sc.name,
+        "formulation": sc.pod.formulation,
+        "n_modes": sc.pod.n_modes,
+        "times_s": run.times.tolist(),
+        "alpha_true_deg": np.degrees(run.alpha_true).tolist(),
+        "ebar_percent": run.ebar.tolist(),
+        "ebar_projection_percent": run.ebar_projection.tolist(),
+        "coeff_map": run.coeff_map.tolist(),
+        "coeff_true": run.coeff_true.tolist(),
+        "median_ebar_after_1s_percent": run.median_ebar(1.0),
+        "update_ms": upd_ms,
+        "sensor_xy_m": [[float(z.real), float(z.imag)] for z in study.layout.z],
+        "seed": sc.run.seed,
+    }
+    out = _prepare_out(out)
+    if out is not None:
+        from . import plotting
+
+        _write_text(out / "scenario.toml", scenario_to_toml(sc))
+        _write(out / "estimate.nc", lambda p: estimation_dataset(study).to_netcdf(p, engine="h5netcdf"))
+        _save_fig(plotting.plot_estimated_fields(study), out / "fields.png")
+        _save_fig(plotting.plot_estimation_timeseries(study), out / "timeseries.png")
+    lines = [
+        f"{sc.name}: {sc.pod.formulation} POD, {sc.pod.n_modes} modes, {study.layout.n_sensors} sensors, "
+        f"{run.times.size} samples at {sc.motion.sample_rate_hz:g} Hz",
+        f"{'t [s]':>6} | {'alpha [deg]':>11} | {'Ē [%]':>7}",
+    ]
+    for t in (0.0, 0.5, 1.0, 1.25, 2.5, 3.0, 3.75, 5.0):
+        k = int(np.argmin(np.abs(run.times - t)))
+        if abs(run.times[k] - t) < 1e-9:
+            lines.append(f"{t:>6.2f} | {np.degrees(run.alpha_true[k]):>11.2f} | {run.ebar[k]:>7.2f}")
+    lines.append(f"median Ē over t >= 1 s: {run.median_ebar(1.0):.2f} %; median filter update {upd_ms:.2f} ms")
+    if out is not None:
+        lines.append(f"wrote figures and results to {out}")
+    _emit(summary, as_json, out, lines)
+
+
+@config_app.command("show")
+@_friendly
+def config_show(
+    scenario: str = typer.Argument(..., help=SCENARIO_HELP),
+    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+):
+    """Print the fully resolved scenario as TOML."""
+    from .scenario import load_scenario, scenario_to_toml
+
+    typer.echo(scenario_to_toml(load_scenario(scenario, set_)), nl=False)
+
+
+def main():
+    """Entry point of the ``lateralline`` command."""
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,32 @@
+"""Domain exceptions.
+
+Every exception raised deliberately by lateralline subclasses both
+:class:`LateralLineError` (so a caller can catch "anything this library
+rejected") and the closest built-in (so ordinary ``except ValueError`` code
+keeps working).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "LateralLineError",
+    "ConfigError",
+    "GeometryError",
+    "ModelFileError",
+]
+
+
+class LateralLineError(Exception):
+    """Base class of all errors raised on purpose by lateralline."""
+
+
+class ConfigError(LateralLineError, ValueError):
+    """A scenario or argument value is invalid (unknown key, bad range...)."""
+
+
+class GeometryError(LateralLineError, ValueError):
+    """A point or body is geometrically invalid (inside the body, off the surface...)."""
+
+
+class ModelFileError(LateralLineError, ValueError):
+    """A results or model file is missing, truncated or inconsistent."""

@@ -1,0 +1,201 @@
+"""Grid (point-mass) recursive Bayesian filter over POD coefficients (eq. 2.10-2.12).
+
+The density lives on a regular grid over the O coefficients.  Each step:
+``predict(dt)`` convolves the posterior with the motion model (Chapman-
+Kolmogorov), ``update(z)`` multiplies by the Gaussian likelihood of the
+pressure differences, computed in log space and normalised.  The model
+prediction ``D_s`` on the grid is fixed, so it is computed once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..sensors import MeasurementModel, NoiseModel
+
+__all__ = ["Estimate", "GridBayesFilter"]
+
+
+@dataclass(frozen=True, eq=False)
+class Estimate:
+    """Point estimates and spread of the posterior at one instant.
+
+    Parameters
+    ----------
+    map : numpy.ndarray, shape (O,)
+        Maximum a posteriori coefficients, refined between grid nodes by a
+        parabola through the log-density (the thesis' estimate).
+    map_node : numpy.ndarray, shape (O,)
+        The grid node with the largest posterior.
+    mean : numpy.ndarray, shape (O,)
+        Posterior mean.
+    cov : numpy.ndarray, shape (O, O)
+        Posterior covariance.
+    """
+
+    map: np.ndarray
+    map_node: np.ndarray
+    mean: np.ndarray
+    cov: np.ndarray
+
+
+class GridBayesFilter:
+    """Point-mass Bayesian filter on a regular coefficient grid.
+
+    Parameters
+    ----------
+    model : MeasurementModel
+        Predicts the pairwise pressure differences from coefficients.
+    noise : NoiseModel
+        Sensor noise assumed by the likelihood.
+    lower, upper : array_like, shape (O,)
+        Grid bounds per coefficient.
+    n_points : int or array_like of int, shape (O,)
+        Grid nodes per coefficient.
+    motion : object
+        Motion model with ``propagate(density, spacing, dt)``.
+    correlated_noise : bool
+        Use the exact covariance of the differences (default) or treat pairs
+        as independent as in eq. 2.11 (see :meth:`NoiseModel.whitener`).
+
+    Attributes
+    ----------
+    axes_ : list of numpy.ndarray
+        Node coordinates per coefficient.
+    posterior_, prior_ : numpy.ndarray, shape (n_1, ..., n_O)
+        Densities (normalised to sum 1) after the last update / prediction.
+    log_likelihood_ : numpy.ndarray or None
+        Log-likelihood of the last measurement on the grid.
+    """
+
+    def __init__(self, model: MeasurementModel, noise: NoiseModel, lower, upper, n_points, motion, *, correlated_noise=True):
+        lower = np.asarray(lower, dtype=float)
+        upper = np.asarray(upper, dtype=float)
+        o = model.n_modes
+        if lower.shape != (o,) or upper.shape != (o,):
+            raise ConfigError(f"grid bounds must have {o} entries, got {lower.shape} and {upper.shape}")
+        if np.any(upper <= lower):
+            raise ConfigError(f"grid upper bounds {upper.tolist()} must exceed lower bounds {lower.tolist()}")
+        n = np.broadcast_to(np.asarray(n_points, dtype=int), (o,))
+        if np.any(n < 3):
+            raise ConfigError(f"filter grid needs at least 3 nodes per coefficient, got {n.tolist()}")
+        if noise.sigma.size != model.layout.n_sensors:
+            raise ConfigError(f"noise model has {noise.sigma.size} sensors, layout has {model.layout.n_sensors}")
+        self.model = model
+        self.noise = noise
+        self.motion = motion
+        self.correlated_noise = bool(correlated_noise)
+        self.axes_ = [np.linspace(lo, hi, k) for lo, hi, k in zip(lower, upper, n)]
+        self.spacing_ = (upper - lower) / (n - 1)
+        self.shape_ = tuple(int(k) for k in n)
+        mesh = np.meshgrid(*self.axes_, indexing="ij")
+        self._nodes = np.stack([m.ravel() for m in mesh], axis=1)  # (G, O)
+        self._pred = model.predict(self._nodes)  # (G, K)
+        self._cache = {}
+        self.reset()
+
+    @property
+    def nodes(self):
+        """All grid nodes, shape (G, O)."""
+        return self._nodes
+
+    def reset(self, prior=None):
+        """Start again from ``prior`` (shape of the grid), or a uniform density."""
+        if prior is None:
+            prior = np.ones(self.shape_)
+        prior = np.asarray(prior, dtype=float)
+        if prior.shape != self.shape_ or np.any(prior < 0) or not prior.sum() > 0:
+            raise ConfigError(f"prior must be a non-negative array of shape {self.shape_}")
+        self.posterior_ = prior / prior.sum()
+        self.prior_ = self.posterior_.copy()
+        self.log_likelihood_ = None
+
+    def predict(self, dt):
+        """Propagate the posterior over ``dt`` seconds into the prior."""
+        if not dt >= 0:
+            raise ConfigError(f"time step must be non-negative, got {dt!r} s")
+        prior = self.motion.propagate(self.posterior_, self.spacing_, dt)
+        total = prior.sum()
+        self.prior_ = prior / total if total > 0 else np.full(self.shape_, 1.0 / prior.size)
+        self.posterior_ = self.prior_.copy()
+        return self.prior_
+
+    def _whitened(self, available):
+        key = available.tobytes()
+        if key not in self._cache:
+            w = self.noise.whitener(available, correlated=self.correlated_noise)
+            self._cache[key] = (w, self._pred @ w.T)
+        return self._cache[key]
+
+    def update(self, z):
+        """Assimilate one measurement vector of pairwise differences.
+
+        Parameters
+        ----------
+        z : numpy.ndarray, shape (K,) or None
+            Pressure differences [Pa] in the order of :func:`pair_indices`;
+            NaN entries are missing.  ``None`` (or all missing) skips the
+            update, leaving the posterior equal to the prior.
+
+        Returns
+        -------
+        Estimate
+        """
+        if z is not None:
+            z = np.asarray(z, dtype=float)
+            if z.shape != (self.model.layout.n_pairs,):
+                raise ConfigError(f"measurement must have {self.model.layout.n_pairs} differences, got shape {z.shape}")
+            available = self._available_sensors(z)
+            w, pred_w = self._whitened(available)
+            if w.shape[0]:
+                resid = pred_w - w @ np.nan_to_num(z)
+                loglik = -0.5 * np.einsum("gr,gr->g", resid, resid).reshape(self.shape_)
+                self.log_likelihood_ = loglik
+                logpost = np.log(np.maximum(self.prior_, 1e-300)) + loglik
+                logpost -= logpost.max()
+                post = np.exp(logpost)
+                self.posterior_ = post / post.sum()
+        return self.estimate()
+
+    def _available_sensors(self, z):
+        """Sensors whose every difference is finite (a missing sensor makes its pairs NaN)."""
+        n = self.model.layout.n_sensors
+        from ..sensors import pair_indices
+
+        pairs = pair_indices(n)
+        bad = ~np.isfinite(z)
+        ok = np.ones(n, bool)
+        for s in range(n):
+            touching = (pairs[:, 0] == s) | (pairs[:, 1] == s)
+            if np.all(bad[touching]):
+                ok[s] = False
+        if np.any(bad & ok[pairs[:, 0]] & ok[pairs[:, 1]]):
+            raise ConfigError("a pressure difference is missing although both of its sensors reported")
+        return ok
+
+    def estimate(self):
+        """MAP, mean and covariance of the current posterior."""
+        post = self.posterior_
+        flat = post.ravel()
+        mean = flat @ self._nodes
+        dev = self._nodes - mean
+        cov = (dev * flat[:, None]).T @ dev
+        idx = np.unravel_index(int(np.argmax(flat)), self.shape_)
+        node = np.array([ax[i] for ax, i in zip(self.axes_, idx)])
+        refined = node.copy()
+        logp = np.log(np.maximum(post, 1e-300))
+        for d, i in enumerate(idx):
+            if 0 < i < self.shape_[d] - 1:
+                sl = list(idx)
+                sl[d] = i - 1
+                lm = logp[tuple(sl)]
+                sl[d] = i + 1
+                lp = logp[tuple(sl)]
+                l0 = logp[idx]
+                denom = lm - 2.0 * l0 + lp
+                if denom < 0:
+                    refined[d] += 0.5 * (lm - lp) / denom * self.spacing_[d]
+        return Estimate(map=refined, map_node=node, mean=mean, cov=cov)

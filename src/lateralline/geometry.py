@@ -1,0 +1,236 @@
+"""Robot bodies: the circle and the symmetric Joukowski foil.
+
+Both are described as images of a circle under the Joukowski map
+``z = zeta + a**2 / zeta`` (``a = 0`` leaves the circle unchanged), so one
+class serves both: points on the body are addressed by their *polar angle*
+``theta`` around the centre of the circle in the ``zeta`` plane, as the
+thesis does (Dang 2018, sec. 4.1-4.2).  Angles are in radians in the API and
+in degrees only in scenario files and on the command line.
+
+Conventions (see ``shared/notes/physics.md``): body-fixed frame with ``x``
+pointing from the head (leading edge, polar angle 180 deg) to the tail
+(trailing edge, polar angle 0), lengths in metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import GeometryError
+
+__all__ = ["ConformalBody", "circle", "joukowski_foil", "solve_joukowski_parameters"]
+
+#: Tolerance, as a fraction of the circle radius, within which a point given by
+#: coordinates is accepted as lying on the body surface.
+SURFACE_TOLERANCE = 1e-3
+
+
+@dataclass(frozen=True)
+class ConformalBody:
+    """A 2-D body that is the Joukowski image of a circle.
+
+    Parameters
+    ----------
+    name : str
+        ``"circle"`` or ``"joukowski"`` (used in reports).
+    radius : float
+        Radius ``R`` of the circle in the ``zeta`` plane [m].
+    center : complex
+        Centre ``zeta_c`` of that circle [m].
+    a : float
+        Joukowski map parameter [m]; ``0`` for a plain circle.
+    kutta : bool
+        Whether the body has a sharp trailing edge at ``zeta = a`` whose
+        Kutta condition fixes the circulation.
+    length : float
+        Characteristic length (chord or diameter) [m], used for default grids.
+    """
+
+    name: str
+    radius: float
+    center: complex
+    a: float
+    kutta: bool
+    length: float
+
+    def __post_init__(self):
+        if not np.isfinite(self.radius) or self.radius <= 0:
+            raise GeometryError(f"body radius must be positive, got {self.radius!r} m")
+        if self.a < 0 or self.a > self.radius + abs(self.center) + 1e-15:
+            raise GeometryError(f"Joukowski parameter a={self.a!r} m is out of range")
+
+    # ------------------------------------------------------------------ maps
+    def to_physical(self, zeta):
+        """Map circle-plane points to the physical plane.
+
+        Parameters
+        ----------
+        zeta : array_like of complex, shape (...)
+            Points in the circle plane [m].
+
+        Returns
+        -------
+        numpy.ndarray of complex, shape (...)
+            ``z = zeta + a**2 / zeta`` [m].
+        """
+        zeta = np.asarray(zeta, dtype=complex)
+        if self.a == 0:
+            return zeta.copy()
+        return zeta + self.a**2 / zeta
+
+    def dz_dzeta(self, zeta):
+        """Derivative of the map, ``1 - a**2 / zeta**2``, shape as ``zeta``."""
+        zeta = np.asarray(zeta, dtype=complex)
+        if self.a == 0:
+            return np.ones_like(zeta)
+        return 1.0 - self.a**2 / zeta**2
+
+    def to_circle(self, z):
+        """Invert the map, choosing the branch outside the circle.
+
+        Parameters
+        ----------
+        z : array_like of complex, shape (...)
+            Physical points [m].
+
+        Returns
+        -------
+        numpy.ndarray of complex, shape (...)
+            The pre-image farther from the circle centre; it lies outside the
+            circle exactly when ``z`` lies outside the body.
+        """
+        z = np.asarray(z, dtype=complex)
+        if self.a == 0:
+            return z.copy()
+        root = np.sqrt(z * z - 4.0 * self.a**2)
+        z1 = 0.5 * (z + root)
+        z2 = 0.5 * (z - root)
+        pick_first = np.abs(z1 - self.center) >= np.abs(z2 - self.center)
+        return np.where(pick_first, z1, z2)
+
+    # -------------------------------------------------------------- surface
+    def surface_point(self, theta):
+        """Physical surface point at circle-plane polar angle ``theta`` [rad].
+
+        Returns
+        -------
+        numpy.ndarray of complex, shape as ``theta``
+        """
+        theta = np.asarray(theta, dtype=float)
+        return self.to_physical(self.center + self.radius * np.exp(1j * theta))
+
+    def surface_tangent(self, theta):
+        """Derivative ``dz/dtheta`` of the surface (counter-clockwise), complex."""
+        theta = np.asarray(theta, dtype=float)
+        zeta = self.center + self.radius * np.exp(1j * theta)
+        return self.dz_dzeta(zeta) * 1j * self.radius * np.exp(1j * theta)
+
+    def outline(self, n=400):
+        """Closed outline of the body, shape (n + 1,), complex [m]."""
+        return self.surface_point(np.linspace(0.0, 2.0 * np.pi, n + 1))
+
+    def polar_angle(self, z):
+        """Circle-plane polar angle [rad, in (-pi, pi]] of physical points."""
+        return np.angle(self.to_circle(z) - self.center)
+
+    def radial_ratio(self, z):
+        """``|zeta - zeta_c| / R`` of physical points: <1 inside, 1 on, >1 outside."""
+        return np.abs(self.to_circle(z) - self.center) / self.radius
+
+    def contains(self, z):
+        """Boolean mask, True for points strictly inside the body."""
+        return self.radial_ratio(z) < 1.0
+
+    def angles_from_coordinates(self, z, tol=SURFACE_TOLERANCE):
+        """Polar angles of points given by coordinates that must lie on the surface.
+
+        Parameters
+        ----------
+        z : array_like of complex, shape (n,)
+            Physical coordinates [m].
+        tol : float
+            Accepted relative distance from the surface in the circle plane.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            Polar angles [rad].
+
+        Raises
+        ------
+        GeometryError
+            If a point is inside the body or off its surface.
+        """
+        z = np.atleast_1d(np.asarray(z, dtype=complex))
+        ratio = self.radial_ratio(z)
+        for point, r in zip(z, ratio):
+            if abs(r - 1.0) > tol:
+                where = "inside the body" if r < 1.0 else "off the body surface"
+                raise GeometryError(
+                    f"sensor at ({point.real:.5g}, {point.imag:.5g}) m is {where} "
+                    f"(radial ratio {r:.4f}, must be 1 within {tol:g})"
+                )
+        return self.polar_angle(z)
+
+    @property
+    def trailing_edge_angle(self):
+        """Polar angle of the trailing edge [rad], or None for a blunt body."""
+        if not self.kutta:
+            return None
+        return float(np.angle(self.a - self.center))
+
+
+def circle(diameter=0.058):
+    """A circular robot of the given diameter [m], centred at the origin."""
+    if not np.isfinite(diameter) or diameter <= 0:
+        raise GeometryError(f"circle diameter must be positive, got {diameter!r} m")
+    return ConformalBody("circle", 0.5 * diameter, 0j, 0.0, False, float(diameter))
+
+
+def _chord_and_thickness(a, eps):
+    theta = np.linspace(0.0, np.pi, 20001)
+    zeta = -eps * a + a * (1 + eps) * np.exp(1j * theta)
+    z = zeta + a * a / zeta
+    chord = 2 * a + a * (1 + 2 * eps) + a / (1 + 2 * eps)
+    return chord, 2.0 * np.max(z.imag)
+
+
+def solve_joukowski_parameters(chord, thickness):
+    """Map parameters ``(a, eps)`` of a symmetric Joukowski foil.
+
+    Parameters
+    ----------
+    chord, thickness : float
+        Chord length and maximum thickness [m].
+
+    Returns
+    -------
+    a : float
+        Map parameter [m]; the circle has centre ``-eps*a`` and radius ``a(1+eps)``.
+    eps : float
+        Thickness parameter (dimensionless).
+    """
+    if not (np.isfinite(chord) and chord > 0):
+        raise GeometryError(f"foil chord must be positive, got {chord!r} m")
+    if not (np.isfinite(thickness) and 0 < thickness < 0.6 * chord):
+        raise GeometryError(
+            f"foil thickness must be in (0, 0.6*chord), got {thickness!r} m for chord {chord!r} m"
+        )
+    target = thickness / chord
+
+    def ratio(eps):
+        c, t = _chord_and_thickness(1.0, eps)
+        return t / c - target
+
+    eps = brentq(ratio, 1e-6, 5.0, xtol=1e-13)
+    c1, _ = _chord_and_thickness(1.0, eps)
+    return chord / c1, eps
+
+
+def joukowski_foil(chord=0.192, thickness=0.038):
+    """A symmetric Joukowski foil of the given chord and thickness [m]."""
+    a, eps = solve_joukowski_parameters(chord, thickness)
+    return ConformalBody("joukowski", a * (1 + eps), complex(-eps * a), a, True, float(chord))

@@ -1,0 +1,183 @@
+"""From a :class:`~lateralline.scenario.Scenario` to the objects of each stage, and the studies.
+
+Each ``build_*`` function does one stage; :func:`run_pod_study` and
+:func:`run_estimation_study` chain them and return result objects that the
+CLI writes and :mod:`lateralline.plotting` draws.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError
+from .estimation import DiffusionMotion, GridBayesFilter
+from .geometry import ConformalBody, circle, joukowski_foil
+from .pod import POD
+from .scenario import Scenario
+from .sensors import MeasurementModel, NoiseModel, SensorLayout
+from .snapshots import FieldGrid, SnapshotSet, generate_library, parameter_grid
+from .study import EstimationRun, SinusoidalMotion, simulate_estimation
+
+__all__ = [
+    "build_body", "build_grid", "build_layout", "build_library", "build_pod", "build_noise",
+    "build_filter", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
+]
+
+
+def build_body(sc: Scenario) -> ConformalBody:
+    """The body of the scenario."""
+    b = sc.body
+    if b.kind == "joukowski":
+        return joukowski_foil(b.chord_m, b.thickness_m)
+    if b.kind == "circle":
+        return circle(b.diameter_m)
+    raise ConfigError(f"body.kind must be 'circle' or 'joukowski', got {b.kind!r}")
+
+
+def build_grid(sc: Scenario) -> FieldGrid:
+    """The field grid of the scenario."""
+    f = sc.field
+    return FieldGrid(f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m, f.nx, f.ny)
+
+
+def build_layout(sc: Scenario, body: ConformalBody) -> SensorLayout:
+    """Sensors by coordinates if given, else by polar angle."""
+    if sc.sensors.coordinates_m:
+        return SensorLayout.from_coordinates(body, sc.sensors.coordinates_m)
+    return SensorLayout.from_angles(body, sc.sensors.angles_deg)
+
+
+def build_library(sc: Scenario, body: ConformalBody, layout: SensorLayout, progress=None) -> SnapshotSet:
+    """Potential-flow snapshot library with probes at the sensors and on a ring."""
+    lib = sc.library
+    speed, alpha = parameter_grid(
+        lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg
+    )
+    if not lib.probe_step_deg > 0:
+        raise ConfigError(f"library.probe_step_deg must be positive, got {lib.probe_step_deg!r}")
+    ring = np.radians(np.arange(0.0, 360.0 - 1e-9, lib.probe_step_deg))
+    probes = np.concatenate([layout.theta, ring])
+    circ = sc.body.circulation_m2_s if not body.kutta else 0.0
+    return generate_library(body, build_grid(sc), speed, alpha, probes, circulation=circ)
+
+
+def build_pod(sc: Scenario, snapshots: SnapshotSet, formulation=None) -> POD:
+    """Fitted POD model (``formulation`` overrides the scenario's)."""
+    pod = POD(formulation or sc.pod.formulation, subtract_mean=sc.pod.subtract_mean, method=sc.pod.method).fit(snapshots)
+    if not 1 <= sc.pod.n_modes <= pod.n_available:
+        raise ConfigError(f"pod.n_modes must be between 1 and {pod.n_available}, got {sc.pod.n_modes}")
+    return pod
+
+
+def build_noise(sc: Scenario, n_sensors) -> NoiseModel:
+    """Sensor noise: absolute if ``noise_pa > 0``, else a fraction of the dynamic pressure."""
+    if sc.sensors.noise_pa > 0:
+        return NoiseModel.absolute(sc.sensors.noise_pa, n_sensors)
+    if sc.sensors.noise_pa < 0:
+        raise ConfigError(f"sensors.noise_pa must be non-negative, got {sc.sensors.noise_pa!r}")
+    return NoiseModel.from_fraction(sc.sensors.noise_fraction, sc.motion.speed_m_s, n_sensors, sc.fluid.density_kg_m3)
+
+
+def build_filter(sc: Scenario, pod: POD, layout: SensorLayout, noise: NoiseModel) -> GridBayesFilter:
+    """Grid filter over the first ``pod.n_modes`` coefficients, bounds from the library."""
+    o = sc.pod.n_modes
+    fs = sc.filter
+    if fs.likelihood not in ("correlated", "independent"):
+        raise ConfigError(f"filter.likelihood must be 'correlated' or 'independent', got {fs.likelihood!r}")
+    if not fs.margin >= 0:
+        raise ConfigError(f"filter.margin must be non-negative, got {fs.margin!r}")
+    if not fs.diffusion:
+        raise ConfigError("filter.diffusion must hold at least one value")
+    c = pod.coefficients_[:, :o]
+    lo, hi = c.min(axis=0), c.max(axis=0)
+    span = np.maximum(hi - lo, 1e-12 * max(1.0, np.abs(c).max()))
+    lo, hi = lo - fs.margin * span, hi + fs.margin * span
+    diff = np.array([fs.diffusion[min(i, len(fs.diffusion) - 1)] for i in range(o)], dtype=float)
+    model = MeasurementModel(pod, layout, o, sc.fluid.density_kg_m3)
+    return GridBayesFilter(
+        model, noise, lo, hi, fs.grid_points, DiffusionMotion(diff * (hi - lo)),
+        correlated_noise=fs.likelihood == "correlated",
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class PodStudy:
+    """Mode-selection results of one formulation (Table 3.1, Fig. 3.1).
+
+    Parameters
+    ----------
+    formulation : str
+    n_modes : numpy.ndarray of int, shape (R,)
+    ebar_mean, ebar_max : numpy.ndarray, shape (R,)
+        Ē over the library snapshots [%].
+    energy_fraction : numpy.ndarray, shape (R,)
+        Energy fraction of each mode.
+    snapshots : SnapshotSet
+    pod : POD
+    body : ConformalBody
+    layout : SensorLayout
+    """
+
+    formulation: str
+    n_modes: np.ndarray
+    ebar_mean: np.ndarray
+    ebar_max: np.ndarray
+    energy_fraction: np.ndarray
+    snapshots: SnapshotSet
+    pod: POD
+    body: ConformalBody
+    layout: SensorLayout
+
+
+def run_pod_study(sc: Scenario, formulation=None) -> PodStudy:
+    """Build the library, fit the POD and tabulate Ē against the mode count."""
+    body = build_body(sc)
+    layout = build_layout(sc, body)
+    snaps = build_library(sc, body, layout)
+    pod = build_pod(sc, snaps, formulation)
+    top = min(sc.pod.max_modes_report, pod.n_available)
+    counts = np.arange(1, top + 1)
+    errs = [pod.library_error(snaps, k) for k in counts]
+    return PodStudy(
+        formulation=pod.formulation, n_modes=counts, ebar_mean=np.array([e.mean() for e in errs]),
+        ebar_max=np.array([e.max() for e in errs]), energy_fraction=pod.energy_fraction_[:top],
+        snapshots=snaps, pod=pod, body=body, layout=layout,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class EstimationStudy:
+    """The chapter-4 estimation study and the objects it used."""
+
+    scenario: Scenario
+    run: EstimationRun
+    snapshots: SnapshotSet
+    pod: POD
+    body: ConformalBody
+    layout: SensorLayout
+
+
+def run_estimation_study(sc: Scenario, progress=None) -> EstimationStudy:
+    """Offline stage, then the simulated rotation with the filter in the loop."""
+    m = sc.motion
+    for name, value in (("speed_m_s", m.speed_m_s), ("sample_rate_hz", m.sample_rate_hz)):
+        if not value > 0:
+            raise ConfigError(f"motion.{name} must be positive, got {value!r}")
+    if not m.duration_s >= 0:
+        raise ConfigError(f"motion.duration_s must be non-negative, got {m.duration_s!r}")
+    body = build_body(sc)
+    layout = build_layout(sc, body)
+    snaps = build_library(sc, body, layout)
+    pod = build_pod(sc, snaps)
+    noise = build_noise(sc, layout.n_sensors)
+    filt = build_filter(sc, pod, layout, noise)
+    motion = SinusoidalMotion(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
+    run = simulate_estimation(
+        body, snaps, pod, layout, noise, filt, motion, speed=m.speed_m_s, duration=m.duration_s,
+        sample_rate=m.sample_rate_hz, rng=np.random.default_rng(sc.run.seed),
+        circulation=sc.body.circulation_m2_s if not body.kutta else 0.0,
+        density=sc.fluid.density_kg_m3, progress=progress,
+    )
+    return EstimationStudy(scenario=sc, run=run, snapshots=snaps, pod=pod, body=body, layout=layout)

@@ -1,0 +1,195 @@
+"""Figures, as free functions over result objects (no numerical class plots itself).
+
+Every function returns a :class:`matplotlib.figure.Figure`; axes carry units,
+colour maps carry a colour bar, and the body (with its sensors) is drawn in.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "draw_body",
+    "plot_pod_error_maps",
+    "plot_pod_convergence",
+    "plot_modes",
+    "plot_estimated_fields",
+    "plot_estimation_timeseries",
+]
+
+
+def _plt():
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg") and not _interactive():
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _interactive():
+    import os
+
+    return bool(os.environ.get("DISPLAY"))
+
+
+def draw_body(ax, body, layout=None):
+    """Fill the body outline and mark the sensors (white dots) on ``ax``."""
+    z = body.outline(400)
+    ax.fill(z.real, z.imag, color="0.35", zorder=3)
+    if layout is not None:
+        ax.plot(layout.z.real, layout.z.imag, "o", ms=4, mfc="white", mec="k", mew=0.6, zorder=4)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def _image(ax, snapshots, values, **kw):
+    img = snapshots.to_image(values)
+    x, y = snapshots.x, snapshots.y
+    return ax.pcolormesh(x, y, img, shading="nearest", **kw)
+
+
+def plot_pod_error_maps(study, snapshot_index=None, counts=(1, 2, 3, 4)):
+    """Fig. 3.1: ``|Û - U|`` of the speed for one library snapshot and several mode counts.
+
+    Parameters
+    ----------
+    study : PodStudy
+    snapshot_index : int, optional
+        Library snapshot to show; default: the one closest to Q = 0.3 m/s, alpha = 10 deg.
+    counts : sequence of int
+    """
+    plt = _plt()
+    snaps, pod = study.snapshots, study.pod
+    if snapshot_index is None:
+        snapshot_index = int(np.argmin(np.abs(snaps.speed - 0.3) / 0.3 + np.abs(snaps.alpha - np.radians(10.0))))
+    counts = [k for k in counts if k <= pod.n_available]
+    vec = pod.field_vectors(snaps.u[snapshot_index], snaps.v[snapshot_index])
+    true = snaps.speed_field[snapshot_index]
+    recons = [pod.reconstruct_speed(pod.transform(vec, k)) for k in counts]
+    errs = [np.abs(r - true) for r in recons]
+    vmax = max(float(np.max(e)) for e in errs) or 1.0
+    ncol = 2 if len(counts) > 1 else 1
+    nrow = int(np.ceil(len(counts) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 2.9 * nrow), squeeze=False, constrained_layout=True)
+    from .pod import percent_error
+
+    for ax, k, e, r in zip(axes.flat, counts, errs, recons):
+        m = _image(ax, snaps, e, cmap="magma", vmin=0, vmax=vmax)
+        draw_body(ax, study.body, study.layout)
+        eb = percent_error(true, r)
+        ax.set_title(f"{k} mode{'s' if k > 1 else ''}: Ē = {eb:.2f} %")
+    for ax in list(axes.flat)[len(counts):]:
+        ax.axis("off")
+    fig.colorbar(m, ax=axes, label="|Û − U| speed error [m/s]")
+    fig.suptitle(
+        f"POD error, {study.formulation} formulation, Q = {snaps.speed[snapshot_index]:.2f} m/s, "
+        f"α = {np.degrees(snaps.alpha[snapshot_index]):.0f}°"
+    )
+    return fig
+
+
+def plot_pod_convergence(studies):
+    """Table 3.1 as a figure: mean Ē and energy fraction against the mode count.
+
+    Parameters
+    ----------
+    studies : sequence of PodStudy
+        One per formulation.
+    """
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.6), constrained_layout=True)
+    for st in studies:
+        a1.semilogy(st.n_modes, np.maximum(st.ebar_mean, 1e-14), "o-", label=st.formulation)
+        a2.semilogy(st.n_modes, np.maximum(st.energy_fraction, 1e-32), "o-", label=st.formulation)
+    a1.semilogy([1, 2, 3, 4], [2.57, 0.18, 0.16, 0.07], "k^--", label="thesis Table 3.1")
+    a1.set_xlabel("number of POD modes")
+    a1.set_ylabel("mean Ē over the library [%]")
+    a2.set_xlabel("mode index")
+    a2.set_ylabel("energy fraction σ²/Σσ² [-]")
+    for a in (a1, a2):
+        a.grid(True, which="both", alpha=0.3)
+        a.legend()
+    return fig
+
+
+def plot_modes(study, count=4):
+    """Fig. 5.2: the leading POD modes as speed-like fields (``components``: magnitude of (u, v) mode)."""
+    plt = _plt()
+    snaps, pod = study.snapshots, study.pod
+    count = min(count, pod.n_available)
+    ncol = 2
+    nrow = int(np.ceil(count / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(10.4, 2.9 * nrow), squeeze=False, constrained_layout=True)
+    for k, ax in enumerate(axes.flat[:count]):
+        mode = pod.modes_[:, k]
+        values = pod.speed_of(mode) if pod.formulation == "components" else mode
+        label = "|mode| (u, v) [-]" if pod.formulation == "components" else "mode value [-]"
+        cmap = "viridis" if pod.formulation == "components" else "RdBu_r"
+        lim = float(np.max(np.abs(values)))
+        m = _image(ax, snaps, values, cmap=cmap, vmin=0 if pod.formulation == "components" else -lim, vmax=lim)
+        draw_body(ax, study.body, study.layout)
+        ax.set_title(f"mode {k + 1} (energy {100 * pod.energy_fraction_[k]:.3g} %)")
+        fig.colorbar(m, ax=ax, label=label)
+    for ax in list(axes.flat)[count:]:
+        ax.axis("off")
+    return fig
+
+
+def plot_estimated_fields(study, times=None):
+    """Figs. 4.2 / 4.3: true (left) and estimated (right) speed fields at several instants."""
+    plt = _plt()
+    run, snaps, pod = study.run, study.snapshots, study.pod
+    if times is None:
+        times = [0.0, 1.25, 2.5, 3.75, 5.0]
+    idx = [int(np.argmin(np.abs(run.times - t))) for t in times if t <= run.times[-1] + 1e-9]
+    from .study import TrueFlow
+
+    flow = TrueFlow(study.body, snaps.points(), study.layout.theta, study.scenario.body.circulation_m2_s if not study.body.kutta else 0.0)
+    pairs = []
+    for k in idx:
+        u, v = flow.field(run.speed_true[k], run.alpha_true[k])
+        pairs.append((np.hypot(u, v), pod.reconstruct_speed(run.coeff_map[k])))
+    vmax = max(float(np.max(p[0])) for p in pairs)
+    fig, axes = plt.subplots(len(idx), 2, figsize=(9.5, 2.3 * len(idx) + 0.6), squeeze=False, constrained_layout=True)
+    for row, (k, (true, est)) in enumerate(zip(idx, pairs)):
+        for col, (vals, what) in enumerate(((true, "true"), (est, "estimated"))):
+            ax = axes[row, col]
+            m = _image(ax, snaps, vals, cmap="viridis", vmin=0, vmax=vmax)
+            draw_body(ax, study.body, study.layout)
+            title = f"t = {run.times[k]:.2f} s, α = {np.degrees(run.alpha_true[k]):+.2f}°: {what}"
+            if col == 1:
+                title += f" (Ē = {run.ebar[k]:.2f} %)"
+            ax.set_title(title, fontsize=9)
+    fig.colorbar(m, ax=axes, label="speed |u| [m/s]", shrink=0.6)
+    return fig
+
+
+def plot_estimation_timeseries(study):
+    """Ē(t), the true angle of attack, and true vs estimated coefficients with 2σ bands."""
+    plt = _plt()
+    run = study.run
+    o = run.coeff_map.shape[1]
+    fig, axes = plt.subplots(2 + o, 1, figsize=(8, 2.0 * (2 + o)), sharex=True, constrained_layout=True)
+    axes[0].semilogy(run.times, run.ebar, label="estimate (MAP)")
+    floor = 1e-3
+    axes[0].semilogy(run.times, np.maximum(run.ebar_projection, floor), "--", label=f"projection of true field (clipped at {floor:g} %)")
+    axes[0].set_ylim(bottom=floor / 2)
+    axes[0].set_ylabel("Ē [%]")
+    axes[0].legend(fontsize=8)
+    axes[1].plot(run.times, np.degrees(run.alpha_true), "k")
+    axes[1].set_ylabel("α true [deg]")
+    for j in range(o):
+        ax = axes[2 + j]
+        sd = np.sqrt(np.maximum(run.coeff_cov[:, j, j], 0))
+        ax.fill_between(run.times, run.coeff_mean[:, j] - 2 * sd, run.coeff_mean[:, j] + 2 * sd, alpha=0.25, label="mean ± 2σ")
+        ax.plot(run.times, run.coeff_true[:, j], "k", label="true (projection)")
+        ax.plot(run.times, run.coeff_map[:, j], "r.", ms=2, label="MAP")
+        ax.set_ylabel(f"c{j + 1} [m/s·√P]")
+    axes[2].legend(fontsize=8, loc="upper right")
+    axes[-1].set_xlabel("time t [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return fig

@@ -1,0 +1,278 @@
+"""Proper orthogonal decomposition of a :class:`~lateralline.snapshots.SnapshotSet`.
+
+Two formulations of the snapshot vector (thesis sec. 2.1):
+
+``"components"``
+    ``[u_1..u_P, v_1..v_P]`` (length 2P).  For potential flow the body-frame
+    field is linear in ``(Q cos alpha, Q sin alpha)``, so two modes are exact.
+``"speed"``
+    ``[|u|_1..|u|_P]`` (length P): the local speed, a nonlinear function of the
+    flow condition whose POD error falls gradually with the number of modes
+    (our reading of the thesis' Table 3.1).
+
+The decomposition is a thin SVD of the D x M snapshot matrix (or, with
+``method="snapshots"``, an eigendecomposition of the M x M Gram matrix); the
+D x D correlation matrix of the thesis' eq. 2.1 is never formed.  Modes are
+orthonormal in the Euclidean inner product, so coefficients (eq. 2.2) carry
+the units of velocity times sqrt(number of vector entries).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .errors import ConfigError, GeometryError
+from .snapshots import SnapshotSet
+
+__all__ = ["FORMULATIONS", "POD", "thin_pod", "percent_error", "select_n_modes"]
+
+FORMULATIONS = ("components", "speed")
+
+
+def thin_pod(matrix, method="svd"):
+    """POD basis of a snapshot matrix without forming ``X X^T``.
+
+    Parameters
+    ----------
+    matrix : numpy.ndarray, shape (D, M)
+        Snapshots as columns.
+    method : {"svd", "snapshots"}
+        Thin SVD, or Sirovich's method of snapshots (eigendecomposition of
+        ``X^T X``; faster for D >> M, less accurate for tiny singular values).
+
+    Returns
+    -------
+    modes : numpy.ndarray, shape (D, r)
+        Orthonormal modes, r = min(D, M) (``"snapshots"``: modes with
+        non-negligible singular value only).
+    singular_values : numpy.ndarray, shape (r,)
+        Descending.
+    right : numpy.ndarray, shape (M, r)
+        Right singular vectors.
+    """
+    if method == "svd":
+        modes, s, vt = np.linalg.svd(matrix, full_matrices=False)
+        return modes, s, vt.T
+    if method == "snapshots":
+        gram = matrix.T @ matrix
+        lam, vec = np.linalg.eigh(gram)
+        order = np.argsort(lam)[::-1]
+        lam, vec = lam[order], vec[:, order]
+        keep = lam > lam[0] * 1e-13 if lam[0] > 0 else np.zeros_like(lam, dtype=bool)
+        s = np.sqrt(lam[keep])
+        return matrix @ vec[:, keep] / s, s, vec[:, keep]
+    raise ConfigError(f"unknown POD method {method!r}; use 'svd' or 'snapshots'")
+
+
+def percent_error(true_speed, estimated_speed):
+    """The POD modelling percent error of eq. 3.1, per snapshot.
+
+    Parameters
+    ----------
+    true_speed, estimated_speed : numpy.ndarray, shape (..., P)
+        Local speeds at the fluid points [m/s].
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        ``100 * mean_points |est - true| / |true|`` [%]; points with zero true
+        speed (exact stagnation points) are left out of the mean.
+    """
+    true_speed = np.asarray(true_speed, dtype=float)
+    rel = np.abs(np.asarray(estimated_speed) - true_speed) / np.where(true_speed > 0, true_speed, np.nan)
+    return 100.0 * np.nanmean(rel, axis=-1)
+
+
+class POD:
+    """POD reduced-order model of a snapshot set (scikit-learn style).
+
+    Parameters
+    ----------
+    formulation : {"components", "speed"}
+        What the snapshot vector holds (see module docstring).
+    subtract_mean : bool
+        Subtract the snapshot mean before the decomposition (the thesis does not).
+    method : {"svd", "snapshots"}
+        See :func:`thin_pod`.
+
+    Attributes
+    ----------
+    modes_ : numpy.ndarray, shape (D, r)
+        Orthonormal spatial modes over the field points.
+    singular_values_ : numpy.ndarray, shape (r,)
+    energy_fraction_ : numpy.ndarray, shape (r,)
+        ``s_k**2 / sum(s**2)``.
+    coefficients_ : numpy.ndarray, shape (M, r)
+        Coefficients of the training snapshots (eq. 2.2).
+    mean_ : numpy.ndarray, shape (D,)
+        Subtracted mean (zeros without ``subtract_mean``).
+    probe_modes_ : numpy.ndarray, shape (Dp, r)
+        The modes extended to the surface probes (same layout as the field
+        vector: components stack u then v).
+    probe_mean_ : numpy.ndarray, shape (Dp,)
+    probe_theta_ : numpy.ndarray, shape (S,)
+    """
+
+    def __init__(self, formulation="components", *, subtract_mean=False, method="svd"):
+        if formulation not in FORMULATIONS:
+            raise ConfigError(f"unknown POD formulation {formulation!r}; use one of {FORMULATIONS}")
+        if method not in ("svd", "snapshots"):
+            raise ConfigError(f"unknown POD method {method!r}; use 'svd' or 'snapshots'")
+        self.formulation = formulation
+        self.subtract_mean = bool(subtract_mean)
+        self.method = method
+
+    # ----------------------------------------------------------- vectors
+    def field_vectors(self, u, v):
+        """Snapshot vectors of this formulation from velocities, shape (..., D)."""
+        u, v = np.asarray(u), np.asarray(v)
+        if self.formulation == "speed":
+            return np.hypot(u, v)
+        return np.concatenate([u, v], axis=-1)
+
+    def speed_of(self, vectors):
+        """Local speed [m/s] from formulation vectors, shape (..., D) -> (..., P)."""
+        vectors = np.asarray(vectors)
+        if self.formulation == "speed":
+            return np.abs(vectors)
+        p = vectors.shape[-1] // 2
+        return np.hypot(vectors[..., :p], vectors[..., p:])
+
+    # --------------------------------------------------------------- fit
+    def fit(self, snapshots: SnapshotSet):
+        """Compute the modes of ``snapshots``; returns ``self``."""
+        x = self.field_vectors(snapshots.u, snapshots.v)  # (M, D)
+        xp = self.field_vectors(snapshots.probe_u, snapshots.probe_v)  # (M, Dp)
+        self.mean_ = x.mean(axis=0) if self.subtract_mean else np.zeros(x.shape[1])
+        self.probe_mean_ = xp.mean(axis=0) if self.subtract_mean else np.zeros(xp.shape[1])
+        modes, s, right = thin_pod((x - self.mean_).T, self.method)
+        # deterministic signs: the largest-magnitude coefficient of each mode is positive
+        coeffs = right * s
+        idx = np.argmax(np.abs(coeffs), axis=0)
+        sign = np.sign(coeffs[idx, np.arange(coeffs.shape[1])])
+        sign[sign == 0] = 1.0
+        self.modes_ = modes * sign
+        self.singular_values_ = s
+        self.coefficients_ = coeffs * sign
+        total = np.sum(s**2)
+        self.energy_fraction_ = s**2 / total if total > 0 else np.zeros_like(s)
+        # extension to probes through the right singular vectors: exact for data in the span
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ext = (xp - self.probe_mean_).T @ (right * sign) / np.where(s > 0, s, np.inf)
+        self.probe_modes_ = ext
+        self.probe_theta_ = np.asarray(snapshots.probe_theta, dtype=float)
+        return self
+
+    @property
+    def n_available(self):
+        """Number of modes computed."""
+        return self.singular_values_.size
+
+    def _check_modes(self, n_modes):
+        if not 1 <= n_modes <= self.n_available:
+            raise ConfigError(f"n_modes must be between 1 and {self.n_available}, got {n_modes!r}")
+
+    def transform(self, vectors, n_modes):
+        """Coefficients (eq. 2.2) of formulation vectors, shape (..., D) -> (..., n_modes)."""
+        self._check_modes(n_modes)
+        return (np.asarray(vectors) - self.mean_) @ self.modes_[:, :n_modes]
+
+    def reconstruct(self, coefficients):
+        """Field vectors (eq. 2.3) from coefficients, shape (..., O) -> (..., D)."""
+        c = np.asarray(coefficients)
+        return self.mean_ + c @ self.modes_[:, : c.shape[-1]].T
+
+    def reconstruct_speed(self, coefficients):
+        """Local speed [m/s] at the fluid points from coefficients, shape (..., O) -> (..., P)."""
+        return self.speed_of(self.reconstruct(coefficients))
+
+    def library_error(self, snapshots: SnapshotSet, n_modes):
+        """Ē [%] of each training snapshot reconstructed with ``n_modes`` modes, shape (M,)."""
+        coeffs = self.transform(self.field_vectors(snapshots.u, snapshots.v), n_modes)
+        return percent_error(snapshots.speed_field, self.reconstruct_speed(coeffs))
+
+    # ------------------------------------------------------------ probes
+    def modes_at(self, theta, n_modes):
+        """Affine velocity model at surface points, for the measurement model.
+
+        Parameters
+        ----------
+        theta : array_like, shape (N,)
+            Circle-plane polar angles [rad]; a probe of the snapshot set is used
+            exactly, other angles are interpolated along the probe ring
+            (periodic cubic spline).
+        n_modes : int
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, C, 1 + n_modes)
+            For each point and each velocity channel (C = 2: u, v for
+            ``components``; C = 1: speed for ``speed``), the row ``[mean, modes]``
+            so that ``channel = row @ [1, c_1, ..., c_O]``.
+        """
+        self._check_modes(n_modes)
+        theta = np.atleast_1d(np.asarray(theta, dtype=float))
+        s = self.probe_theta_.size
+        channels = 1 if self.formulation == "speed" else 2
+        table = np.concatenate([self.probe_mean_[:, None], self.probe_modes_[:, :n_modes]], axis=1)
+        table = table.reshape(channels, s, 1 + n_modes).transpose(1, 0, 2)  # (S, C, 1+O)
+        wrapped = np.mod(self.probe_theta_, 2 * np.pi)
+        out = np.empty((theta.size, channels, 1 + n_modes))
+        spline = None
+        for i, t in enumerate(np.mod(theta, 2 * np.pi)):
+            hit = np.flatnonzero(np.abs(np.angle(np.exp(1j * (wrapped - t)))) < 1e-9)
+            if hit.size:
+                out[i] = table[hit[0]]
+                continue
+            if spline is None:
+                order = np.argsort(wrapped)
+                tt, vals = wrapped[order], table[order]
+                if tt.size < 8:
+                    raise GeometryError(
+                        f"no surface probe at polar angle {np.degrees(t):.3f} deg and too few probes to interpolate"
+                    )
+                tt = np.append(tt, tt[0] + 2 * np.pi)
+                vals = np.concatenate([vals, vals[:1]], axis=0)
+                spline = CubicSpline(tt, vals, axis=0, bc_type="periodic")
+            out[i] = spline(t if t >= tt[0] else t + 2 * np.pi)
+        return out
+
+
+def select_n_modes(pod: POD, snapshots: SnapshotSet, *, ebar_target=None, energy_target=None, max_modes=10):
+    """Smallest mode count meeting a target.
+
+    Parameters
+    ----------
+    pod : POD
+        A fitted model.
+    snapshots : SnapshotSet
+        The set on which Ē is evaluated (usually the training set).
+    ebar_target : float, optional
+        Largest acceptable mean Ē [%].
+    energy_target : float, optional
+        Smallest acceptable cumulative energy fraction, in (0, 1].
+    max_modes : int
+        Upper limit of the search.
+
+    Returns
+    -------
+    int
+        The mode count; ``max_modes`` (capped by the available modes) if the
+        target is never met.
+    """
+    if (ebar_target is None) == (energy_target is None):
+        raise ConfigError("give exactly one of ebar_target and energy_target")
+    top = min(max_modes, pod.n_available)
+    if energy_target is not None:
+        if not 0 < energy_target <= 1:
+            raise ConfigError(f"energy_target must be in (0, 1], got {energy_target!r}")
+        cum = np.cumsum(pod.energy_fraction_)
+        hits = np.flatnonzero(cum >= energy_target - 1e-12)
+        return int(min(hits[0] + 1, top)) if hits.size else top
+    if ebar_target <= 0:
+        raise ConfigError(f"ebar_target must be positive, got {ebar_target!r} %")
+    for k in range(1, top + 1):
+        if np.mean(pod.library_error(snapshots, k)) <= ebar_target:
+            return k
+    return top

@@ -1,0 +1,292 @@
+"""Scenarios: every setting of a study, from built-in defaults, TOML files and overrides.
+
+A scenario is a frozen :class:`Scenario` of section dataclasses.  Keys carry
+their unit in their name (``chord_m``, ``alpha_min_deg``...).  Sources, later
+ones winning: the built-in defaults, the built-in scenario (``circle`` or
+``joukowski``) or a TOML file, then ``--set section.key=value`` overrides.
+Unknown sections or keys and values of the wrong type are errors that name
+them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import tomllib
+from dataclasses import dataclass, fields, replace
+from dataclasses import field as dc_field
+from pathlib import Path
+from typing import get_type_hints
+
+import tomli_w
+
+from .errors import ConfigError
+
+__all__ = ["Scenario", "load_scenario", "BUILTIN", "parse_override", "scenario_to_toml"]
+
+
+@dataclass(frozen=True)
+class BodySection:
+    """The robot body."""
+
+    kind: str = "joukowski"  #: "circle" or "joukowski"
+    chord_m: float = 0.192  #: foil chord [m]
+    thickness_m: float = 0.038  #: foil maximum thickness [m]
+    diameter_m: float = 0.058  #: circle diameter [m]
+    circulation_m2_s: float = 0.0  #: circle circulation, clockwise positive [m^2/s]
+
+
+@dataclass(frozen=True)
+class FluidSection:
+    """The fluid."""
+
+    density_kg_m3: float = 1000.0  #: density [kg/m^3]
+
+
+@dataclass(frozen=True)
+class LibrarySection:
+    """The snapshot library's grid of flow conditions."""
+
+    speed_min_m_s: float = 0.2
+    speed_max_m_s: float = 0.4
+    speed_step_m_s: float = 0.02
+    alpha_min_deg: float = -20.0
+    alpha_max_deg: float = 20.0
+    alpha_step_deg: float = 2.0
+    probe_step_deg: float = 1.0  #: spacing of the ring of surface probes [deg]
+
+
+@dataclass(frozen=True)
+class FieldSection:
+    """The regular grid of field points (NaN: derived from the body size)."""
+
+    x_min_m: float = float("nan")
+    x_max_m: float = float("nan")
+    y_min_m: float = float("nan")
+    y_max_m: float = float("nan")
+    nx: int = 141
+    ny: int = 71
+
+
+@dataclass(frozen=True)
+class PodSection:
+    """The reduced-order model."""
+
+    formulation: str = "components"  #: "components" (u, v) or "speed" (|u|)
+    n_modes: int = 2
+    subtract_mean: bool = False
+    method: str = "svd"  #: "svd" or "snapshots"
+    max_modes_report: int = 6  #: mode counts reported by `lateralline pod`
+
+
+@dataclass(frozen=True)
+class SensorsSection:
+    """Pressure sensors and their noise."""
+
+    angles_deg: list = dc_field(default_factory=lambda: [160.0, 170.0, 190.0, 200.0])
+    coordinates_m: list = dc_field(default_factory=list)  #: [[x, y], ...]; overrides angles_deg if given
+    noise_fraction: float = 0.10  #: sigma = fraction * rho Q^2 / 2 per sensor
+    noise_pa: float = 0.0  #: absolute sigma [Pa]; used instead of noise_fraction if > 0
+
+
+@dataclass(frozen=True)
+class FilterSection:
+    """The grid Bayesian filter."""
+
+    grid_points: int = 151  #: nodes per coefficient (4 modes: use ~31)
+    margin: float = 0.10  #: grid extends this fraction of the library range beyond it
+    diffusion: list = dc_field(default_factory=lambda: [0.002, 0.04])  #: random-walk std per sqrt(s), as a fraction of each coefficient's range; the last value repeats
+    likelihood: str = "correlated"  #: "correlated" (exact) or "independent" (eq. 2.11)
+
+
+@dataclass(frozen=True)
+class MotionSection:
+    """The simulated rotation of chapter 4."""
+
+    speed_m_s: float = 0.3
+    amplitude_deg: float = 5.0
+    frequency_hz: float = 0.2
+    offset_deg: float = 0.0
+    duration_s: float = 10.0
+    sample_rate_hz: float = 20.0
+
+
+@dataclass(frozen=True)
+class RunSection:
+    """Reproducibility."""
+
+    seed: int = 0
+
+
+SECTIONS = {
+    "body": BodySection,
+    "fluid": FluidSection,
+    "library": LibrarySection,
+    "field": FieldSection,
+    "pod": PodSection,
+    "sensors": SensorsSection,
+    "filter": FilterSection,
+    "motion": MotionSection,
+    "run": RunSection,
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """All settings of a study."""
+
+    name: str = "joukowski"
+    body: BodySection = dc_field(default_factory=BodySection)
+    fluid: FluidSection = dc_field(default_factory=FluidSection)
+    library: LibrarySection = dc_field(default_factory=LibrarySection)
+    field: FieldSection = dc_field(default_factory=FieldSection)
+    pod: PodSection = dc_field(default_factory=PodSection)
+    sensors: SensorsSection = dc_field(default_factory=SensorsSection)
+    filter: FilterSection = dc_field(default_factory=FilterSection)
+    motion: MotionSection = dc_field(default_factory=MotionSection)
+    run: RunSection = dc_field(default_factory=RunSection)
+
+    def to_dict(self):
+        """Nested plain dict (TOML-ready)."""
+        return {"name": self.name, **{s: dataclasses.asdict(getattr(self, s)) for s in SECTIONS}}
+
+
+BUILTIN = {
+    "joukowski": {"body": {"kind": "joukowski"}},
+    "circle": {"body": {"kind": "circle"}},
+}
+
+
+def _coerce(section, key, value, typ):
+    where = f"{section}.{key}"
+    if typ is bool:
+        if isinstance(value, bool):
+            return value
+        raise ConfigError(f"{where} must be true or false, got {value!r}")
+    if typ is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        raise ConfigError(f"{where} must be an integer, got {value!r}")
+    if typ is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+        raise ConfigError(f"{where} must be a number, got {value!r}")
+    if typ is str:
+        if isinstance(value, str):
+            return value
+        raise ConfigError(f"{where} must be a string, got {value!r}")
+    if typ is list:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return [value]
+        if isinstance(value, list):
+            return value
+        raise ConfigError(f"{where} must be a list, got {value!r}")
+    return value
+
+
+def _suggest(name, options):
+    close = difflib.get_close_matches(name, options, n=1)
+    return f" (did you mean {close[0]!r}?)" if close else f" (known: {', '.join(sorted(options))})"
+
+
+def _apply(scenario: Scenario, data: dict, origin: str):
+    changes = {}
+    for sec, values in data.items():
+        if sec == "name":
+            changes["name"] = str(values)
+            continue
+        if sec not in SECTIONS:
+            raise ConfigError(f"unknown scenario section {sec!r} in {origin}{_suggest(sec, list(SECTIONS))}")
+        if not isinstance(values, dict):
+            raise ConfigError(f"scenario section {sec!r} in {origin} must be a table")
+        cls = SECTIONS[sec]
+        hints = get_type_hints(cls)
+        names = [f.name for f in fields(cls)]
+        current = changes.get(sec, getattr(scenario, sec))
+        upd = {}
+        for key, value in values.items():
+            if key not in names:
+                raise ConfigError(f"unknown scenario key {sec}.{key} in {origin}{_suggest(key, names)}")
+            upd[key] = _coerce(sec, key, value, hints[key])
+        changes[sec] = replace(current, **upd)
+    return replace(scenario, **changes)
+
+
+def parse_override(text):
+    """Parse ``section.key=value`` (value in TOML syntax, bare words as strings).
+
+    Returns
+    -------
+    dict
+        ``{section: {key: value}}``
+    """
+    if "=" not in text:
+        raise ConfigError(f"override {text!r} must look like section.key=value")
+    lhs, rhs = text.split("=", 1)
+    parts = lhs.strip().split(".")
+    if len(parts) != 2 or not all(parts):
+        raise ConfigError(f"override key {lhs.strip()!r} must look like section.key")
+    try:
+        value = tomllib.loads(f"v = {rhs.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = rhs.strip()
+    return {parts[0]: {parts[1]: value}}
+
+
+def load_scenario(source="joukowski", overrides=()):
+    """Resolve a scenario.
+
+    Parameters
+    ----------
+    source : str or pathlib.Path
+        ``"circle"``, ``"joukowski"`` or a path to a TOML file.
+    overrides : sequence of str
+        ``section.key=value`` strings, applied in order.
+
+    Returns
+    -------
+    Scenario
+        With every derived default (the field grid) filled in.
+    """
+    source = str(source)
+    scenario = Scenario()
+    if source in BUILTIN:
+        scenario = _apply(replace(scenario, name=source), BUILTIN[source], f"built-in scenario {source!r}")
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise ConfigError(f"scenario {source!r} is neither a built-in ({', '.join(BUILTIN)}) nor a file")
+        try:
+            data = tomllib.loads(path.read_text())
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"cannot parse scenario file {source!r}: {exc}") from None
+        scenario = _apply(replace(scenario, name=path.stem), data, repr(source))
+    for text in overrides:
+        scenario = _apply(scenario, parse_override(text), f"--set {text!r}")
+    return _resolve(scenario)
+
+
+def _resolve(scenario: Scenario):
+    from .pipeline import build_body
+    from .snapshots import default_field_grid
+
+    f = scenario.field
+    if any(v != v for v in (f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m)):  # NaN: derive
+        g = default_field_grid(build_body(scenario), f.nx, f.ny)
+        f = replace(
+            f,
+            x_min_m=g.x_min if f.x_min_m != f.x_min_m else f.x_min_m,
+            x_max_m=g.x_max if f.x_max_m != f.x_max_m else f.x_max_m,
+            y_min_m=g.y_min if f.y_min_m != f.y_min_m else f.y_min_m,
+            y_max_m=g.y_max if f.y_max_m != f.y_max_m else f.y_max_m,
+        )
+        scenario = replace(scenario, field=f)
+    return scenario
+
+
+def scenario_to_toml(scenario: Scenario):
+    """The scenario as TOML text (loadable by :func:`load_scenario`)."""
+    data = scenario.to_dict()
+    return tomli_w.dumps(data)

@@ -1,0 +1,219 @@
+"""Pressure sensors on the body and the pairwise pressure-difference measurement.
+
+Measurement (thesis eq. 2.5-2.8): each sensor reads the quasi-steady gauge
+pressure plus Gaussian noise; the measurement vector holds all N(N-1)/2
+differences ``p_i - p_j`` (i < j, sensors in counter-clockwise order).
+
+Model prediction (eq. 2.9, 2.11): the velocity at a sensor is affine in the
+POD coefficients ``Lambda``, so with ``L = [1, Lambda]``
+
+    p_i - p_j = rho/2 (|w_j|^2 - |w_i|^2) = L^T A_ij L,
+
+a quadratic form evaluated exactly (:class:`MeasurementModel`).  Without a
+subtracted mean the forms are homogeneous, hence ``D(Lambda) = D(-Lambda)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError
+from .geometry import ConformalBody
+from .pod import POD
+from .potential import WATER_DENSITY
+
+__all__ = ["SensorLayout", "NoiseModel", "MeasurementModel", "pair_indices", "difference_matrix"]
+
+
+def pair_indices(n):
+    """Index pairs ``(i, j)``, i < j, in the order of eq. 2.8, shape (K, 2)."""
+    i, j = np.triu_indices(n, k=1)
+    return np.stack([i, j], axis=1)
+
+
+def difference_matrix(n):
+    """Matrix ``B`` with ``B @ p`` the pairwise differences, shape (K, n)."""
+    pairs = pair_indices(n)
+    b = np.zeros((pairs.shape[0], n))
+    b[np.arange(pairs.shape[0]), pairs[:, 0]] = 1.0
+    b[np.arange(pairs.shape[0]), pairs[:, 1]] = -1.0
+    return b
+
+
+@dataclass(frozen=True, eq=False)
+class SensorLayout:
+    """Sensor positions on a body.
+
+    Parameters
+    ----------
+    theta : numpy.ndarray, shape (N,)
+        Circle-plane polar angles [rad].
+    z : numpy.ndarray of complex, shape (N,)
+        Physical positions [m].
+    """
+
+    theta: np.ndarray
+    z: np.ndarray
+
+    @classmethod
+    def from_angles(cls, body: ConformalBody, angles_deg):
+        """Sensors at circle-plane polar angles given in degrees."""
+        angles = np.atleast_1d(np.asarray(angles_deg, dtype=float))
+        _check_count(angles)
+        theta = np.radians(angles)
+        return cls(theta=theta, z=body.surface_point(theta))
+
+    @classmethod
+    def from_coordinates(cls, body: ConformalBody, xy):
+        """Sensors at physical coordinates ``[[x, y], ...]`` [m] that lie on the surface."""
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        if xy.shape[1] != 2:
+            raise ConfigError(f"sensor coordinates must be pairs [x, y], got shape {xy.shape}")
+        _check_count(xy[:, 0])
+        z = xy[:, 0] + 1j * xy[:, 1]
+        theta = body.angles_from_coordinates(z)
+        return cls(theta=theta, z=z)
+
+    @property
+    def n_sensors(self):
+        """Number of sensors N."""
+        return self.theta.size
+
+    @property
+    def n_pairs(self):
+        """Number of pairwise differences K = N(N-1)/2."""
+        return self.n_sensors * (self.n_sensors - 1) // 2
+
+
+def _check_count(values):
+    if values.size < 2:
+        raise ConfigError(f"at least two sensors are needed for a pressure difference, got {values.size}")
+    if not np.all(np.isfinite(values)):
+        raise ConfigError(f"sensor positions must be finite numbers, got {values.tolist()}")
+
+
+@dataclass(frozen=True, eq=False)
+class NoiseModel:
+    """Independent Gaussian noise on each sensor's pressure.
+
+    Parameters
+    ----------
+    sigma : numpy.ndarray, shape (N,)
+        Standard deviation per sensor [Pa].
+    """
+
+    sigma: np.ndarray
+
+    def __post_init__(self):
+        if np.any(~np.isfinite(self.sigma)) or np.any(self.sigma <= 0):
+            raise ConfigError(f"sensor noise standard deviations must be positive, got {np.asarray(self.sigma).tolist()} Pa")
+
+    @classmethod
+    def from_fraction(cls, fraction, speed, n_sensors, density=WATER_DENSITY):
+        """``sigma = fraction * rho Q^2 / 2`` (free-stream dynamic pressure) on each sensor."""
+        if not fraction > 0:
+            raise ConfigError(f"noise fraction must be positive, got {fraction!r}")
+        if not speed > 0:
+            raise ConfigError(f"speed must be positive, got {speed!r} m/s")
+        return cls(np.full(n_sensors, fraction * 0.5 * density * speed**2))
+
+    @classmethod
+    def absolute(cls, sigma_pa, n_sensors):
+        """The same standard deviation [Pa] on every sensor."""
+        return cls(np.full(n_sensors, float(sigma_pa)))
+
+    def sample(self, pressures, rng: np.random.Generator):
+        """Noisy readings of true pressures, shape (..., N) [Pa]."""
+        return pressures + rng.normal(size=np.shape(pressures)) * self.sigma
+
+    def whitener(self, available=None, correlated=True):
+        """Matrix ``W`` with ``||W r||^2`` the Mahalanobis norm of a difference residual.
+
+        Parameters
+        ----------
+        available : numpy.ndarray of bool, shape (N,), optional
+            Sensors that delivered a reading; pairs touching a missing one are dropped.
+        correlated : bool
+            True: the exact covariance ``B Sigma B^T`` of the differences (they
+            share sensors, so only N-1 of them are independent; pseudo-inverse).
+            False: the thesis' eq. 2.11, every pair independent with variance
+            ``sigma_i^2 + sigma_j^2`` (over-counts the information).
+
+        Returns
+        -------
+        numpy.ndarray, shape (R, K)
+            Rows act on the full K-vector of differences; columns of dropped
+            pairs are zero.
+        """
+        n = self.sigma.size
+        pairs = pair_indices(n)
+        ok = np.ones(n, bool) if available is None else np.asarray(available, bool)
+        use = ok[pairs[:, 0]] & ok[pairs[:, 1]]
+        k = pairs.shape[0]
+        if not use.any():
+            return np.zeros((0, k))
+        b = difference_matrix(n)[use]
+        if correlated:
+            cov = b @ np.diag(self.sigma**2) @ b.T
+            lam, vec = np.linalg.eigh(cov)
+            keep = lam > lam.max() * 1e-10
+            w_sub = (vec[:, keep] / np.sqrt(lam[keep])).T
+        else:
+            w_sub = np.diag(1.0 / np.sqrt(b**2 @ self.sigma**2))
+        w = np.zeros((w_sub.shape[0], k))
+        w[:, use] = w_sub
+        return w
+
+
+class MeasurementModel:
+    """Pairwise pressure differences predicted from POD coefficients.
+
+    Parameters
+    ----------
+    pod : POD
+        Fitted POD model with probes at (or around) the sensor angles.
+    layout : SensorLayout
+    n_modes : int
+        Number of POD coefficients O in the state.
+    density : float
+        Fluid density [kg/m^3].
+
+    Attributes
+    ----------
+    forms_ : numpy.ndarray, shape (K, O+1, O+1)
+        Symmetric matrices ``A_k`` with ``D_k = [1, Lambda] A_k [1, Lambda]^T`` [Pa].
+    speed_forms_ : numpy.ndarray, shape (N, O+1, O+1)
+        ``|w_i|^2`` as quadratic forms [m^2/s^2].
+    """
+
+    def __init__(self, pod: POD, layout: SensorLayout, n_modes, density=WATER_DENSITY):
+        self.layout = layout
+        self.n_modes = int(n_modes)
+        self.density = float(density)
+        self.formulation = pod.formulation
+        rows = pod.modes_at(layout.theta, self.n_modes)  # (N, C, O+1)
+        self.speed_forms_ = np.einsum("nca,ncb->nab", rows, rows)
+        pairs = pair_indices(layout.n_sensors)
+        self.forms_ = 0.5 * self.density * (self.speed_forms_[pairs[:, 1]] - self.speed_forms_[pairs[:, 0]])
+
+    @staticmethod
+    def _augment(coefficients):
+        c = np.asarray(coefficients, dtype=float)
+        return np.concatenate([np.ones(c.shape[:-1] + (1,)), c], axis=-1)
+
+    def predict(self, coefficients):
+        """Predicted differences ``D_s``, shape (..., O) -> (..., K) [Pa]."""
+        lam = self._augment(coefficients)
+        return np.einsum("...a,kab,...b->...k", lam, self.forms_, lam, optimize=True)
+
+    def sensor_speed_squared(self, coefficients):
+        """``|w_i|^2`` at the sensors, shape (..., O) -> (..., N) [m^2/s^2]."""
+        lam = self._augment(coefficients)
+        return np.einsum("...a,nab,...b->...n", lam, self.speed_forms_, lam, optimize=True)
+
+    def jacobian(self, coefficients):
+        """``dD_s / dLambda`` at a point, shape (O,) -> (K, O) [Pa per unit coefficient]."""
+        lam = self._augment(coefficients)
+        return 2.0 * np.einsum("kab,b->ka", self.forms_, lam)[:, 1:]
