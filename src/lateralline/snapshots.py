@@ -85,11 +85,11 @@ def parameter_grid(speed_min=0.2, speed_max=0.4, speed_step=0.02, alpha_min_deg=
     alpha : numpy.ndarray, shape (M,)
         [rad].
     """
-    for name, value in (("speed_min", speed_min), ("speed_max", speed_max)):
+    for name, value in (("speed_min_m_s", speed_min), ("speed_max_m_s", speed_max)):
         if not np.isfinite(value) or value <= 0:
             raise ConfigError(f"library.{name} must be a positive speed, got {value!r} m/s")
     if speed_max < speed_min:
-        raise ConfigError(f"library.speed_max ({speed_max}) is below library.speed_min ({speed_min})")
+        raise ConfigError(f"library.speed_max_m_s ({speed_max}) is below library.speed_min_m_s ({speed_min})")
     if alpha_max_deg < alpha_min_deg:
         raise ConfigError(f"library.alpha_max_deg ({alpha_max_deg}) is below alpha_min_deg ({alpha_min_deg})")
     if speed_step <= 0 or alpha_step_deg <= 0:

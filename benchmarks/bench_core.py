@@ -1,0 +1,62 @@
+"""Benchmark: snapshot-library build, POD fit and filter update time.
+
+Run:  python benchmarks/bench_core.py
+Prints the median of several repetitions of each step for the default
+Joukowski scenario (231 snapshots, ~9400 fluid points) and the machine used.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+
+from lateralline.pipeline import build_body, build_filter, build_layout, build_library, build_noise, build_pod
+from lateralline.scenario import load_scenario
+from lateralline.sensors import difference_matrix
+
+
+def _median_time(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        tic = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - tic)
+    return float(np.median(times))
+
+
+def main():
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, numpy {np.__version__}")
+    for overrides, label in (
+        ([], "components, 2 modes, 151^2 grid"),
+        (["pod.formulation=speed", "pod.n_modes=4", "filter.grid_points=31"], "speed, 4 modes, 31^4 grid"),
+    ):
+        sc = load_scenario("joukowski", overrides)
+        body = build_body(sc)
+        layout = build_layout(sc, body)
+        t_lib = _median_time(lambda: build_library(sc, body, layout), 5)
+        snaps = build_library(sc, body, layout)
+        t_pod = _median_time(lambda: build_pod(sc, snaps), 5)
+        pod = build_pod(sc, snaps)
+        noise = build_noise(sc, layout.n_sensors)
+        tic = time.perf_counter()
+        filt = build_filter(sc, pod, layout, noise)
+        t_build = time.perf_counter() - tic
+        rng = np.random.default_rng(0)
+        z = difference_matrix(layout.n_sensors) @ rng.normal(0, 5, layout.n_sensors)
+        steps = []
+        for _ in range(50):
+            tic = time.perf_counter()
+            filt.predict(0.05)
+            filt.update(z)
+            steps.append(time.perf_counter() - tic)
+        print(f"[{label}] library build {t_lib * 1e3:.1f} ms ({snaps.n_snapshots} snapshots x {snaps.n_points} points), "
+              f"POD fit {t_pod * 1e3:.1f} ms, filter set-up {t_build * 1e3:.1f} ms, "
+              f"filter predict+update median {np.median(steps) * 1e3:.2f} ms")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,127 @@
+"""The command line: scenarios, overrides, JSON summaries, errors, files."""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from lateralline.cli import app
+from lateralline.errors import ConfigError, ModelFileError
+from lateralline.scenario import load_scenario, scenario_to_toml
+from lateralline.snapshots import SnapshotSet
+
+runner = CliRunner()
+README = Path(__file__).resolve().parent.parent / "README.md"
+
+
+def invoke(*args):
+    return runner.invoke(app, list(args))
+
+
+def test_config_show_round_trips(tmp_path):
+    res = invoke("config", "show", "circle", "--set", "sensors.noise_fraction=0.05", "--set", "pod.n_modes=3")
+    assert res.exit_code == 0, res.output
+    path = tmp_path / "s.toml"
+    path.write_text(res.output)
+    sc = load_scenario(path)
+    assert sc.body.kind == "circle" and sc.sensors.noise_fraction == 0.05 and sc.pod.n_modes == 3
+    # the circle's derived field grid is +-2 D by +-D
+    assert sc.field.x_max_m == pytest.approx(2 * 0.058) and sc.field.y_min_m == pytest.approx(-0.058)
+    assert scenario_to_toml(sc).replace('name = "s"', 'name = "circle"') == res.output
+
+
+def test_override_types_and_unknown_keys():
+    sc = load_scenario("joukowski", ["sensors.angles_deg=[150, 170, 190, 210]", "pod.formulation=speed"])
+    assert sc.sensors.angles_deg == [150, 170, 190, 210] and sc.pod.formulation == "speed"
+    with pytest.raises(ConfigError, match=r"filter\.grid_pointz.*grid_points"):
+        load_scenario("joukowski", ["filter.grid_pointz=3"])
+    with pytest.raises(ConfigError, match="must be a number"):
+        load_scenario("joukowski", ["body.chord_m=abc"])
+    with pytest.raises(ConfigError, match="unknown scenario section"):
+        load_scenario("joukowski", ["bodyy.chord_m=1"])
+
+
+def test_estimate_joukowski_meets_thesis_level(tmp_path):
+    res = invoke("estimate", "joukowski", "--json", "--out", str(tmp_path))
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.output)
+    t = np.array(summary["times_s"])
+    ebar = np.array(summary["ebar_percent"])
+    assert len(t) == len(ebar) == len(summary["alpha_true_deg"]) == 201
+    # alpha(t) = 5 deg sin(2 pi 0.2 t): at t = 1.25 s the peak
+    assert summary["alpha_true_deg"][25] == pytest.approx(5.0)
+    # thesis level: about 1 % (README: 0.96 % for seed 0)
+    assert np.median(ebar[t >= 1.0]) <= 1.0
+    assert summary["update_ms"] > 0
+    for name in ("estimate.nc", "fields.png", "timeseries.png", "scenario.toml", "summary.json"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert not list(tmp_path.glob("*.part"))
+
+
+def test_estimate_circle():
+    res = invoke("estimate", "circle", "--json")
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output)
+    # information-limited (README: Cramer-Rao bound 1.4 % on the speed by mid-run); seed 0 gives 1.72 %
+    assert s["median_ebar_after_1s_percent"] < 2.0
+
+
+def test_pod_json_formulations():
+    res = invoke("pod", "joukowski", "--json", "--set", "field.nx=61", "--set", "field.ny=31")
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output)
+    assert s["formulation"] == "components" and s["n_modes"][:4] == [1, 2, 3, 4]
+    assert s["ebar_percent"][1] < 1e-9  # two components modes are exact
+    speed = s["other_formulation"]["ebar_percent"]
+    assert all(a > b for a, b in zip(speed[:4], speed[1:4]))
+    assert sum(s["energy_fraction"][:2]) == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "args, pattern",
+    [
+        (["estimate", "joukowski", "--set", "filter.grid_pointz=3"], "unknown scenario key filter.grid_pointz"),
+        (["estimate", "joukowski", "--set", "sensors.coordinates_m=[[0,0],[0.01,0]]"], r"sensor at \(0, 0\) m is inside the body"),
+        (["estimate", "joukowski", "--set", "sensors.coordinates_m=[[-0.0935764345,0.0085827493],[-0.2,0]]"], "off the body surface"),
+        (["estimate", "joukowski", "--set", "motion.speed_m_s=-0.3"], "motion.speed_m_s must be positive, got -0.3"),
+        (["pod", "joukowski", "--set", "library.speed_min_m_s=-0.1"], "library.speed_min_m_s must be a positive speed"),
+        (["pod", "joukowski", "--set", "field.x_min_m=-0.01", "--set", "field.x_max_m=0.01",
+          "--set", "field.y_min_m=-0.001", "--set", "field.y_max_m=0.001"], "no fluid points"),
+        (["estimate", "nosuch"], "neither a built-in"),
+    ],
+)
+def test_bad_input_is_one_line_error(tmp_path, args, pattern):
+    out = tmp_path / "out"
+    res = runner.invoke(app, args + ["--out", str(out)] if args[0] != "config" else args)
+    assert res.exit_code == 2
+    text = res.output.strip()
+    assert "Traceback" not in text and len(text.splitlines()) == 1
+    assert re.search(pattern, text), text
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_snapshot_file_round_trip(tmp_path):
+    from lateralline.pipeline import build_body, build_layout, build_library
+
+    sc = load_scenario("circle", ["field.nx=21", "field.ny=11", "library.probe_step_deg=30"])
+    body = build_body(sc)
+    snaps = build_library(sc, body, build_layout(sc, body))
+    path = tmp_path / "s.nc"
+    snaps.save(path)
+    back = SnapshotSet.load(path)
+    for name in ("speed", "alpha", "x", "y", "mask", "u", "v", "probe_theta", "probe_u", "probe_v"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(snaps, name))
+    bad = tmp_path / "bad.nc"
+    bad.write_bytes(path.read_bytes()[:1000])
+    with pytest.raises(ModelFileError, match="cannot read"):
+        SnapshotSet.load(bad)
+
+
+def test_readme_python_examples_run():
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    assert len(blocks) >= 2
+    for code in blocks:
+        exec(compile(code, "README", "exec"), {})
