@@ -221,15 +221,18 @@ def test_field_is_linear_in_free_stream_components(body_name, request):
         np.testing.assert_allclose(w, combo, rtol=0, atol=1e-12)
 
 
-def test_basis_fields_are_unit_flows(foil):
-    rng = np.random.default_rng(5)
-    z = 0.2 * (rng.uniform(-1, 1, 50) + 1j * rng.uniform(-1, 1, 50))
-    z = z[~foil.contains(z)]
-    b = basis_fields(foil, z)
-    assert b.shape == (3,) + z.shape
-    np.testing.assert_allclose(b[0], complex_velocity(foil, z, 1.0, 0.0), atol=1e-13)
-    np.testing.assert_allclose(b[1], complex_velocity(foil, z, 1.0, np.pi / 2), atol=1e-13)
+def test_basis_fields_are_unit_flows(foil, disc):
+    far = 1e4 * foil.length * np.exp(1j * np.linspace(0, 2 * np.pi, 8, endpoint=False))
+    b = basis_fields(foil, far)
+    assert b.shape == (3,) + far.shape
+    # unit stream along +x: w = 1; along +y: w = u - i v = -i; corrections are
+    # the bound vortex, O(R / r) = 3e-5
+    np.testing.assert_allclose(b[0], 1.0, atol=1e-4)
+    np.testing.assert_allclose(b[1], -1j, atol=1e-4)
     np.testing.assert_array_equal(b[2], 0.0)  # a Kutta body has no free circulation
+    # the circle's third basis field is a unit clockwise vortex i / (2 pi z)
+    z = np.array([0.05, 0.1j, -0.2 + 0.1j])
+    np.testing.assert_allclose(basis_fields(disc, z)[2], 1j / (2 * np.pi * z), rtol=1e-14)
 
 
 # -------------------------------------------------------- (f) trailing edge

@@ -97,10 +97,13 @@ def test_predict_matches_closed_form_bernoulli(lib, comp, model, foil, index):
     np.testing.assert_allclose(model.sensor_speed_squared(lam), speed**2, rtol=1e-9)
 
 
-def test_predict_batch_shape(lib, comp, model):
-    out = model.predict(comp.coefficients_[:10, :2])
-    assert out.shape == (10, 6)
-    np.testing.assert_allclose(out[3], model.predict(comp.coefficients_[3, :2]), rtol=1e-13)
+def test_predict_batch_shape(lib, comp, model, foil):
+    idx = np.arange(0, 231, 23)
+    out = model.predict(comp.coefficients_[idx, :2])
+    assert out.shape == (idx.size, 6)
+    for row, k in zip(out, idx):
+        p = bernoulli_pressures(foil, np.radians(SENSORS_DEG), lib.speed[k], lib.alpha[k])
+        np.testing.assert_allclose(row, difference_matrix(4) @ p, atol=1e-9 * 80)  # rounding vs 80 Pa
 
 
 def test_predict_symmetric_in_sign(model):

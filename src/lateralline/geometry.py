@@ -113,11 +113,18 @@ class ConformalBody:
 
     # -------------------------------------------------------------- surface
     def surface_point(self, theta):
-        """Physical surface point at circle-plane polar angle ``theta`` [rad].
+        """Physical surface point at circle-plane polar angle ``theta``.
+
+        Parameters
+        ----------
+        theta : array_like of float, shape (...)
+            Circle-plane polar angles [rad]; 0 points to the tail (trailing
+            edge of a foil), ``pi`` to the head.
 
         Returns
         -------
         numpy.ndarray of complex, shape as ``theta``
+            Surface points ``x + iy`` [m].
         """
         theta = np.asarray(theta, dtype=float)
         return self.to_physical(self.center + self.radius * np.exp(1j * theta))
@@ -231,6 +238,25 @@ def solve_joukowski_parameters(chord, thickness):
 
 
 def joukowski_foil(chord=0.192, thickness=0.038):
-    """A symmetric Joukowski foil of the given chord and thickness [m]."""
+    """A symmetric Joukowski foil of the given chord and thickness.
+
+    Parameters
+    ----------
+    chord : float
+        Chord length [m].
+    thickness : float
+        Maximum thickness [m], in ``(0, 0.6 * chord)``.
+
+    Returns
+    -------
+    ConformalBody
+        A ``"joukowski"`` body with ``kutta=True`` and ``length = chord``; its
+        trailing edge (polar angle 0) lies on the +x axis.
+
+    Raises
+    ------
+    GeometryError
+        If the chord is not positive or the thickness is out of range.
+    """
     a, eps = solve_joukowski_parameters(chord, thickness)
     return ConformalBody("joukowski", a * (1 + eps), complex(-eps * a), a, True, float(chord))

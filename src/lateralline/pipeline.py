@@ -43,14 +43,59 @@ def build_grid(sc: Scenario) -> FieldGrid:
 
 
 def build_layout(sc: Scenario, body: ConformalBody) -> SensorLayout:
-    """Sensors by coordinates if given, else by polar angle."""
+    """Sensors by coordinates if given, else by polar angle.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses ``sensors.coordinates_m`` (``[[x, y], ...]`` [m] on the surface)
+        if non-empty, else ``sensors.angles_deg`` (circle-plane polar angles
+        [deg]).
+    body : ConformalBody
+        The body the sensors sit on.
+
+    Returns
+    -------
+    SensorLayout
+
+    Raises
+    ------
+    ConfigError
+        If fewer than two sensors are given.
+    GeometryError
+        If a sensor given by coordinates is not on the body surface.
+    """
     if sc.sensors.coordinates_m:
         return SensorLayout.from_coordinates(body, sc.sensors.coordinates_m)
     return SensorLayout.from_angles(body, sc.sensors.angles_deg)
 
 
-def build_library(sc: Scenario, body: ConformalBody, layout: SensorLayout, progress=None) -> SnapshotSet:
-    """Potential-flow snapshot library with probes at the sensors and on a ring."""
+def build_library(sc: Scenario, body: ConformalBody, layout: SensorLayout) -> SnapshotSet:
+    """Potential-flow snapshot library with probes at the sensors and on a ring.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses the ``library`` section (flow conditions, probe-ring spacing
+        [deg]), the ``field`` section (field grid [m]) and, for a body without
+        a trailing edge, ``body.circulation_m2_s`` [m^2/s].
+    body : ConformalBody
+    layout : SensorLayout
+        Its sensor angles are the first probes, so the POD modes are exact at
+        the sensors.
+
+    Returns
+    -------
+    SnapshotSet
+        One snapshot per flow condition of :func:`parameter_grid`; probes at
+        the N sensors followed by a ring every ``library.probe_step_deg``
+        degrees from polar angle 0.
+
+    Raises
+    ------
+    ConfigError
+        If the library settings are invalid.
+    """
     lib = sc.library
     speed, alpha = parameter_grid(
         lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg
@@ -64,7 +109,28 @@ def build_library(sc: Scenario, body: ConformalBody, layout: SensorLayout, progr
 
 
 def build_pod(sc: Scenario, snapshots: SnapshotSet, formulation=None) -> POD:
-    """Fitted POD model (``formulation`` overrides the scenario's)."""
+    """Fitted POD model (``formulation`` overrides the scenario's).
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses the ``pod`` section (formulation, ``subtract_mean``, method) and
+        checks ``pod.n_modes`` against the modes available.
+    snapshots : SnapshotSet
+        The training library.
+    formulation : {"components", "speed"}, optional
+        Replaces ``sc.pod.formulation`` when given.
+
+    Returns
+    -------
+    POD
+        The fitted model.
+
+    Raises
+    ------
+    ConfigError
+        If ``pod.n_modes`` is not between 1 and the number of modes computed.
+    """
     pod = POD(formulation or sc.pod.formulation, subtract_mean=sc.pod.subtract_mean, method=sc.pod.method).fit(snapshots)
     if not 1 <= sc.pod.n_modes <= pod.n_available:
         raise ConfigError(f"pod.n_modes must be between 1 and {pod.n_available}, got {sc.pod.n_modes}")
@@ -72,7 +138,27 @@ def build_pod(sc: Scenario, snapshots: SnapshotSet, formulation=None) -> POD:
 
 
 def build_noise(sc: Scenario, n_sensors) -> NoiseModel:
-    """Sensor noise: absolute if ``noise_pa > 0``, else a fraction of the dynamic pressure."""
+    """Sensor noise: absolute if ``noise_pa > 0``, else a fraction of the dynamic pressure.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses ``sensors.noise_pa`` [Pa], or else ``sensors.noise_fraction``
+        of ``rho Q^2 / 2`` with ``Q = motion.speed_m_s`` [m/s] and
+        ``rho = fluid.density_kg_m3`` [kg/m^3].
+    n_sensors : int
+        Number of sensors N.
+
+    Returns
+    -------
+    NoiseModel
+        The same standard deviation [Pa] on each of the N sensors.
+
+    Raises
+    ------
+    ConfigError
+        If ``noise_pa`` is negative, or the fraction or speed is not positive.
+    """
     if sc.sensors.noise_pa > 0:
         return NoiseModel.absolute(sc.sensors.noise_pa, n_sensors)
     if sc.sensors.noise_pa < 0:
@@ -81,7 +167,35 @@ def build_noise(sc: Scenario, n_sensors) -> NoiseModel:
 
 
 def build_filter(sc: Scenario, pod: POD, layout: SensorLayout, noise: NoiseModel) -> GridBayesFilter:
-    """Grid filter over the first ``pod.n_modes`` coefficients, bounds from the library."""
+    """Grid filter over the first ``pod.n_modes`` coefficients, bounds from the library.
+
+    The grid spans the range of the training coefficients, widened on each
+    side by ``filter.margin`` times that range.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses ``pod.n_modes``, the ``filter`` section (grid points, margin,
+        diffusion, likelihood) and ``fluid.density_kg_m3`` [kg/m^3].
+    pod : POD
+        Fitted model; its training coefficients set the grid bounds.
+    layout : SensorLayout
+        Sensors of the measurement model.
+    noise : NoiseModel
+        Sensor noise assumed by the likelihood [Pa].
+
+    Returns
+    -------
+    GridBayesFilter
+        With a :class:`~lateralline.estimation.DiffusionMotion` whose standard
+        deviation per sqrt(s) is ``filter.diffusion`` times each
+        coefficient's grid range.
+
+    Raises
+    ------
+    ConfigError
+        If a ``filter`` setting is invalid.
+    """
     o = sc.pod.n_modes
     fs = sc.filter
     if fs.likelihood not in ("correlated", "independent"):
@@ -132,7 +246,22 @@ class PodStudy:
 
 
 def run_pod_study(sc: Scenario, formulation=None) -> PodStudy:
-    """Build the library, fit the POD and tabulate Ē against the mode count."""
+    """Build the library, fit the POD and tabulate Ē against the mode count.
+
+    Parameters
+    ----------
+    sc : Scenario
+        All settings; ``pod.max_modes_report`` caps the mode counts tabulated.
+    formulation : {"components", "speed"}, optional
+        Replaces ``sc.pod.formulation`` when given.
+
+    Returns
+    -------
+    PodStudy
+        Mean and maximum Ē [%] over the library and the energy fraction for
+        1 to ``min(pod.max_modes_report, modes available)`` modes, with the
+        objects used.
+    """
     body = build_body(sc)
     layout = build_layout(sc, body)
     snaps = build_library(sc, body, layout)
@@ -149,7 +278,24 @@ def run_pod_study(sc: Scenario, formulation=None) -> PodStudy:
 
 @dataclass(frozen=True, eq=False)
 class EstimationStudy:
-    """The chapter-4 estimation study and the objects it used."""
+    """The chapter-4 estimation study and the objects it used.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The settings of the study.
+    run : EstimationRun
+        Time series of the simulated rotation (true and estimated
+        coefficients, Ē, pressures).
+    snapshots : SnapshotSet
+        The training library; Ē is evaluated on its fluid points.
+    pod : POD
+        The fitted model whose coefficients are estimated.
+    body : ConformalBody
+        The robot body.
+    layout : SensorLayout
+        The pressure sensors on the body.
+    """
 
     scenario: Scenario
     run: EstimationRun
@@ -160,7 +306,27 @@ class EstimationStudy:
 
 
 def run_estimation_study(sc: Scenario, progress=None) -> EstimationStudy:
-    """Offline stage, then the simulated rotation with the filter in the loop."""
+    """Offline stage, then the simulated rotation with the filter in the loop.
+
+    Parameters
+    ----------
+    sc : Scenario
+        All settings; the ``motion`` section gives the speed [m/s],
+        amplitude and offset [deg], frequency [Hz], duration [s] and sample
+        rate [Hz], and ``run.seed`` seeds the sensor noise.
+    progress : callable, optional
+        Called as ``progress(k, n)`` after each of the n samples.
+
+    Returns
+    -------
+    EstimationStudy
+
+    Raises
+    ------
+    ConfigError
+        If the motion speed or sample rate is not positive, the duration is
+        negative, or another setting is invalid.
+    """
     m = sc.motion
     for name, value in (("speed_m_s", m.speed_m_s), ("sample_rate_hz", m.sample_rate_hz)):
         if not value > 0:

@@ -35,7 +35,17 @@ def _interactive():
 
 
 def draw_body(ax, body, layout=None):
-    """Fill the body outline and mark the sensors (white dots) on ``ax``."""
+    """Fill the body outline and mark the sensors (white dots) on ``ax``.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Axes to draw on; its aspect is set equal and x, y are labelled [m].
+    body : ConformalBody
+        Body whose outline is filled.
+    layout : SensorLayout, optional
+        Sensors to mark; none are drawn if omitted.
+    """
     z = body.outline(400)
     ax.fill(z.real, z.imag, color="0.35", zorder=3)
     if layout is not None:
@@ -116,7 +126,19 @@ def plot_pod_convergence(studies):
 
 
 def plot_modes(study, count=4):
-    """Fig. 5.2: the leading POD modes as speed-like fields (``components``: magnitude of (u, v) mode)."""
+    """Fig. 5.2: the leading POD modes as speed-like fields (``components``: magnitude of (u, v) mode).
+
+    Parameters
+    ----------
+    study : PodStudy
+        Supplies the fitted POD, the field grid, the body and the sensors.
+    count : int
+        Number of leading modes to show (capped by the modes available).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     plt = _plt()
     snaps, pod = study.snapshots, study.pod
     count = min(count, pod.n_available)
@@ -139,7 +161,22 @@ def plot_modes(study, count=4):
 
 
 def plot_estimated_fields(study, times=None):
-    """Figs. 4.2 / 4.3: true (left) and estimated (right) speed fields at several instants."""
+    """Figs. 4.2 / 4.3: true (left) and estimated (right) speed fields at several instants.
+
+    Parameters
+    ----------
+    study : EstimationStudy
+    times : sequence of float, optional
+        Instants to show [s], each matched to the nearest sample; instants
+        after the end of the run are skipped.  Default: 0, 1.25, 2.5, 3.75
+        and 5 s.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row per instant: the true speed field and the POD reconstruction
+        of the MAP estimate [m/s].
+    """
     plt = _plt()
     run, snaps, pod = study.run, study.snapshots, study.pod
     if times is None:

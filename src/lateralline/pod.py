@@ -125,7 +125,19 @@ class POD:
 
     # ----------------------------------------------------------- vectors
     def field_vectors(self, u, v):
-        """Snapshot vectors of this formulation from velocities, shape (..., D)."""
+        """Snapshot vectors of this formulation from velocities.
+
+        Parameters
+        ----------
+        u, v : array_like, shape (..., P)
+            Body-frame velocity components at P points [m/s].
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., D)
+            ``[u, v]`` concatenated along the last axis (D = 2P) for
+            ``"components"``, the local speed ``|u|`` (D = P) for ``"speed"`` [m/s].
+        """
         u, v = np.asarray(u), np.asarray(v)
         if self.formulation == "speed":
             return np.hypot(u, v)
@@ -174,7 +186,27 @@ class POD:
             raise ConfigError(f"n_modes must be between 1 and {self.n_available}, got {n_modes!r}")
 
     def transform(self, vectors, n_modes):
-        """Coefficients (eq. 2.2) of formulation vectors, shape (..., D) -> (..., n_modes)."""
+        """Coefficients (eq. 2.2) of formulation vectors.
+
+        Parameters
+        ----------
+        vectors : array_like, shape (..., D)
+            Field vectors as built by :meth:`field_vectors` [m/s].
+        n_modes : int
+            Number O of leading modes to project on, between 1 and
+            :attr:`n_available`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., n_modes)
+            ``(vectors - mean_) @ modes_[:, :n_modes]`` [m/s, scaled by the
+            vector length; see the module docstring].
+
+        Raises
+        ------
+        ConfigError
+            If ``n_modes`` is out of range.
+        """
         self._check_modes(n_modes)
         return (np.asarray(vectors) - self.mean_) @ self.modes_[:, :n_modes]
 
@@ -188,7 +220,22 @@ class POD:
         return self.speed_of(self.reconstruct(coefficients))
 
     def library_error(self, snapshots: SnapshotSet, n_modes):
-        """Ē [%] of each training snapshot reconstructed with ``n_modes`` modes, shape (M,)."""
+        """Ē [%] of each training snapshot reconstructed with ``n_modes`` modes.
+
+        Parameters
+        ----------
+        snapshots : SnapshotSet
+            Snapshots on the fluid points the model was fitted on (usually
+            the training set).
+        n_modes : int
+            Number of leading modes used, between 1 and :attr:`n_available`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M,)
+            Percent error (eq. 3.1) of the reconstructed local speed, per
+            snapshot [%].
+        """
         coeffs = self.transform(self.field_vectors(snapshots.u, snapshots.v), n_modes)
         return percent_error(snapshots.speed_field, self.reconstruct_speed(coeffs))
 

@@ -125,6 +125,28 @@ def basis_fields(body: ConformalBody, z):
 
 
 def combine_basis(basis, speed, alpha, circulation=0.0):
+    """Complex velocity of given flow conditions from the three basis fields.
+
+    Parameters
+    ----------
+    basis : numpy.ndarray of complex, shape (3, ...)
+        ``w_x``, ``w_y`` (dimensionless) and ``w_Gamma`` [1/m] as returned by
+        :func:`basis_fields`.
+    speed : float or array_like, shape (m,)
+        Free-stream speed ``Q`` [m/s].
+    alpha : float or array_like, shape (m,)
+        Angle of attack [rad], counter-clockwise from the body x axis.
+    circulation : float or array_like, shape (m,)
+        Circulation ``Gamma_0`` [m^2/s] (clockwise positive) multiplying
+        ``w_Gamma``; no effect for a Kutta body, whose ``w_Gamma`` is zero.
+
+    Returns
+    -------
+    numpy.ndarray of complex, shape (m, ...) or (...)
+        ``w = u - i v = Q cos(alpha) w_x + Q sin(alpha) w_y + Gamma_0 w_Gamma``
+        [m/s]; the leading axes are the broadcast shape of ``speed``,
+        ``alpha`` and ``circulation`` (none when all are scalars).
+    """
     speed, alpha, gam = np.broadcast_arrays(
         np.asarray(speed, dtype=float), np.asarray(alpha, dtype=float), np.asarray(circulation, dtype=float)
     )
@@ -167,16 +189,64 @@ def surface_complex_velocity(body: ConformalBody, theta, speed, alpha, circulati
 
     Exact on the surface (no inverse map), including the trailing-edge cusp.
     Shapes as in :func:`complex_velocity` with ``theta`` in place of ``z``.
+
+    Parameters
+    ----------
+    body : ConformalBody
+    theta : array_like of float, shape (...)
+        Circle-plane polar angles of the surface points [rad].
+    speed : float or array_like, shape (m,)
+        Free-stream speed ``Q`` [m/s].
+    alpha : float or array_like, shape (m,)
+        Angle of attack [rad], counter-clockwise from the body x axis.
+    circulation : float
+        Circulation [m^2/s] (clockwise positive) for a body without a trailing
+        edge; ignored for a Kutta body, whose circulation is set by the Kutta
+        condition.
+
+    Returns
+    -------
+    numpy.ndarray of complex, shape (m, ...) or (...)
+        ``w = u - i v`` on the surface [m/s]; leading axis over the flow
+        conditions when ``speed``/``alpha`` are arrays.
     """
     zeta = body.center + body.radius * np.exp(1j * np.asarray(theta, dtype=float))
     return combine_basis(_basis_from_zeta(body, zeta), speed, alpha, circulation)
 
 
 def gauge_pressure(speed_local, speed_free, density=WATER_DENSITY):
-    """Quasi-steady Bernoulli gauge pressure ``p - p_inf = rho (Q^2 - |w|^2) / 2`` [Pa]."""
+    """Quasi-steady Bernoulli gauge pressure ``p - p_inf = rho (Q^2 - |w|^2) / 2`` [Pa].
+
+    Parameters
+    ----------
+    speed_local : float or array_like, shape (...)
+        Local flow speed ``|w|`` [m/s].
+    speed_free : float or array_like, broadcastable to ``speed_local``
+        Free-stream speed ``Q`` [m/s].
+    density : float
+        Fluid density ``rho`` [kg/m^3].
+
+    Returns
+    -------
+    float or numpy.ndarray, broadcast shape of the speeds
+        Gauge pressure [Pa].
+    """
     return 0.5 * density * (np.asarray(speed_free) ** 2 - np.asarray(speed_local) ** 2)
 
 
 def pressure_coefficient(speed_local, speed_free):
-    """Pressure coefficient ``C_p = 1 - |w|^2 / Q^2`` (dimensionless)."""
+    """Pressure coefficient ``C_p = 1 - |w|^2 / Q^2`` (dimensionless).
+
+    Parameters
+    ----------
+    speed_local : float or array_like, shape (...)
+        Local flow speed ``|w|`` [m/s].
+    speed_free : float or array_like, broadcastable to ``speed_local``
+        Free-stream speed ``Q`` [m/s], non-zero.
+
+    Returns
+    -------
+    float or numpy.ndarray, broadcast shape of the speeds
+        ``C_p`` (dimensionless): 1 at a stagnation point, 0 where ``|w| = Q``.
+    """
     return 1.0 - (np.asarray(speed_local) / np.asarray(speed_free)) ** 2

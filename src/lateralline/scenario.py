@@ -133,7 +133,40 @@ SECTIONS = {
 
 @dataclass(frozen=True)
 class Scenario:
-    """All settings of a study."""
+    """All settings of a study.
+
+    Parameters
+    ----------
+    name : str
+        Scenario name shown in reports: the built-in scenario's name or the
+        stem of the TOML file.
+    body : BodySection
+        The robot body: ``kind`` (``"circle"`` or ``"joukowski"``), foil
+        chord and thickness [m], circle diameter [m] and circulation [m^2/s].
+    fluid : FluidSection
+        Fluid density [kg/m^3].
+    library : LibrarySection
+        The snapshot library's flow conditions: speed range and step [m/s],
+        angle-of-attack range and step [deg], spacing of the probe ring [deg].
+    field : FieldSection
+        The regular field grid: extent [m] (NaN until derived from the body
+        size by :func:`load_scenario`) and point counts.
+    pod : PodSection
+        The reduced-order model: formulation, number of modes, mean
+        subtraction, decomposition method and mode counts reported.
+    sensors : SensorsSection
+        Sensor positions (polar angles [deg] or coordinates [m]) and noise
+        (fraction of the free-stream dynamic pressure, or absolute [Pa]).
+    filter : FilterSection
+        The grid Bayesian filter: nodes per coefficient, grid margin,
+        random-walk diffusion (fraction of each coefficient's range per
+        sqrt(s)) and likelihood.
+    motion : MotionSection
+        The simulated rotation: free-stream speed [m/s], amplitude and offset
+        [deg], frequency [Hz], duration [s] and sample rate [Hz].
+    run : RunSection
+        Reproducibility: the random seed.
+    """
 
     name: str = "joukowski"
     body: BodySection = dc_field(default_factory=BodySection)
@@ -217,10 +250,22 @@ def _apply(scenario: Scenario, data: dict, origin: str):
 def parse_override(text):
     """Parse ``section.key=value`` (value in TOML syntax, bare words as strings).
 
+    Parameters
+    ----------
+    text : str
+        One override such as ``motion.speed_m_s=0.25`` or
+        ``sensors.angles_deg=[160, 200]``; a value that is not valid TOML is
+        taken as a plain string.
+
     Returns
     -------
     dict
-        ``{section: {key: value}}``
+        ``{section: {key: value}}``; section and key are not checked here.
+
+    Raises
+    ------
+    ConfigError
+        If ``text`` has no ``=`` or its key is not of the form ``section.key``.
     """
     if "=" not in text:
         raise ConfigError(f"override {text!r} must look like section.key=value")

@@ -125,7 +125,21 @@ class NoiseModel:
         return cls(np.full(n_sensors, float(sigma_pa)))
 
     def sample(self, pressures, rng: np.random.Generator):
-        """Noisy readings of true pressures, shape (..., N) [Pa]."""
+        """Noisy readings of true pressures.
+
+        Parameters
+        ----------
+        pressures : array_like, shape (..., N)
+            True gauge pressures at the N sensors [Pa].
+        rng : numpy.random.Generator
+            Source of the standard-normal draws.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., N)
+            ``pressures`` plus independent Gaussian noise of standard
+            deviation ``sigma`` per sensor [Pa].
+        """
         return pressures + rng.normal(size=np.shape(pressures)) * self.sigma
 
     def whitener(self, available=None, correlated=True):

@@ -70,6 +70,19 @@ def default_field_grid(body: ConformalBody, nx=141, ny=71):
 
     For the circle the grid is ``[-2D, 2D] x [-D, D]`` so that it extends a
     similar number of body radii (the thesis does not state its grid).
+
+    Parameters
+    ----------
+    body : ConformalBody
+        Supplies the characteristic length ``L = body.length`` [m] and whether
+        it is a foil (``kutta``) or a circle.
+    nx, ny : int
+        Number of points along x and y.
+
+    Returns
+    -------
+    FieldGrid
+        Grid centred on the origin of the body frame [m].
     """
     half = body.length if body.kutta else 2.0 * body.length
     return FieldGrid(-half, half, -0.5 * half, 0.5 * half, nx, ny)
@@ -78,12 +91,32 @@ def default_field_grid(body: ConformalBody, nx=141, ny=71):
 def parameter_grid(speed_min=0.2, speed_max=0.4, speed_step=0.02, alpha_min_deg=-20.0, alpha_max_deg=20.0, alpha_step_deg=2.0):
     """Flow conditions of a library: the full grid over speed and angle of attack.
 
+    Both ends of each range are included (up to rounding of the steps).
+
+    Parameters
+    ----------
+    speed_min, speed_max : float
+        Smallest and largest free-stream speed [m/s]; positive, with
+        ``speed_max >= speed_min``.
+    speed_step : float
+        Speed increment [m/s], positive.
+    alpha_min_deg, alpha_max_deg : float
+        Smallest and largest angle of attack [deg], with
+        ``alpha_max_deg >= alpha_min_deg``.
+    alpha_step_deg : float
+        Angle-of-attack increment [deg], positive.
+
     Returns
     -------
     speed : numpy.ndarray, shape (M,)
         [m/s], speed varying slowest.
     alpha : numpy.ndarray, shape (M,)
         [rad].
+
+    Raises
+    ------
+    ConfigError
+        If a speed is not positive, a range is reversed or a step is not positive.
     """
     for name, value in (("speed_min_m_s", speed_min), ("speed_max_m_s", speed_max)):
         if not np.isfinite(value) or value <= 0:

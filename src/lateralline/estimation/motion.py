@@ -79,5 +79,20 @@ class StaticMotion:
     """No motion: the prior is the previous posterior (a static parameter)."""
 
     def propagate(self, density, spacing, dt):
-        """Return a copy of ``density``."""
+        """Return a copy of ``density``.
+
+        Parameters
+        ----------
+        density : numpy.ndarray, shape (n_1, ..., n_O)
+            Posterior on the grid.
+        spacing : numpy.ndarray, shape (O,)
+            Grid spacing per axis (unused).
+        dt : float
+            Time step [s] (unused).
+
+        Returns
+        -------
+        numpy.ndarray, same shape
+            Prior, equal to ``density``.
+        """
         return density.copy()

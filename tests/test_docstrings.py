@@ -1,0 +1,55 @@
+"""Every public function, class and method has a numpydoc docstring naming all its parameters."""
+
+import importlib
+import inspect
+
+import pytest
+from numpydoc.docscrape import FunctionDoc, ClassDoc
+
+MODULES = [
+    "lateralline.geometry", "lateralline.potential", "lateralline.snapshots", "lateralline.pod",
+    "lateralline.sensors", "lateralline.estimation.grid", "lateralline.estimation.motion", "lateralline.study",
+    "lateralline.scenario", "lateralline.pipeline", "lateralline.plotting", "lateralline.results",
+]
+
+
+def _public_callables():
+    for modname in MODULES:
+        mod = importlib.import_module(modname)
+        for name in getattr(mod, "__all__", []):
+            obj = getattr(mod, name)
+            if inspect.isfunction(obj):
+                yield f"{modname}.{name}", obj
+            elif inspect.isclass(obj):
+                yield f"{modname}.{name}", obj
+                for mname, meth in vars(obj).items():
+                    if not mname.startswith("_") and inspect.isfunction(meth):
+                        yield f"{modname}.{name}.{mname}", meth
+
+
+CALLABLES = list(_public_callables())
+
+
+@pytest.mark.parametrize("qualname, obj", CALLABLES, ids=[q for q, _ in CALLABLES])
+def test_numpydoc(qualname, obj):
+    assert inspect.getdoc(obj), f"{qualname} has no docstring"
+    if inspect.isclass(obj):
+        if obj.__init__ is object.__init__:
+            return
+        doc = ClassDoc(obj)
+        sig = inspect.signature(obj)
+    else:
+        doc = FunctionDoc(obj)
+        sig = inspect.signature(obj)
+    params = [p for p in sig.parameters if p not in ("self", "cls")]
+    if not params:
+        return
+    documented = set()
+    for p in doc["Parameters"]:
+        for n in p.name.split(","):
+            documented.add(n.strip().lstrip("*"))
+    missing = [p for p in params if p not in documented]
+    # one-line docstrings of trivial accessors may describe a single argument in prose
+    if len(params) == 1 and not doc["Parameters"] and len(inspect.getdoc(obj).splitlines()) == 1:
+        return
+    assert not missing, f"{qualname}: parameters {missing} are not documented"
