@@ -30,7 +30,7 @@ def grid_moments(density, axes):
     return mass, np.array(mean), np.array(var)
 
 
-def delta_on_grid(n=(121, 81)):
+def delta_on_grid(n=(121, 161)):  # edges >= 10 sigma from the centre for every case below
     d = np.zeros(n)
     d[n[0] // 2, n[1] // 2] = 1.0
     return d
@@ -53,23 +53,27 @@ def propagate_delta(sigma_cells, dt=0.25):
 @pytest.mark.parametrize("sigma_cells", [(0.1, 0.3), (0.45, 0.25), (0.49, 0.05)])
 def test_diffusion_subcell_variance_exact(sigma_cells):
     out, mass, shift, var, expected = propagate_delta(sigma_cells)
-    # mass conserved, no drift, variance of a random walk (std sqrt(dt))^2:
-    # the three-point kernel has exactly this variance, so rounding only
-    assert mass == pytest.approx(1.0, abs=1e-14)
-    np.testing.assert_allclose(shift, 0.0, atol=1e-14)
-    np.testing.assert_allclose(var, expected, rtol=1e-12)
+    # mass conserved, no drift, variance of a random walk (std sqrt(dt))^2;
+    # a discrete kernel can carry exactly this variance below one cell (the
+    # 3-point kernel [s^2/2, 1-s^2, s^2/2], or the discrete Gaussian), so
+    # only rounding and a truncated tail far below 1e-9 are allowed
+    assert mass == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(shift, 0.0, atol=1e-12)
+    np.testing.assert_allclose(var, expected, rtol=1e-9)
     assert np.all(out >= 0)
 
 
 @pytest.mark.parametrize("sigma_cells", [(0.5, 2.5), (0.6, 4.0), (0.75, 1.0), (1.0, 1.5), (2.5, 6.0)])
 def test_diffusion_multicell_variance(sigma_cells):
     out, mass, shift, var, expected = propagate_delta(sigma_cells)
-    assert mass == pytest.approx(1.0, abs=1e-13)
-    np.testing.assert_allclose(shift, 0.0, atol=1e-13)
-    # a random walk adds (std sqrt(dt))^2 of variance whatever the grid.  The
-    # kernel truncated at 4 sigma loses at most ~1.1e-3 of it (tail of the
-    # normal), hence 1.2e-3; anything coarser is a wrong variance
-    np.testing.assert_allclose(var, expected, rtol=1.2e-3)
+    assert mass == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(shift, 0.0, atol=1e-12)
+    # a random walk adds (std sqrt(dt))^2 of variance whatever the grid.  A
+    # sampled Gaussian kernel misses this badly near half a cell (-14 % at
+    # sigma = 0.5) and, truncated at 4 sigma, by ~1e-3 for wide kernels; an
+    # exact-variance kernel truncated at a tail below 1e-12 is good to ~1e-9,
+    # so 1e-8 is the tolerance
+    np.testing.assert_allclose(var, expected, rtol=1e-8)
 
 
 def test_diffusion_variance_monotonic_in_std():
@@ -81,17 +85,20 @@ def test_diffusion_variance_monotonic_in_std():
 
 def test_diffusion_conserves_mass_of_interior_density():
     rng = np.random.default_rng(20)
-    d = np.zeros((60, 50))
-    d[20:40, 15:35] = rng.uniform(size=(20, 20))  # >= 15 cells from every edge
+    d = np.zeros((200, 180))
+    d[90:110, 80:100] = rng.uniform(size=(20, 20))  # 80 cells from every edge
+    spacing = np.array([0.02, 0.04])
     for std in ([0.01, 0.02], [0.05, 0.1], [0.1, 0.0]):
-        out = DiffusionMotion(np.array(std)).propagate(d, np.array([0.02, 0.04]), 0.5)
-        # sigma <= 3.6 cells, kernel half-width <= 15 cells: nothing leaves the grid
-        assert out.sum() == pytest.approx(d.sum(), rel=1e-13)
+        out = DiffusionMotion(np.array(std)).propagate(d, spacing, 0.5)
+        # sigma <= 3.6 cells: the edges are > 20 sigma away, where a Gaussian
+        # tail is ~1e-90, so no mass may be lost (rounding only)
+        assert out.sum() == pytest.approx(d.sum(), rel=1e-12)
+        assert np.all(out >= -1e-15)
     # zero diffusion or zero time: unchanged (and a copy)
-    out = DiffusionMotion(np.array([0.0, 0.0])).propagate(d, np.array([0.02, 0.04]), 1.0)
+    out = DiffusionMotion(np.array([0.0, 0.0])).propagate(d, spacing, 1.0)
     np.testing.assert_array_equal(out, d)
     assert out is not d
-    np.testing.assert_array_equal(DiffusionMotion(np.array([1.0, 1.0])).propagate(d, np.array([0.02, 0.04]), 0.0), d)
+    np.testing.assert_array_equal(DiffusionMotion(np.array([1.0, 1.0])).propagate(d, spacing, 0.0), d)
 
 
 def test_static_motion_copies():

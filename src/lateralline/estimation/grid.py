@@ -26,8 +26,10 @@ class Estimate:
     Parameters
     ----------
     map : numpy.ndarray, shape (O,)
-        Maximum a posteriori coefficients, refined between grid nodes by a
-        parabola through the log-density (the thesis' estimate).
+        Maximum a posteriori coefficients (the thesis' estimate), refined
+        between grid nodes by the peak of a quadratic fitted to the
+        log-density on the 3^O neighbourhood of the best node (exact for a
+        Gaussian posterior, correlated or not).
     map_node : numpy.ndarray, shape (O,)
         The grid node with the largest posterior.
     mean : numpy.ndarray, shape (O,)
@@ -185,17 +187,32 @@ class GridBayesFilter:
         cov = (dev * flat[:, None]).T @ dev
         idx = np.unravel_index(int(np.argmax(flat)), self.shape_)
         node = np.array([ax[i] for ax, i in zip(self.axes_, idx)])
-        refined = node.copy()
-        logp = np.log(np.maximum(post, 1e-300))
-        for d, i in enumerate(idx):
-            if 0 < i < self.shape_[d] - 1:
-                sl = list(idx)
-                sl[d] = i - 1
-                lm = logp[tuple(sl)]
-                sl[d] = i + 1
-                lp = logp[tuple(sl)]
-                l0 = logp[idx]
-                denom = lm - 2.0 * l0 + lp
-                if denom < 0:
-                    refined[d] += 0.5 * (lm - lp) / denom * self.spacing_[d]
+        refined = node + self._refine_peak(post, idx) * self.spacing_
         return Estimate(map=refined, map_node=node, mean=mean, cov=cov)
+
+    def _refine_peak(self, post, idx):
+        """Offset (in cells) of the peak of a quadratic fitted around node ``idx``."""
+        o = len(idx)
+        if any(i == 0 or i == n - 1 for i, n in zip(idx, self.shape_)):
+            return np.zeros(o)
+        offsets = np.stack(np.meshgrid(*([np.arange(-1, 2)] * o), indexing="ij"), axis=-1).reshape(-1, o)
+        window = post[tuple(slice(i - 1, i + 2) for i in idx)]
+        logp = np.log(np.maximum(window.reshape(-1), 1e-300))
+        iu = np.triu_indices(o)
+        design = np.concatenate(
+            [np.ones((offsets.shape[0], 1)), offsets, offsets[:, iu[0]] * offsets[:, iu[1]]], axis=1
+        )
+        coef, *_ = np.linalg.lstsq(design, logp, rcond=None)
+        grad = coef[1 : 1 + o]
+        hess = np.zeros((o, o))
+        hess[iu] = coef[1 + o :]
+        hess = hess + hess.T  # diagonal doubled: d2/dx2 of a x^2 is 2a
+        try:
+            eig = np.linalg.eigvalsh(hess)
+            if np.all(eig < 0):
+                step = -np.linalg.solve(hess, grad)
+                if np.all(np.abs(step) <= 1.0):
+                    return step
+        except np.linalg.LinAlgError:
+            pass
+        return np.zeros(o)

@@ -10,7 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import convolve1d, gaussian_filter1d
+from scipy.ndimage import convolve1d
+from scipy.special import ive
 
 from ..errors import ConfigError
 
@@ -60,18 +61,19 @@ class DiffusionMotion:
 
 
 def _diffuse_axis(density, sigma, axis):
-    """Convolve along one axis with a kernel of variance ``sigma**2`` (in cells).
+    """Convolve along one axis with the discrete Gaussian kernel of variance ``sigma**2`` cells².
 
-    Below half a cell a Gaussian kernel sampled on the grid degenerates to
-    the identity, so a three-point kernel with the same variance is used
-    instead; diffusion slower than the grid spacing is therefore not lost.
+    The kernel ``T(n) = exp(-t) I_n(t)``, ``t = sigma**2`` (Lindeberg's discrete
+    analogue of the heat kernel) has exactly the variance of the random walk
+    for any ``sigma``, also below one cell, where a sampled Gaussian would
+    understate it.  It is truncated where its tail mass is below about 1e-12.
     """
     if sigma <= 0:
         return density
-    if sigma < 0.5:
-        w = 0.5 * sigma**2
-        return convolve1d(density, np.array([w, 1.0 - 2.0 * w, w]), axis=axis, mode="constant", cval=0.0)
-    return gaussian_filter1d(density, sigma, axis=axis, mode="constant", cval=0.0, truncate=4.0)
+    t = sigma * sigma
+    radius = int(np.ceil(7.0 * sigma + 4.0))
+    kernel = ive(np.arange(-radius, radius + 1), t)
+    return convolve1d(density, kernel / kernel.sum(), axis=axis, mode="constant", cval=0.0)
 
 
 @dataclass(frozen=True)
