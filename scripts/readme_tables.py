@@ -97,7 +97,6 @@ def sweeps():
         ("joukowski", ["pod.formulation=speed", "pod.n_modes=2"], "`speed`, 2 modes"),
         ("joukowski", ["pod.formulation=speed", "pod.n_modes=3", "filter.grid_points=61"], "`speed`, 3 modes (61³ grid)"),
         ("joukowski", ["pod.formulation=speed", "pod.n_modes=4", "filter.grid_points=31"], "`speed`, 4 modes (31⁴ grid)"),
-        ("joukowski", ["pod.n_modes=3", "filter.grid_points=61"], "`components`, 3 modes (61³ grid)"),
     ]
     for kind, ov, label in rows:
         run = run_estimation_study(load_scenario(kind, ov)).run

@@ -53,7 +53,7 @@ def test_estimate_joukowski_meets_thesis_level(tmp_path):
     assert len(t) == len(ebar) == len(summary["alpha_true_deg"]) == 201
     # alpha(t) = 5 deg sin(2 pi 0.2 t): at t = 1.25 s the peak
     assert summary["alpha_true_deg"][25] == pytest.approx(5.0)
-    # thesis level: about 1 % (README: 0.96 % for seed 0)
+    # thesis level: about 1 % (README: 0.94 % for seed 0)
     assert np.median(ebar[t >= 1.0]) <= 1.0
     assert summary["update_ms"] > 0
     for name in ("estimate.nc", "fields.png", "timeseries.png", "scenario.toml", "summary.json"):
@@ -65,7 +65,7 @@ def test_estimate_circle():
     res = invoke("estimate", "circle", "--json")
     assert res.exit_code == 0, res.output
     s = json.loads(res.output)
-    # information-limited (README: Cramer-Rao bound 1.4 % on the speed by mid-run); seed 0 gives 1.72 %
+    # information-limited (README: Cramer-Rao RMS bound 1.4 % on the speed by mid-run); seed 0 gives 1.72 %
     assert s["median_ebar_after_1s_percent"] < 2.0
 
 
@@ -73,7 +73,8 @@ def test_pod_json_formulations():
     res = invoke("pod", "joukowski", "--json", "--set", "field.nx=61", "--set", "field.ny=31")
     assert res.exit_code == 0, res.output
     s = json.loads(res.output)
-    assert s["formulation"] == "components" and s["n_modes"][:4] == [1, 2, 3, 4]
+    # (u, v) snapshots of potential flow span exactly two dimensions: no further mode has energy
+    assert s["formulation"] == "components" and s["n_modes"] == [1, 2]
     assert s["ebar_percent"][1] < 1e-9  # two components modes are exact
     speed = s["other_formulation"]["ebar_percent"]
     assert all(a > b for a, b in zip(speed[:4], speed[1:4]))
@@ -91,6 +92,17 @@ def test_pod_json_formulations():
         (["pod", "joukowski", "--set", "field.x_min_m=-0.01", "--set", "field.x_max_m=0.01",
           "--set", "field.y_min_m=-0.001", "--set", "field.y_max_m=0.001"], "no fluid points"),
         (["estimate", "nosuch"], "neither a built-in"),
+        (["estimate", "joukowski", "--set", "pod.formulation=speed", "--set", "pod.n_modes=4"], r"151\^4 .* too large"),
+        (["estimate", "joukowski", "--set", "pod.n_modes=3"], "2 modes with non-zero energy"),
+        (["estimate", "joukowski", "--set", "motion.speed_m_s=0.6"], "outside the library range"),
+        (["estimate", "joukowski", "--set", "motion.amplitude_deg=40"], r"sweeps alpha over \[-40, 40\] deg"),
+        (["estimate", "joukowski", "--set", "sensors.angles_deg=[160,520]"], "same polar angle"),
+        (["estimate", "joukowski", "--set", 'sensors.angles_deg=["a","b"]'], "list of numbers"),
+        (["estimate", "joukowski", "--set", 'sensors.coordinates_m=["a"]'], r"list of \[x, y\] number pairs"),
+        (["estimate", "joukowski", "--set", "run.seed=-1"], "run.seed must be a non-negative integer"),
+        (["estimate", "joukowski", "--set", "motion.duration_s=inf"], "must be a finite number"),
+        (["estimate", "joukowski", "--set", "library.alpha_min_deg=nan"], "must be a finite number"),
+        (["pod", "joukowski", "--set", "pod.max_modes_report=0"], "at least 1"),
     ],
 )
 def test_bad_input_is_one_line_error(tmp_path, args, pattern):

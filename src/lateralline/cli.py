@@ -16,7 +16,7 @@ from typing import List, Optional
 import numpy as np
 import typer
 
-from .errors import LateralLineError
+from .errors import ConfigError, LateralLineError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, help="POD-based flow sensing from body pressure sensors.")
 config_app = typer.Typer(no_args_is_help=True, help="Inspect scenarios.")
@@ -33,6 +33,9 @@ def _friendly(func):
             return func(*args, **kwargs)
         except LateralLineError as exc:
             typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(2) from None
+        except OSError as exc:
+            typer.echo(f"error: {exc.strerror or exc}: {exc.filename!r}" if exc.filename else f"error: {exc}", err=True)
             raise typer.Exit(2) from None
 
     return wrapper
@@ -75,7 +78,7 @@ def _prepare_out(out: Optional[Path]):
     if out is None:
         return None
     if out.exists() and not out.is_dir():
-        raise typer.BadParameter(f"--out {str(out)!r} exists and is not a directory")
+        raise ConfigError(f"--out {str(out)!r} exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
     return out
 
@@ -104,6 +107,7 @@ def pod(
     from .scenario import load_scenario, scenario_to_toml
 
     sc = load_scenario(scenario, set_)
+    out = _prepare_out(out)
     study = run_pod_study(sc)
     other = run_pod_study(sc, "speed" if study.formulation == "components" else "components")
     summary = {
@@ -123,7 +127,6 @@ def pod(
         "field_grid_m": [sc.field.x_min_m, sc.field.x_max_m, sc.field.y_min_m, sc.field.y_max_m, sc.field.nx, sc.field.ny],
         "thesis_table_3_1_percent": [2.57, 0.18, 0.16, 0.07],
     }
-    out = _prepare_out(out)
     if out is not None:
         from . import plotting
 
@@ -136,8 +139,11 @@ def pod(
     lines = [f"POD of {study.snapshots.n_snapshots} snapshots, {study.snapshots.n_points} fluid points ({sc.name})"]
     lines.append(f"{'modes':>5} | {study.formulation + ' Ē [%]':>16} | {other.formulation + ' Ē [%]':>16} | thesis [%]")
     thesis = {1: "2.57", 2: "0.18", 3: "0.16", 4: "0.07"}
-    for k, a, b in zip(study.n_modes, study.ebar_mean, other.ebar_mean):
-        lines.append(f"{k:>5} | {a:>16.4g} | {b:>16.4g} | {thesis.get(int(k), '')}")
+    def cell(values, i):
+        return f"{values[i]:>16.4g}" if i < len(values) else f"{'(no energy)':>16}"
+
+    for i in range(max(study.n_modes.size, other.n_modes.size)):
+        lines.append(f"{i + 1:>5} | {cell(study.ebar_mean, i)} | {cell(other.ebar_mean, i)} | {thesis.get(i + 1, '')}")
     _emit(summary, as_json, out, lines)
 
 
@@ -155,6 +161,7 @@ def estimate(
     from .scenario import load_scenario, scenario_to_toml
 
     sc = load_scenario(scenario, set_)
+    out = _prepare_out(out)
     study = run_estimation_study(sc, progress=_progress("filtering"))
     run = study.run
     upd_ms = float(np.median(run.update_seconds) * 1e3)
@@ -173,7 +180,6 @@ def estimate(
         "sensor_xy_m": [[float(z.real), float(z.imag)] for z in study.layout.z],
         "seed": sc.run.seed,
     }
-    out = _prepare_out(out)
     if out is not None:
         from . import plotting
 
@@ -190,7 +196,9 @@ def estimate(
         k = int(np.argmin(np.abs(run.times - t)))
         if abs(run.times[k] - t) < 1e-9:
             lines.append(f"{t:>6.2f} | {np.degrees(run.alpha_true[k]):>11.2f} | {run.ebar[k]:>7.2f}")
-    lines.append(f"median Ē over t >= 1 s: {run.median_ebar(1.0):.2f} %; median filter update {upd_ms:.2f} ms")
+    med = run.median_ebar(1.0)
+    med_text = f"{med:.2f} %" if med is not None else "n/a (run shorter than 1 s)"
+    lines.append(f"median Ē over t >= 1 s: {med_text}; median filter update {upd_ms:.2f} ms")
     if out is not None:
         lines.append(f"wrote figures and results to {out}")
     _emit(summary, as_json, out, lines)

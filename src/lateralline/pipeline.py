@@ -133,7 +133,10 @@ def build_pod(sc: Scenario, snapshots: SnapshotSet, formulation=None) -> POD:
     """
     pod = POD(formulation or sc.pod.formulation, subtract_mean=sc.pod.subtract_mean, method=sc.pod.method).fit(snapshots)
     if not 1 <= sc.pod.n_modes <= pod.n_available:
-        raise ConfigError(f"pod.n_modes must be between 1 and {pod.n_available}, got {sc.pod.n_modes}")
+        raise ConfigError(
+            f"pod.n_modes must be between 1 and {pod.n_available}, got {sc.pod.n_modes} "
+            f"(the {pod.formulation} POD of this library has {pod.n_available} modes with non-zero energy)"
+        )
     return pod
 
 
@@ -204,6 +207,15 @@ def build_filter(sc: Scenario, pod: POD, layout: SensorLayout, noise: NoiseModel
         raise ConfigError(f"filter.margin must be non-negative, got {fs.margin!r}")
     if not fs.diffusion:
         raise ConfigError("filter.diffusion must hold at least one value")
+    max_nodes = 2.0e7
+    if fs.grid_points ** o > max_nodes:
+        fit = int(np.floor(max_nodes ** (1.0 / o)))
+        raise ConfigError(
+            f"filter grid of {fs.grid_points}^{o} = {float(fs.grid_points) ** o:.3g} nodes is too large "
+            f"(limit {max_nodes:.0e}); set filter.grid_points to at most {fit} for {o} modes"
+        )
+    if any(not (isinstance(d, (int, float)) and d >= 0) for d in fs.diffusion):
+        raise ConfigError(f"filter.diffusion values must be non-negative numbers, got {fs.diffusion!r}")
     c = pod.coefficients_[:, :o]
     lo, hi = c.min(axis=0), c.max(axis=0)
     span = np.maximum(hi - lo, 1e-12 * max(1.0, np.abs(c).max()))
@@ -333,6 +345,18 @@ def run_estimation_study(sc: Scenario, progress=None) -> EstimationStudy:
             raise ConfigError(f"motion.{name} must be positive, got {value!r}")
     if not m.duration_s >= 0:
         raise ConfigError(f"motion.duration_s must be non-negative, got {m.duration_s!r}")
+    lib = sc.library
+    if not lib.speed_min_m_s - 1e-12 <= m.speed_m_s <= lib.speed_max_m_s + 1e-12:
+        raise ConfigError(
+            f"motion.speed_m_s = {m.speed_m_s} m/s is outside the library range "
+            f"[{lib.speed_min_m_s}, {lib.speed_max_m_s}] m/s: widen library.speed_min_m_s/speed_max_m_s"
+        )
+    lo, hi = m.offset_deg - abs(m.amplitude_deg), m.offset_deg + abs(m.amplitude_deg)
+    if lo < lib.alpha_min_deg - 1e-9 or hi > lib.alpha_max_deg + 1e-9:
+        raise ConfigError(
+            f"the motion sweeps alpha over [{lo:g}, {hi:g}] deg, outside the library range "
+            f"[{lib.alpha_min_deg:g}, {lib.alpha_max_deg:g}] deg: widen library.alpha_min_deg/alpha_max_deg"
+        )
     body = build_body(sc)
     layout = build_layout(sc, body)
     snaps = build_library(sc, body, layout)

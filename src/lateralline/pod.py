@@ -44,8 +44,11 @@ def thin_pod(matrix, method="svd"):
     Returns
     -------
     modes : numpy.ndarray, shape (D, r)
-        Orthonormal modes, r = min(D, M) (``"snapshots"``: modes with
-        non-negligible singular value only).
+        Orthonormal modes whose singular value is resolved (above 1e-10 of the
+        largest for ``"svd"``, above ~3e-7 for ``"snapshots"``, whose Gram
+        matrix squares the condition number), r <= min(D, M); directions
+        without resolved energy are dropped, since their modes (and their
+        extension to probes) would be rounding noise.
     singular_values : numpy.ndarray, shape (r,)
         Descending.
     right : numpy.ndarray, shape (M, r)
@@ -53,12 +56,14 @@ def thin_pod(matrix, method="svd"):
     """
     if method == "svd":
         modes, s, vt = np.linalg.svd(matrix, full_matrices=False)
-        return modes, s, vt.T
+        keep = s > s[0] * 1e-10 if s.size and s[0] > 0 else np.zeros(s.shape, dtype=bool)
+        return modes[:, keep], s[keep], vt[keep].T
     if method == "snapshots":
         gram = matrix.T @ matrix
         lam, vec = np.linalg.eigh(gram)
         order = np.argsort(lam)[::-1]
         lam, vec = lam[order], vec[:, order]
+        # eigh of X^T X resolves s only down to ~sqrt(eps) s_1: keep what is above that floor
         keep = lam > lam[0] * 1e-13 if lam[0] > 0 else np.zeros_like(lam, dtype=bool)
         s = np.sqrt(lam[keep])
         return matrix @ vec[:, keep] / s, s, vec[:, keep]

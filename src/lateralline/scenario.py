@@ -219,6 +219,27 @@ def _coerce(section, key, value, typ):
     return value
 
 
+#: Element type of list-valued keys: "number" or "pair" ([x, y] numbers).
+LIST_ELEMENTS = {
+    ("sensors", "angles_deg"): "number",
+    ("sensors", "coordinates_m"): "pair",
+    ("filter", "diffusion"): "number",
+}
+
+
+def _is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _check_list(section, key, values):
+    kind = LIST_ELEMENTS.get((section, key))
+    if kind == "number" and not all(_is_number(v) for v in values):
+        raise ConfigError(f"{section}.{key} must be a list of numbers, got {values!r}")
+    if kind == "pair" and not all(isinstance(v, list) and len(v) == 2 and all(_is_number(x) for x in v) for v in values):
+        raise ConfigError(f"{section}.{key} must be a list of [x, y] number pairs, got {values!r}")
+    return values
+
+
 def _suggest(name, options):
     close = difflib.get_close_matches(name, options, n=1)
     return f" (did you mean {close[0]!r}?)" if close else f" (known: {', '.join(sorted(options))})"
@@ -243,6 +264,8 @@ def _apply(scenario: Scenario, data: dict, origin: str):
             if key not in names:
                 raise ConfigError(f"unknown scenario key {sec}.{key} in {origin}{_suggest(key, names)}")
             upd[key] = _coerce(sec, key, value, hints[key])
+            if hints[key] is list:
+                _check_list(sec, key, upd[key])
         changes[sec] = replace(current, **upd)
     return replace(scenario, **changes)
 
@@ -313,7 +336,31 @@ def load_scenario(source="joukowski", overrides=()):
     return _resolve(scenario)
 
 
+def _validate(scenario: Scenario):
+    """Checks that do not need the body or the POD (those are made where they are built)."""
+    import math
+
+    for sec in SECTIONS:
+        if sec == "field":
+            continue  # NaN there means "derive from the body"
+        for key, value in dataclasses.asdict(getattr(scenario, sec)).items():
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(f"{sec}.{key} must be a finite number, got {value!r}")
+    if scenario.run.seed < 0:
+        raise ConfigError(f"run.seed must be a non-negative integer, got {scenario.run.seed}")
+    if scenario.pod.max_modes_report < 1:
+        raise ConfigError(f"pod.max_modes_report must be at least 1, got {scenario.pod.max_modes_report}")
+    if scenario.sensors.noise_pa < 0:
+        raise ConfigError(f"sensors.noise_pa must be non-negative, got {scenario.sensors.noise_pa!r}")
+    m = scenario.motion
+    if m.duration_s * m.sample_rate_hz > 1e6:
+        raise ConfigError(
+            f"motion.duration_s x motion.sample_rate_hz = {m.duration_s * m.sample_rate_hz:.3g} samples; at most 1e6 are allowed"
+        )
+
+
 def _resolve(scenario: Scenario):
+    _validate(scenario)
     from .pipeline import build_body
     from .snapshots import default_field_grid
 

@@ -63,6 +63,11 @@ class SensorLayout:
         angles = np.atleast_1d(np.asarray(angles_deg, dtype=float))
         _check_count(angles)
         theta = np.radians(angles)
+        wrapped = np.mod(angles, 360.0)
+        for i in range(angles.size):
+            for j in range(i):
+                if abs((wrapped[i] - wrapped[j] + 180.0) % 360.0 - 180.0) < 1e-9:
+                    raise ConfigError(f"sensors {j + 1} and {i + 1} are at the same polar angle ({angles[j]:g} and {angles[i]:g} deg)")
         return cls(theta=theta, z=body.surface_point(theta))
 
     @classmethod
@@ -74,6 +79,10 @@ class SensorLayout:
         _check_count(xy[:, 0])
         z = xy[:, 0] + 1j * xy[:, 1]
         theta = body.angles_from_coordinates(z)
+        for i in range(z.size):
+            for j in range(i):
+                if abs(z[i] - z[j]) < 1e-9 * body.length:
+                    raise ConfigError(f"sensors {j + 1} and {i + 1} are at the same point ({z[i].real:g}, {z[i].imag:g}) m")
         return cls(theta=theta, z=z)
 
     @property

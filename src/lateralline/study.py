@@ -93,8 +93,9 @@ class EstimationRun:
     update_seconds: np.ndarray
 
     def median_ebar(self, t_min=1.0):
-        """Median Ē [%] over samples with ``t >= t_min``."""
-        return float(np.median(self.ebar[self.times >= t_min - 1e-12]))
+        """Median Ē [%] over samples with ``t >= t_min``, or None if there are none."""
+        sel = self.ebar[self.times >= t_min - 1e-12]
+        return float(np.median(sel)) if sel.size else None
 
 
 class TrueFlow:
