@@ -131,7 +131,7 @@ def pod(
         from . import plotting
 
         _write_text(out / "scenario.toml", scenario_to_toml(sc))
-        _write(out / "snapshots.nc", study.snapshots.save)
+        study.snapshots.save(out / "snapshots.nc")  # already written atomically
         for st in (study, other):
             _save_fig(plotting.plot_pod_error_maps(st), out / f"pod_error_maps_{st.formulation}.png")
             _save_fig(plotting.plot_modes(st), out / f"pod_modes_{st.formulation}.png")

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
-from ..sensors import MeasurementModel, NoiseModel
+from ..sensors import MeasurementModel, NoiseModel, pair_indices
 
 __all__ = ["Estimate", "GridBayesFilter"]
 
@@ -165,8 +165,6 @@ class GridBayesFilter:
     def _available_sensors(self, z):
         """Sensors whose every difference is finite (a missing sensor makes its pairs NaN)."""
         n = self.model.layout.n_sensors
-        from ..sensors import pair_indices
-
         pairs = pair_indices(n)
         bad = ~np.isfinite(z)
         ok = np.ones(n, bool)
