@@ -56,7 +56,16 @@ def test_estimate_joukowski_meets_thesis_level(tmp_path):
     # thesis level: about 1 % (README: 0.94 % for seed 0)
     assert np.median(ebar[t >= 1.0]) <= 1.0
     assert summary["update_ms"] > 0
-    for name in ("estimate.nc", "fields.png", "timeseries.png", "scenario.toml", "summary.json"):
+    # Fig. 5.4 tracking test: alpha from the mapping of the MAP coefficients, against the true sinusoid
+    a_est = np.array(summary["alpha_est_deg"])
+    a_true = np.array(summary["alpha_true_deg"])
+    rmse = np.sqrt(np.mean((a_est - a_true)[t >= 1.0] ** 2))
+    assert rmse < 0.4 and summary["alpha_rmse_after_1s_deg"] == pytest.approx(rmse)  # README: 0.21 deg, amplitude 5 deg
+    ci = np.array(summary["alpha_interval_deg"])
+    covered = (a_true >= ci[:, 0]) & (a_true <= ci[:, 1])
+    assert covered[t >= 1.0].mean() > 0.8  # 95 % intervals; README: 91 % coverage
+    assert np.all(np.abs(np.array(summary["speed_est"])[t >= 1.0] - 0.3) < 0.02)
+    for name in ("estimate.nc", "fields.png", "timeseries.png", "alpha_tracking.png", "scenario.toml", "summary.json"):
         assert (tmp_path / name).stat().st_size > 0
     assert not list(tmp_path.glob("*.part"))
 
@@ -103,6 +112,12 @@ def test_pod_json_formulations():
         (["estimate", "joukowski", "--set", "motion.duration_s=inf"], "must be a finite number"),
         (["estimate", "joukowski", "--set", "library.alpha_min_deg=nan"], "must be a finite number"),
         (["pod", "joukowski", "--set", "pod.max_modes_report=0"], "at least 1"),
+        (["control", "joukowski", "--set", "control.kp=100"], r"kp=100.*unstable closed loop .*largest pole magnitude"),
+        (["control", "joukowski", "--set", "control.inertia_kg_m2=0"], "control.inertia_kg_m2 must be positive"),
+        (["control", "joukowski", "--set", "control.inertia_kg_m2=-0.01"], "control.inertia_kg_m2 must be positive"),
+        (["control", "joukowski", "--set", "control.alpha0_deg=30"], "control.alpha0_deg = 30 deg is outside the library"),
+        (["control", "joukowski", "--set", "mapping.kind=svm"], "mapping.kind must be 'mlp' or 'interpolation'"),
+        (["mapping", "joukowski", "--set", "mapping.compare_hidden=[10, 0]"], "mapping.compare_hidden"),
     ],
 )
 def test_bad_input_is_one_line_error(tmp_path, args, pattern):
@@ -137,3 +152,40 @@ def test_readme_python_examples_run():
     assert len(blocks) >= 2
     for code in blocks:
         exec(compile(code, "README", "exec"), {})
+
+
+def test_control_converges_as_in_the_thesis(tmp_path):
+    """Fig. 5.5: from 5 deg with 10 % noise, |alpha| <= 0.5 deg from t = 7 s to the end of a 20 s run."""
+    res = invoke("control", "joukowski", "--json", "--out", str(tmp_path))
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output)
+    t = np.array(s["times_s"])
+    a = np.array(s["alpha_true_deg"])
+    assert t[-1] == pytest.approx(20.0) and len(t) == len(s["alpha_est_deg"]) == 401
+    assert a[0] == pytest.approx(5.0)
+    assert np.abs(a[t >= 7.0]).max() <= 0.5  # README: 0.15 deg
+    assert s["within_tolerance"] and s["settling_time_s"] < 7.0
+    torque = np.array(s["torque_n_m"])
+    assert torque[0] == pytest.approx(-1.0 * np.radians(s["alpha_est_deg"][0]) - 0.02 * 0.05 * np.radians(s["alpha_est_deg"][0]))
+    for name in ("control.nc", "closed_loop.png", "scenario.toml", "summary.json"):
+        assert (tmp_path / name).stat().st_size > 0
+
+
+def test_mapping_command_writes_a_loadable_mapping(tmp_path):
+    from lateralline.mapping import load_mapping
+    from lateralline.pipeline import build_body, build_layout, build_library, build_pod
+
+    args = ["--set", "mapping.compare_hidden=[2, 10]", "--set", "mapping.restarts=2", "--set", "mapping.test_points=100"]
+    res = invoke("mapping", "joukowski", "--json", "--out", str(tmp_path), *args)
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output)
+    assert set(s["errors"]) == {"mlp-2", "mlp-10", "interpolation"}
+    assert s["errors"]["mlp-10"]["off_library"]["alpha_deg"] < s["errors"]["mlp-2"]["off_library"]["alpha_deg"]
+    assert s["errors"]["interpolation"]["off_library"]["alpha_deg"] < 1e-4
+    sc = load_scenario(tmp_path / "scenario.toml")
+    body = build_body(sc)
+    snaps = build_library(sc, body, build_layout(sc, body))
+    pod = build_pod(sc, snaps)
+    m = load_mapping(tmp_path / "mapping.nc", pod=pod)
+    a, q = m.predict(pod.coefficients_[:, :2])
+    assert np.degrees(np.abs(a - snaps.alpha)).max() < 0.1 and np.abs(q - snaps.speed).max() < 1e-3

@@ -2,15 +2,16 @@
 
 import importlib
 import inspect
+import pkgutil
 
 import pytest
 from numpydoc.docscrape import FunctionDoc, ClassDoc
 
-MODULES = [
-    "lateralline.geometry", "lateralline.potential", "lateralline.snapshots", "lateralline.pod",
-    "lateralline.sensors", "lateralline.estimation.grid", "lateralline.estimation.motion", "lateralline.study",
-    "lateralline.scenario", "lateralline.pipeline", "lateralline.plotting", "lateralline.results",
-]
+import lateralline
+
+# every module of the package, found by walking it (so a new module cannot be forgotten)
+MODULES = sorted(m.name for m in pkgutil.walk_packages(lateralline.__path__, "lateralline.") if m.name != "lateralline.cli")
+assert {"lateralline.mapping", "lateralline.control", "lateralline.estimation.grid"} <= set(MODULES)
 
 
 def _public_callables():
@@ -34,7 +35,7 @@ CALLABLES = list(_public_callables())
 def test_numpydoc(qualname, obj):
     assert inspect.getdoc(obj), f"{qualname} has no docstring"
     if inspect.isclass(obj):
-        if obj.__init__ is object.__init__:
+        if obj.__init__ is object.__init__ or issubclass(obj, BaseException):
             return
         doc = ClassDoc(obj)
         sig = inspect.signature(obj)

@@ -179,6 +179,12 @@ def estimate(
         "update_ms": upd_ms,
         "sensor_xy_m": [[float(z.real), float(z.imag)] for z in study.layout.z],
         "seed": sc.run.seed,
+        "mapping": sc.mapping.kind,
+        "alpha_est_deg": np.degrees(run.alpha_est).tolist(),
+        "alpha_interval_deg": np.degrees(run.alpha_interval).tolist(),
+        "speed_est": run.speed_est.tolist(),
+        "speed_interval_m_s": run.speed_interval.tolist(),
+        "alpha_rmse_after_1s_deg": _deg_or_none(run.alpha_rmse(1.0)),
     }
     if out is not None:
         from . import plotting
@@ -187,6 +193,7 @@ def estimate(
         _write(out / "estimate.nc", lambda p: estimation_dataset(study).to_netcdf(p, engine="h5netcdf"))
         _save_fig(plotting.plot_estimated_fields(study), out / "fields.png")
         _save_fig(plotting.plot_estimation_timeseries(study), out / "timeseries.png")
+        _save_fig(plotting.plot_alpha_tracking(study), out / "alpha_tracking.png")
     lines = [
         f"{sc.name}: {sc.pod.formulation} POD, {sc.pod.n_modes} modes, {study.layout.n_sensors} sensors, "
         f"{run.times.size} samples at {sc.motion.sample_rate_hz:g} Hz",
@@ -199,8 +206,122 @@ def estimate(
     med = run.median_ebar(1.0)
     med_text = f"{med:.2f} %" if med is not None else "n/a (run shorter than 1 s)"
     lines.append(f"median Ē over t >= 1 s: {med_text}; median filter update {upd_ms:.2f} ms")
+    rmse = run.alpha_rmse(1.0)
+    if rmse is not None:
+        lines.append(f"alpha RMSE over t >= 1 s ({sc.mapping.kind} mapping): {np.degrees(rmse):.3f} deg")
     if out is not None:
         lines.append(f"wrote figures and results to {out}")
+    _emit(summary, as_json, out, lines)
+
+
+def _deg_or_none(value):
+    return None if value is None else float(np.degrees(value))
+
+
+@app.command()
+@_friendly
+def control(
+    scenario: str = typer.Argument(..., help=SCENARIO_HELP),
+    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for figures and results."),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+):
+    """Chapter-5 study: PID regulation of the angle of attack with flow-estimation feedback (Fig. 5.5)."""
+    from .results import control_dataset
+    from .scenario import load_scenario, scenario_to_toml
+    from .studies import run_control_study
+
+    sc = load_scenario(scenario, set_)
+    out = _prepare_out(out)
+    study = run_control_study(sc, progress=_progress("closed loop"))
+    run = study.run
+    c = sc.control
+    worst = run.max_abs_error_after(c.settle_after_s)
+    settle = run.settling_time(np.radians(c.tolerance_deg))
+    upd_ms = float(np.median(run.update_seconds) * 1e3)
+    summary = {
+        "scenario": sc.name,
+        "formulation": sc.pod.formulation,
+        "n_modes": sc.pod.n_modes,
+        "mapping": sc.mapping.kind,
+        "inertia_kg_m2": c.inertia_kg_m2,
+        "gains": {"kp": c.kp, "ki": c.ki, "kd": c.kd},
+        "pole_radius": study.pole_radius,
+        "times_s": run.times.tolist(),
+        "alpha_true_deg": np.degrees(run.alpha_true).tolist(),
+        "alpha_est_deg": np.degrees(run.alpha_est).tolist(),
+        "alpha_interval_deg": np.degrees(run.alpha_interval).tolist(),
+        "speed_est": run.speed_est.tolist(),
+        "torque_n_m": run.torque.tolist(),
+        "max_abs_alpha_error_after_deg": _deg_or_none(worst),
+        "settle_after_s": c.settle_after_s,
+        "settling_time_s": settle,
+        "tolerance_deg": c.tolerance_deg,
+        "within_tolerance": bool(worst is not None and np.degrees(worst) <= c.tolerance_deg),
+        "update_ms": upd_ms,
+        "seed": sc.run.seed,
+    }
+    if out is not None:
+        from . import plotting
+
+        _write_text(out / "scenario.toml", scenario_to_toml(sc))
+        _write(out / "control.nc", lambda p: control_dataset(study).to_netcdf(p, engine="h5netcdf"))
+        _save_fig(plotting.plot_closed_loop(study), out / "closed_loop.png")
+    lines = [
+        f"{sc.name}: closed loop from {c.alpha0_deg:g} deg to {c.alpha_desired_deg:g} deg, {sc.pod.formulation} POD, "
+        f"{sc.pod.n_modes} modes, J = {c.inertia_kg_m2:.4g} kg m^2, PID ({c.kp:g}, {c.ki:g}, {c.kd:g}), "
+        f"largest pole magnitude {study.pole_radius:.4f}",
+        f"{'t [s]':>6} | {'alpha true [deg]':>16} | {'alpha est [deg]':>15} | {'torque [mN m]':>13}",
+    ]
+    for t in (0.0, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0):
+        k = int(np.argmin(np.abs(run.times - t)))
+        if abs(run.times[k] - t) < 1e-9:
+            lines.append(
+                f"{t:>6.1f} | {np.degrees(run.alpha_true[k]):>16.3f} | {np.degrees(run.alpha_est[k]):>15.3f} | {run.torque[k] * 1e3:>13.3f}"
+            )
+    if worst is not None:
+        lines.append(f"max |alpha - alpha_des| for t >= {c.settle_after_s:g} s: {np.degrees(worst):.3f} deg (tolerance {c.tolerance_deg:g} deg)")
+    lines.append(f"settled within {c.tolerance_deg:g} deg from t = {settle} s; median step {upd_ms:.2f} ms")
+    if out is not None:
+        lines.append(f"wrote figures and results to {out}")
+    _emit(summary, as_json, out, lines)
+
+
+@app.command()
+@_friendly
+def mapping(
+    scenario: str = typer.Argument(..., help=SCENARIO_HELP),
+    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for figures, results and the trained mapping."),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+):
+    """Section 3.2: coefficient -> (alpha, Q) networks of each size in mapping.compare_hidden vs the interpolation baseline."""
+    from .scenario import load_scenario, scenario_to_toml
+    from .studies import run_mapping_study
+
+    sc = load_scenario(scenario, set_)
+    out = _prepare_out(out)
+    comp = run_mapping_study(sc, progress=_progress("training"))
+    summary = {
+        "scenario": sc.name, "formulation": comp.formulation, "n_modes": comp.n_modes,
+        "errors": comp.errors, "epochs": comp.epochs, "n_off_library": comp.n_off_library,
+    }
+    if out is not None:
+        from . import plotting
+
+        _write_text(out / "scenario.toml", scenario_to_toml(sc))
+        _save_fig(plotting.plot_mapping_comparison(comp), out / "mapping.png")
+        comp.mapping.save(out / "mapping.nc", pod=comp.pod)
+    lines = [
+        f"{sc.name}: {comp.formulation} POD, {comp.n_modes} coefficients -> (alpha, Q); RMS errors "
+        f"(validation: held-out library samples; off-library: {comp.n_off_library} random flow conditions)",
+        f"{'mapping':>14} | {'val alpha [deg]':>15} | {'val Q [m/s]':>11} | {'off alpha [deg]':>15} | {'off Q [m/s]':>11}",
+    ]
+    for name, err in comp.errors.items():
+        v, o = err["validation"], err["off_library"]
+        lines.append(f"{name:>14} | {v['alpha_deg']:>15.3g} | {v['speed_m_s']:>11.3g} | {o['alpha_deg']:>15.3g} | {o['speed_m_s']:>11.3g}")
+    if out is not None:
+        lines.append(f"wrote figures, results and mapping.nc ({sc.mapping.kind}) to {out}")
     _emit(summary, as_json, out, lines)
 
 

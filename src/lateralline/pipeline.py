@@ -13,7 +13,9 @@ import numpy as np
 
 from .errors import ConfigError
 from .estimation import DiffusionMotion, GridBayesFilter
+from .estimation.parameters import ParameterPosterior
 from .geometry import ConformalBody, circle, joukowski_foil
+from .mapping import InterpolationMapping, MLPMapping
 from .pod import POD
 from .scenario import Scenario
 from .sensors import MeasurementModel, NoiseModel, SensorLayout
@@ -22,7 +24,7 @@ from .study import EstimationRun, SinusoidalMotion, simulate_estimation
 
 __all__ = [
     "build_body", "build_grid", "build_layout", "build_library", "build_pod", "build_noise",
-    "build_filter", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
+    "build_filter", "build_mapping", "build_parameter_posterior", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
 ]
 
 
@@ -228,6 +230,71 @@ def build_filter(sc: Scenario, pod: POD, layout: SensorLayout, noise: NoiseModel
     )
 
 
+def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, kind=None, progress=None):
+    """Coefficient -> (alpha, Q) mapping trained on the library.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses the ``mapping`` section and ``pod.n_modes``.
+    pod : POD
+        Fitted model; its training coefficients are the inputs.
+    snapshots : SnapshotSet
+        The library; its flow conditions are the targets.
+    hidden : int, optional
+        Replaces ``mapping.hidden``.
+    kind : {"mlp", "interpolation"}, optional
+        Replaces ``mapping.kind``.
+    progress : callable, optional
+        ``progress(r, restarts)`` after each training restart.
+
+    Returns
+    -------
+    MLPMapping or InterpolationMapping
+        Fitted.
+    """
+    mp = sc.mapping
+    kind = kind or mp.kind
+    if kind == "interpolation":
+        mapping = InterpolationMapping()
+    elif kind == "mlp":
+        mapping = MLPMapping(
+            hidden or mp.hidden, restarts=mp.restarts, validation_fraction=mp.validation_fraction,
+            test_fraction=mp.test_fraction, max_epochs=mp.max_epochs, patience=mp.patience, seed=mp.seed,
+        )
+    else:
+        raise ConfigError(f"mapping.kind must be 'mlp' or 'interpolation', got {kind!r}")
+    return mapping.fit(pod.coefficients_[:, : sc.pod.n_modes], snapshots.alpha, snapshots.speed, progress=progress)
+
+
+def build_parameter_posterior(sc: Scenario, filt: GridBayesFilter, mapping) -> ParameterPosterior:
+    """The mapping evaluated on the filter's nodes, with bins over the library range.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses the library's (Q, alpha) range, ``mapping.alpha_bin_deg`` and
+        ``mapping.credibility``.
+    filt : GridBayesFilter
+        The filter whose posterior will be summarised.
+    mapping : object
+        ``predict(coefficients) -> (alpha, speed)``.
+
+    Returns
+    -------
+    ParameterPosterior
+        Alpha bins of ``mapping.alpha_bin_deg`` over the library's range
+        widened by 5 deg each side; 100 speed bins over the library's speed
+        range widened by 10 % each side.
+    """
+    lib = sc.library
+    step = sc.mapping.alpha_bin_deg
+    a_edges = np.radians(np.arange(lib.alpha_min_deg - 5.0, lib.alpha_max_deg + 5.0 + 0.5 * step, step))
+    span = lib.speed_max_m_s - lib.speed_min_m_s
+    q_edges = np.linspace(lib.speed_min_m_s - 0.1 * span, lib.speed_max_m_s + 0.1 * span, 101)
+    return ParameterPosterior(filt.nodes, mapping, a_edges, q_edges, sc.mapping.credibility)
+
+
 @dataclass(frozen=True, eq=False)
 class PodStudy:
     """Mode-selection results of one formulation (Table 3.1, Fig. 3.1).
@@ -307,6 +374,8 @@ class EstimationStudy:
         The robot body.
     layout : SensorLayout
         The pressure sensors on the body.
+    mapping : object
+        The coefficient -> (alpha, Q) mapping used for ``run.alpha_est``.
     """
 
     scenario: Scenario
@@ -315,6 +384,17 @@ class EstimationStudy:
     pod: POD
     body: ConformalBody
     layout: SensorLayout
+    mapping: object = None
+
+    @property
+    def alpha_est(self):
+        """Estimated angle of attack per sample [rad], shape (T,)."""
+        return self.run.alpha_est
+
+    @property
+    def speed_est(self):
+        """Estimated flow speed per sample [m/s], shape (T,)."""
+        return self.run.speed_est
 
 
 def run_estimation_study(sc: Scenario, progress=None) -> EstimationStudy:
@@ -363,11 +443,13 @@ def run_estimation_study(sc: Scenario, progress=None) -> EstimationStudy:
     pod = build_pod(sc, snaps)
     noise = build_noise(sc, layout.n_sensors)
     filt = build_filter(sc, pod, layout, noise)
+    mapping = build_mapping(sc, pod, snaps)
+    params = build_parameter_posterior(sc, filt, mapping)
     motion = SinusoidalMotion(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
     run = simulate_estimation(
         body, snaps, pod, layout, noise, filt, motion, speed=m.speed_m_s, duration=m.duration_s,
         sample_rate=m.sample_rate_hz, rng=np.random.default_rng(sc.run.seed),
         circulation=sc.body.circulation_m2_s if not body.kutta else 0.0,
-        density=sc.fluid.density_kg_m3, progress=progress,
+        density=sc.fluid.density_kg_m3, progress=progress, mapping=mapping, parameters=params,
     )
-    return EstimationStudy(scenario=sc, run=run, snapshots=snaps, pod=pod, body=body, layout=layout)
+    return EstimationStudy(scenario=sc, run=run, snapshots=snaps, pod=pod, body=body, layout=layout, mapping=mapping)

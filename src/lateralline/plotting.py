@@ -15,6 +15,9 @@ __all__ = [
     "plot_modes",
     "plot_estimated_fields",
     "plot_estimation_timeseries",
+    "plot_alpha_tracking",
+    "plot_closed_loop",
+    "plot_mapping_comparison",
 ]
 
 
@@ -229,4 +232,127 @@ def plot_estimation_timeseries(study):
     axes[-1].set_xlabel("time t [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
+    return fig
+
+
+def _density_image(ax, times, edges, density, cmap="viridis"):
+    """Posterior density of alpha over time as a colour map (degrees on the axis, density per degree)."""
+    dt = np.diff(times).mean() if times.size > 1 else 1.0
+    t_edges = np.concatenate([times - 0.5 * dt, [times[-1] + 0.5 * dt]])
+    per_deg = density * (np.pi / 180.0)
+    return ax.pcolormesh(t_edges, np.degrees(edges), per_deg.T, cmap=cmap, shading="flat", rasterized=True)
+
+
+def _alpha_axes_limits(ax, *series):
+    lo = min(float(np.min(np.degrees(s))) for s in series)
+    hi = max(float(np.max(np.degrees(s))) for s in series)
+    pad = max(0.5, 0.15 * (hi - lo))
+    ax.set_ylim(lo - pad, hi + pad)
+
+
+def plot_alpha_tracking(study):
+    """Fig. 5.4 equivalent: true and estimated angle of attack over time, over the posterior density of alpha.
+
+    Parameters
+    ----------
+    study : EstimationStudy
+        A run made with a mapping (``run.alpha_est`` and ``run.alpha_density`` set).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    plt = _plt()
+    run = study.run
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True, constrained_layout=True, height_ratios=[3, 1.3])
+    ax = axes[0]
+    m = _density_image(ax, run.times, run.alpha_edges, run.alpha_density)
+    fig.colorbar(m, ax=ax, label="posterior density of α [1/deg]")
+    ax.plot(run.times, np.degrees(run.alpha_true), color="tab:blue", lw=1.8, label="true α")
+    ax.plot(run.times, np.degrees(run.alpha_est), color="tab:red", lw=1.0, label="estimated α (mapping of MAP)")
+    ax.plot(run.times, np.degrees(run.alpha_interval), color="white", lw=0.6, ls=":")
+    _alpha_axes_limits(ax, run.alpha_true, run.alpha_est)
+    ax.set_ylabel("angle of attack α [deg]")
+    rmse = run.alpha_rmse(1.0)
+    ax.set_title(
+        f"{study.scenario.name}: α tracking, RMSE {np.degrees(rmse):.2f}° for t ≥ 1 s (dotted: credible interval)"
+        if rmse is not None else f"{study.scenario.name}: α tracking", fontsize=9,
+    )
+    ax.legend(fontsize=8, loc="upper right")
+    axes[1].plot(run.times, np.degrees(run.alpha_est - run.alpha_true), "k", lw=0.8)
+    axes[1].axhline(0.0, color="0.6", lw=0.5)
+    axes[1].set_ylabel("error [deg]")
+    axes[1].set_xlabel("time t [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    return fig
+
+
+def plot_closed_loop(study):
+    """Fig. 5.5 equivalent (alpha with its posterior density) and the controller torque.
+
+    Parameters
+    ----------
+    study : ControlStudy
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    plt = _plt()
+    run = study.run
+    sc = study.scenario.control
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True, constrained_layout=True, height_ratios=[3, 1.5])
+    ax = axes[0]
+    m = _density_image(ax, run.times, run.alpha_edges, run.alpha_density)
+    fig.colorbar(m, ax=ax, label="posterior density of α [1/deg]")
+    ax.plot(run.times, np.degrees(run.alpha_true), color="tab:blue", lw=1.8, label="true α")
+    ax.plot(run.times, np.degrees(run.alpha_est), color="tab:red", lw=0.9, label="estimated α (fed back)")
+    tol = sc.tolerance_deg
+    des = np.degrees(run.alpha_desired)
+    for sign in (-1, 1):
+        ax.axhline(des + sign * tol, color="w", lw=0.7, ls="--")
+    ax.axvline(sc.settle_after_s, color="w", lw=0.7, ls=":")
+    _alpha_axes_limits(ax, run.alpha_true, run.alpha_est)
+    ax.set_ylabel("angle of attack α [deg]")
+    worst = run.max_abs_error_after(sc.settle_after_s)
+    worst_text = f"max |α − α_des| after {sc.settle_after_s:g} s: {np.degrees(worst):.2f}°" if worst is not None else ""
+    ax.set_title(
+        f"{study.scenario.name}: closed loop from {sc.alpha0_deg:g}°, {study.pod.formulation} POD, "
+        f"{run.coeff_map.shape[1]} modes; {worst_text} (dashed: ±{tol:g}°)", fontsize=9,
+    )
+    ax.legend(fontsize=8, loc="upper right")
+    axes[1].step(run.times, run.torque * 1e3, where="post", color="k", lw=0.8)
+    axes[1].set_ylabel("control torque T_c [mN·m]")
+    axes[1].set_xlabel("time t [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    return fig
+
+
+def plot_mapping_comparison(comparison):
+    """Off-library and validation RMS errors of alpha and Q for each network size and the interpolation baseline.
+
+    Parameters
+    ----------
+    comparison : MappingComparison
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    plt = _plt()
+    names = list(comparison.errors)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5), constrained_layout=True)
+    x = np.arange(len(names))
+    for ax, key, label in ((axes[0], "alpha_deg", "α RMS error [deg]"), (axes[1], "speed_m_s", "Q RMS error [m/s]")):
+        for off, split in ((-0.2, "validation"), (0.2, "off_library")):
+            vals = [comparison.errors[n].get(split, {}).get(key, np.nan) for n in names]
+            ax.bar(x + off, np.maximum(vals, 1e-12), width=0.4, label=split.replace("_", "-"))
+        ax.set_yscale("log")
+        ax.set_xticks(x, names, rotation=30, fontsize=8)
+        ax.set_ylabel(label)
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"coefficient → (α, Q) mapping, {comparison.formulation} POD, {comparison.n_modes} modes", fontsize=10)
     return fig

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["estimation_dataset"]
+__all__ = ["estimation_dataset", "control_dataset"]
 
 
 def estimation_dataset(study):
@@ -29,7 +29,52 @@ def estimation_dataset(study):
             "sensor_x": ("sensor", study.layout.z.real, {"units": "m"}),
             "sensor_y": ("sensor", study.layout.z.imag, {"units": "m"}),
             "sensor_theta": ("sensor", study.layout.theta, {"units": "rad"}),
+            **_alpha_variables(run),
         },
-        coords={"time": ("time", run.times, {"units": "s"})},
+        coords={"time": ("time", run.times, {"units": "s"}), **_alpha_coords(run)},
         attrs={"lateralline_kind": "EstimationRun", "scenario_toml": scenario_to_toml(sc)},
+    )
+
+
+def _alpha_variables(run):
+    out = {}
+    if run.alpha_est is not None:
+        out["alpha_est"] = ("time", run.alpha_est, {"units": "rad", "long_name": "mapping of the MAP coefficients"})
+        out["speed_est"] = ("time", run.speed_est, {"units": "m/s"})
+    if run.alpha_density is not None:
+        out["alpha_interval"] = (("time", "bound"), run.alpha_interval, {"units": "rad", "long_name": "credible interval"})
+        out["alpha_density"] = (("time", "alpha_bin"), run.alpha_density, {"units": "1/rad", "long_name": "posterior density of alpha"})
+    if getattr(run, "speed_interval", None) is not None:
+        out["speed_interval"] = (("time", "bound"), run.speed_interval, {"units": "m/s"})
+    return out
+
+
+def _alpha_coords(run):
+    if run.alpha_edges is None:
+        return {}
+    e = run.alpha_edges
+    return {"alpha_bin": ("alpha_bin", 0.5 * (e[1:] + e[:-1]), {"units": "rad", "long_name": "bin centre"})}
+
+
+def control_dataset(study):
+    """A :class:`~lateralline.studies.ControlStudy` as an :class:`xarray.Dataset`."""
+    import xarray as xr
+
+    from .scenario import scenario_to_toml
+
+    run = study.run
+    return xr.Dataset(
+        {
+            "alpha_true": ("time", run.alpha_true, {"units": "rad"}),
+            "omega": ("time", run.omega, {"units": "rad/s"}),
+            "torque": ("time", run.torque, {"units": "N m", "long_name": "control torque held to the next sample"}),
+            "coeff_map": (("time", "mode"), run.coeff_map),
+            "update_seconds": ("time", run.update_seconds, {"units": "s"}),
+            **_alpha_variables(run),
+        },
+        coords={"time": ("time", run.times, {"units": "s"}), **_alpha_coords(run)},
+        attrs={
+            "lateralline_kind": "ClosedLoopRun", "scenario_toml": scenario_to_toml(study.scenario),
+            "alpha_desired_rad": run.alpha_desired, "speed_m_s": run.speed, "pole_radius": study.pole_radius,
+        },
     )

@@ -112,6 +112,43 @@ class MotionSection:
 
 
 @dataclass(frozen=True)
+class MappingSection:
+    """Coefficients -> (alpha, Q) mapping (thesis section 3.2)."""
+
+    kind: str = "mlp"  #: "mlp" (the thesis' network) or "interpolation" (exact inverse of the library)
+    hidden: int = 10  #: hidden tanh units
+    restarts: int = 5  #: random initialisations, best validation error kept
+    max_epochs: int = 500  #: Levenberg-Marquardt epochs per restart
+    patience: int = 6  #: early stopping: epochs without validation improvement
+    validation_fraction: float = 0.15
+    test_fraction: float = 0.15
+    seed: int = 0  #: seeds the split and initial weights
+    compare_hidden: list = dc_field(default_factory=lambda: [2, 5, 10, 20])  #: sizes compared by `lateralline mapping`
+    test_points: int = 400  #: random off-library flow conditions for the generalisation error
+    alpha_bin_deg: float = 0.25  #: bin width of the posterior density of alpha [deg]
+    credibility: float = 0.95  #: probability inside the reported credible intervals
+
+
+@dataclass(frozen=True)
+class ControlSection:
+    """Closed-loop angle-of-attack regulation (thesis ch. 5); samples at motion.sample_rate_hz, Q = motion.speed_m_s."""
+
+    inertia_kg_m2: float = float("nan")  #: J incl. added inertia; NaN: from the body section and span_m
+    span_m: float = 0.10  #: robot height normal to the flow plane, for the derived J [m]
+    moment_coeff: float = 1.0  #: C_p of eq. 5.2 [N m s^2/(m^2 rad)]
+    damping: float = 1.0  #: K_p of eq. 5.2 [N m s/rad]
+    kp: float = 1.0  #: K_1 [N m/rad]
+    ki: float = 0.02  #: K_2 [N m/(rad s)]
+    kd: float = 0.0  #: K_3 [N m s/rad]
+    torque_limit_n_m: float = 0.0  #: largest |T_c| [N m]; 0: no limit
+    alpha0_deg: float = 5.0  #: initial angle of attack [deg]
+    alpha_desired_deg: float = 0.0  #: set point [deg]
+    duration_s: float = 20.0
+    tolerance_deg: float = 0.5  #: band reported as settled
+    settle_after_s: float = 7.0  #: the loop must stay within tolerance_deg from this time on
+
+
+@dataclass(frozen=True)
 class RunSection:
     """Reproducibility."""
 
@@ -127,6 +164,8 @@ SECTIONS = {
     "sensors": SensorsSection,
     "filter": FilterSection,
     "motion": MotionSection,
+    "mapping": MappingSection,
+    "control": ControlSection,
     "run": RunSection,
 }
 
@@ -164,6 +203,13 @@ class Scenario:
     motion : MotionSection
         The simulated rotation: free-stream speed [m/s], amplitude and offset
         [deg], frequency [Hz], duration [s] and sample rate [Hz].
+    mapping : MappingSection
+        The coefficients -> (alpha, Q) mapping: kind, network size and
+        training settings, sizes compared, posterior binning.
+    control : ControlSection
+        Closed-loop regulation: inertia [kg m^2] (or span [m] to derive it),
+        C_p, K_p, PID gains, torque limit [N m], initial and desired alpha
+        [deg], duration [s], tolerance [deg].
     run : RunSection
         Reproducibility: the random seed.
     """
@@ -177,6 +223,8 @@ class Scenario:
     sensors: SensorsSection = dc_field(default_factory=SensorsSection)
     filter: FilterSection = dc_field(default_factory=FilterSection)
     motion: MotionSection = dc_field(default_factory=MotionSection)
+    mapping: MappingSection = dc_field(default_factory=MappingSection)
+    control: ControlSection = dc_field(default_factory=ControlSection)
     run: RunSection = dc_field(default_factory=RunSection)
 
     def to_dict(self):
@@ -344,10 +392,34 @@ def _validate(scenario: Scenario):
         if sec == "field":
             continue  # NaN there means "derive from the body"
         for key, value in dataclasses.asdict(getattr(scenario, sec)).items():
+            if (sec, key) == ("control", "inertia_kg_m2") and value != value:
+                continue  # NaN: derive from the body
             if isinstance(value, float) and not math.isfinite(value):
                 raise ConfigError(f"{sec}.{key} must be a finite number, got {value!r}")
     if scenario.run.seed < 0:
         raise ConfigError(f"run.seed must be a non-negative integer, got {scenario.run.seed}")
+    c = scenario.control
+    if c.inertia_kg_m2 == c.inertia_kg_m2 and not c.inertia_kg_m2 > 0:
+        raise ConfigError(f"control.inertia_kg_m2 must be positive (or nan to derive it from the body), got {c.inertia_kg_m2!r}")
+    for key in ("span_m", "duration_s", "tolerance_deg"):
+        if not getattr(c, key) > 0:
+            raise ConfigError(f"control.{key} must be positive, got {getattr(c, key)!r}")
+    if c.torque_limit_n_m < 0:
+        raise ConfigError(f"control.torque_limit_n_m must be positive, or 0 for no limit, got {c.torque_limit_n_m!r}")
+    mp = scenario.mapping
+    if mp.kind not in ("mlp", "interpolation"):
+        raise ConfigError(f"mapping.kind must be 'mlp' or 'interpolation', got {mp.kind!r}")
+    for key in ("hidden", "restarts", "max_epochs", "patience", "test_points"):
+        if getattr(mp, key) < 1:
+            raise ConfigError(f"mapping.{key} must be at least 1, got {getattr(mp, key)!r}")
+    if mp.seed < 0:
+        raise ConfigError(f"mapping.seed must be a non-negative integer, got {mp.seed}")
+    if any(not (isinstance(h, int) and not isinstance(h, bool) and h >= 1) for h in mp.compare_hidden) or not mp.compare_hidden:
+        raise ConfigError(f"mapping.compare_hidden must be a non-empty list of positive integers, got {mp.compare_hidden!r}")
+    if not mp.alpha_bin_deg > 0 or not 0 < mp.credibility < 1:
+        raise ConfigError(
+            f"mapping.alpha_bin_deg must be positive and mapping.credibility in (0, 1), got {mp.alpha_bin_deg!r}, {mp.credibility!r}"
+        )
     if scenario.pod.max_modes_report < 1:
         raise ConfigError(f"pod.max_modes_report must be at least 1, got {scenario.pod.max_modes_report}")
     if scenario.sensors.noise_pa < 0:
@@ -375,6 +447,13 @@ def _resolve(scenario: Scenario):
             y_max_m=g.y_max if f.y_max_m != f.y_max_m else f.y_max_m,
         )
         scenario = replace(scenario, field=f)
+    c = scenario.control
+    if c.inertia_kg_m2 != c.inertia_kg_m2:  # NaN: derive from the body
+        from .control import foil_inertia
+
+        body_j, added_j = foil_inertia(build_body(scenario).outline(2000), c.span_m, fluid_density=scenario.fluid.density_kg_m3,
+                                       body_density=scenario.fluid.density_kg_m3)
+        scenario = replace(scenario, control=replace(c, inertia_kg_m2=round(body_j + added_j, 12)))
     return scenario
 
 

@@ -77,6 +77,14 @@ class EstimationRun:
         Ē of the true field's own projection (the model-reduction floor) [%].
     update_seconds : numpy.ndarray, shape (T,)
         Wall time of each predict + update [s].
+    alpha_est, speed_est : numpy.ndarray, shape (T,) or None
+        The mapping of the MAP coefficients [rad], [m/s] (None without a mapping).
+    alpha_interval, speed_interval : numpy.ndarray, shape (T, 2) or None
+        Credible intervals under the posterior [rad], [m/s].
+    alpha_edges : numpy.ndarray, shape (B + 1,) or None
+        Bins of ``alpha_density`` [rad].
+    alpha_density : numpy.ndarray, shape (T, B) or None
+        Marginal posterior density of alpha [1/rad].
     """
 
     times: np.ndarray
@@ -91,6 +99,21 @@ class EstimationRun:
     ebar: np.ndarray
     ebar_projection: np.ndarray
     update_seconds: np.ndarray
+    alpha_est: np.ndarray | None = None
+    speed_est: np.ndarray | None = None
+    alpha_interval: np.ndarray | None = None
+    speed_interval: np.ndarray | None = None
+    alpha_edges: np.ndarray | None = None
+    alpha_density: np.ndarray | None = None
+
+    def alpha_rmse(self, t_min=1.0):
+        """RMS error of ``alpha_est`` [rad] over samples with ``t >= t_min`` (None without a mapping or samples)."""
+        if self.alpha_est is None:
+            return None
+        sel = self.times >= t_min - 1e-12
+        if not sel.any():
+            return None
+        return float(np.sqrt(np.mean((self.alpha_est[sel] - self.alpha_true[sel]) ** 2)))
 
     def median_ebar(self, t_min=1.0):
         """Median Ē [%] over samples with ``t >= t_min``, or None if there are none."""
@@ -143,6 +166,8 @@ def simulate_estimation(
     circulation=0.0,
     density=WATER_DENSITY,
     progress=None,
+    mapping=None,
+    parameters=None,
 ):
     """Run the chapter-4 estimation study.
 
@@ -170,6 +195,10 @@ def simulate_estimation(
     density : float
     progress : callable, optional
         Called as ``progress(k, n)`` after each sample.
+    mapping : object, optional
+        ``predict(coefficients) -> (alpha, speed)``; fills ``alpha_est`` and ``speed_est``.
+    parameters : ParameterPosterior, optional
+        Built on the estimator's nodes; fills the intervals and the density.
 
     Returns
     -------
@@ -199,6 +228,10 @@ def simulate_estimation(
         "ebar_projection": np.empty(t_n),
         "update_seconds": np.empty(t_n),
     }
+    if parameters is not None:
+        out["alpha_interval"] = np.empty((t_n, 2))
+        out["speed_interval"] = np.empty((t_n, 2))
+        out["alpha_density"] = np.empty((t_n, parameters.alpha_edges.size - 1))
     estimator.reset()
     for k, (t, a) in enumerate(zip(times, alpha)):
         p = true_noise.sample(flow.sensor_pressure(speed, a, density), rng)
@@ -219,6 +252,15 @@ def simulate_estimation(
         out["coeff_cov"][k] = est.cov
         out["ebar"][k] = percent_error(true_speed, pod.reconstruct_speed(est.map))
         out["ebar_projection"][k] = percent_error(true_speed, pod.reconstruct_speed(c_true))
+        if parameters is not None:
+            summary = parameters.summarise(estimator.posterior_)
+            out["alpha_interval"][k] = summary.alpha_interval
+            out["speed_interval"][k] = summary.speed_interval
+            out["alpha_density"][k] = summary.alpha_density
         if progress is not None:
             progress(k + 1, t_n)
+    if mapping is not None:
+        out["alpha_est"], out["speed_est"] = mapping.predict(out["coeff_map"])
+    if parameters is not None:
+        out["alpha_edges"] = parameters.alpha_edges
     return EstimationRun(times=times, alpha_true=alpha, speed_true=np.full(t_n, float(speed)), **out)
