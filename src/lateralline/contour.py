@@ -264,12 +264,15 @@ def make_contour(x, y, name="contour"):
         d_end = z[-2] - z[-1]
         wedge = np.degrees(abs(np.angle(d_start / d_end))) < MAX_TE_ANGLE_DEG
         spacing = np.abs(np.diff(z)).max()
-        if wedge and gap <= MAX_TE_GAP * chord:
-            pass  # blunt trailing edge
-        elif gap <= 2.0 * spacing:
-            wedge = False  # the closing segment is one more panel of the surface
+        if wedge and gap > MAX_TE_GAP * chord:
+            raise GeometryError(
+                f"contour {name!r} is open: its ends form a trailing edge {100 * gap / chord:.1f} % of its length "
+                f"thick, more than the {100 * MAX_TE_GAP:g} % kept as a blunt trailing edge; repeat the first "
+                f"point at the end to close it with a base"
+            )
+        if not wedge and gap <= 2.0 * spacing:
             fixes.append("closed the contour from its last point back to its first")
-        else:
+        elif not wedge:
             raise GeometryError(
                 f"contour {name!r} is open: its first point ({z[0].real:.4g}, {z[0].imag:.4g}) and last point "
                 f"({z[-1].real:.4g}, {z[-1].imag:.4g}) are {gap:.3g} apart ({100 * gap / chord:.1f} % of its "

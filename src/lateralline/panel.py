@@ -72,12 +72,10 @@ def _psi_influence(z, za, zb):
     """Stream function at ``z`` (M,) of unit sheet strength at each panel's start and end node, (M, N) each."""
     zl, _, length = _local(z, za, zb)
     u0, u1 = zl, zl - length  # u = Z - xi at xi = 0 and xi = L
-    i1 = _xlogx(u0) - _xlogx(u1) - length
-
-    def f(u):  # antiderivative in u of (Z - u) ln u, with Z fixed
-        return zl * (_xlogx(u) - u) - 0.5 * u * _xlogx(u) + 0.25 * u * u
-
-    i2 = -(f(u1) - f(u0))  # integral over xi in [0, L] of xi ln(Z - xi)
+    x0, x1 = _xlogx(u0), _xlogx(u1)
+    i1 = x0 - x1 - length
+    # integral over xi in [0, L] of xi ln(Z - xi) = F(u0) - F(u1), F(u) = Z (u ln u - u) - u^2 ln u / 2 + u^2 / 4
+    i2 = zl * (x0 - u0 - x1 + u1) - 0.5 * (u0 * x0 - u1 * x1) + 0.25 * (u0 * u0 - u1 * u1)
     k = -1.0 / (2.0 * np.pi)
     return k * (i1 - i2 / length).real, k * (i2 / length).real
 
@@ -362,7 +360,8 @@ class PanelBody:
         Parameters
         ----------
         z : array_like of complex, shape (...)
-            Field points outside the body (inside, the flow is about zero).
+            Field points outside the body (inside, the flow is about zero);
+            at a panel node, the surface velocity of :meth:`surface_basis`.
 
         Returns
         -------
@@ -377,9 +376,14 @@ class PanelBody:
         ga, gb = self.gamma[:, :-1], self.gamma[:, 1:]
         out = np.empty((3, flat.size), dtype=complex)
         step = max(1, _CHUNK // self.n_panels)
+        on_node = np.zeros(flat.size, dtype=bool)
         for i in range(0, flat.size, step):
+            chunk = flat[i:i + step]
+            hit = np.min(np.abs(chunk[:, None] - self.nodes), axis=1) < 1e-12 * self.length
+            on_node[i:i + step] = hit
             # sum of ga ca + gb cb with ca = E - R + k, cb = R - k (see vortex_panel_velocity)
-            e, r, k = _chain_terms(flat[i:i + step], self.nodes)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                e, r, k = _chain_terms(np.where(hit, chunk + self.length, chunk), self.nodes)
             const = np.array([1.0, -1j, 0.0]) + (ga - gb) @ k
             out[:, i:i + step] = (const + e @ ga.T + r @ (gb - ga).T).T
         base = _te_base(self.nodes)
@@ -387,8 +391,11 @@ class PanelBody:
             ends, cv, cs, _ = base
             strength = (cv + 1j * cs) * (self.gamma[:, -1] - self.gamma[:, 0])  # vortex + i source
             for i in range(0, flat.size, _CHUNK):
-                e, _, _ = _chain_terms(flat[i:i + _CHUNK], ends)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    e, _, _ = _chain_terms(flat[i:i + _CHUNK], ends)
                 out[:, i:i + _CHUNK] += strength[:, None] * e[:, 0]
+        if on_node.any():  # the panel sums are singular at a node: use the surface velocity there
+            out[:, on_node] = self.surface_basis(self.angles_from_coordinates(flat[on_node]))
         return out.reshape((3,) + z.shape)
 
     def surface_basis(self, theta):
