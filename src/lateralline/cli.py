@@ -22,7 +22,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 config_app = typer.Typer(no_args_is_help=True, help="Inspect scenarios.")
 app.add_typer(config_app, name="config")
 
-SCENARIO_HELP = "'circle', 'joukowski' or a scenario TOML file."
+SCENARIO_HELP = "'circle', 'joukowski', 'naca0012', 'fish' or a scenario TOML file."
 SET_HELP = "Override a scenario value, e.g. --set sensors.noise_fraction=0.05 (repeatable)."
 
 
@@ -201,6 +201,58 @@ def estimate(
     lines.append(f"median Ē over t >= 1 s: {med_text}; median filter update {upd_ms:.2f} ms")
     if out is not None:
         lines.append(f"wrote figures and results to {out}")
+    _emit(summary, as_json, out, lines)
+
+
+CONTOUR_HELP = "Coordinate file (Selig, Lednicer or CSV x,y), NACA 4-digit code (NACA0012, naca2412), 'circle', 'joukowski' or 'fish'."
+
+
+@app.command()
+@_friendly
+def cp(
+    contour: str = typer.Argument(..., help=CONTOUR_HELP),
+    alpha: float = typer.Option(0.0, "--alpha", help="Angle of attack [deg], counter-clockwise."),
+    panels: int = typer.Option(200, "--panels", help="Number of panels."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for cp.png and summary.json."),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+):
+    """Inviscid surface pressure coefficient and lift of any 2-D contour (panel method)."""
+    from .contour import load_contour
+    from .panel import panel_body
+
+    if not np.isfinite(alpha):
+        raise ConfigError(f"--alpha must be a finite angle in degrees, got {alpha!r}")
+    shape = load_contour(contour).normalized()
+    out = _prepare_out(out)
+    for fix in shape.fixes:
+        typer.echo(f"note: {shape.name}: {fix}", err=True)
+    body = panel_body(shape, panels)
+    sol = body.solve(np.radians(alpha))
+    summary = {
+        "contour": shape.name,
+        "alpha_deg": alpha,
+        "n_panels": body.n_panels,
+        "trailing_edge": bool(body.kutta),
+        "x": sol.z.real.tolist(),
+        "y": sol.z.imag.tolist(),
+        "cp": sol.cp.tolist(),
+        "cl": sol.cl,
+        "cl_pressure": sol.cl_pressure,
+        "note": "x, y chord-normalised (x/c from 0 at the head to 1 at the tail); cp = 1 - |u|^2/Q^2 at the panel nodes, "
+                "counter-clockwise from the trailing edge; cl from Kutta-Joukowski, cl_pressure from integrated cp",
+    }
+    if out is not None:
+        from . import plotting
+
+        _save_fig(plotting.plot_cp(sol, shape.name), out / "cp.png")
+    lines = [
+        f"{shape.name}: {body.n_panels} panels, alpha = {alpha:g} deg, cl = {sol.cl:.4f} (Kutta-Joukowski), "
+        f"{sol.cl_pressure:.4f} (pressure)",
+        f"{'x/c':>9} {'y/c':>9} {'cp':>9}",
+    ]
+    lines += [f"{x:9.5f} {y:9.5f} {c:9.4f}" for x, y, c in zip(sol.z.real, sol.z.imag, sol.cp)]
+    if out is not None:
+        lines.append(f"wrote cp.png and summary.json to {out}")
     _emit(summary, as_json, out, lines)
 
 

@@ -182,6 +182,42 @@ class ConformalBody:
                 )
         return self.polar_angle(z)
 
+    # ------------------------------------------------- flow (body protocol)
+    def field_basis(self, z):
+        """The three closed-form basis velocity fields at physical points, shape (3, ...).
+
+        Parameters
+        ----------
+        z : array_like of complex, shape (...)
+            Physical points outside or on the body [m].
+
+        Returns
+        -------
+        numpy.ndarray of complex, shape (3, ...)
+            See :func:`lateralline.potential.basis_fields`, which calls this.
+        """
+        from .potential import _basis_from_zeta
+
+        return _basis_from_zeta(self, self.to_circle(z))
+
+    def surface_basis(self, theta):
+        """The three closed-form basis velocities at surface polar angles, shape (3, ...).
+
+        Parameters
+        ----------
+        theta : array_like of float, shape (...)
+            Circle-plane polar angles [rad].
+
+        Returns
+        -------
+        numpy.ndarray of complex, shape (3, ...)
+            Exact on the surface (no inverse map), including the cusp; see
+            :func:`lateralline.potential.surface_complex_velocity`.
+        """
+        from .potential import _basis_from_zeta
+
+        return _basis_from_zeta(self, self.center + self.radius * np.exp(1j * np.asarray(theta, dtype=float)))
+
     @property
     def trailing_edge_angle(self):
         """Polar angle of the trailing edge [rad], or None for a blunt body."""

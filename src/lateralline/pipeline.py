@@ -27,13 +27,19 @@ __all__ = [
 
 
 def build_body(sc: Scenario) -> ConformalBody:
-    """The body of the scenario."""
+    """The body of the scenario: a :class:`ConformalBody`, or a :class:`~lateralline.panel.PanelBody` for ``kind = "contour"``."""
     b = sc.body
     if b.kind == "joukowski":
         return joukowski_foil(b.chord_m, b.thickness_m)
     if b.kind == "circle":
         return circle(b.diameter_m)
-    raise ConfigError(f"body.kind must be 'circle' or 'joukowski', got {b.kind!r}")
+    if b.kind == "contour":
+        from .panel import panel_body
+
+        if not b.contour:
+            raise ConfigError("body.kind = 'contour' needs body.contour (a coordinate file, a NACA code such as NACA0012, or circle, joukowski, fish)")
+        return panel_body(b.contour, b.n_panels, chord=b.chord_m)
+    raise ConfigError(f"body.kind must be 'circle', 'joukowski' or 'contour', got {b.kind!r}")
 
 
 def build_grid(sc: Scenario) -> FieldGrid:
@@ -49,8 +55,9 @@ def build_layout(sc: Scenario, body: ConformalBody) -> SensorLayout:
     ----------
     sc : Scenario
         Uses ``sensors.coordinates_m`` (``[[x, y], ...]`` [m] on the surface)
-        if non-empty, else ``sensors.angles_deg`` (circle-plane polar angles
-        [deg]).
+        if non-empty, else ``sensors.arc_fractions`` if non-empty, else
+        ``sensors.angles_deg`` (surface parameter [deg]: circle-plane polar
+        angle, or 360 x arc-length fraction on a panel body).
     body : ConformalBody
         The body the sensors sit on.
 
@@ -67,6 +74,8 @@ def build_layout(sc: Scenario, body: ConformalBody) -> SensorLayout:
     """
     if sc.sensors.coordinates_m:
         return SensorLayout.from_coordinates(body, sc.sensors.coordinates_m)
+    if sc.sensors.arc_fractions:
+        return SensorLayout.from_arc_fractions(body, sc.sensors.arc_fractions)
     return SensorLayout.from_angles(body, sc.sensors.angles_deg)
 
 

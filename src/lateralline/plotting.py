@@ -15,6 +15,7 @@ __all__ = [
     "plot_modes",
     "plot_estimated_fields",
     "plot_estimation_timeseries",
+    "plot_cp",
 ]
 
 
@@ -229,4 +230,37 @@ def plot_estimation_timeseries(study):
     axes[-1].set_xlabel("time t [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
+    return fig
+
+
+def plot_cp(solution, name=""):
+    """Surface pressure coefficient against x/c, suction up (the Cp axis is inverted), with the contour below.
+
+    Parameters
+    ----------
+    solution : PanelSolution
+        A panel-method solution whose nodes are chord-normalised (x/c from 0 to 1).
+    name : str
+        Body name for the title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.2), sharex=True, height_ratios=[3, 1], constrained_layout=True)
+    z, cp = solution.z, solution.cp
+    half = int(np.argmin(z.real))
+    a1.plot(z.real[: half + 1], cp[: half + 1], "-", color="C3", label="upper side (trailing edge to head)")
+    a1.plot(z.real[half:], cp[half:], "-", color="C0", label="lower side")
+    a1.invert_yaxis()
+    a1.set_ylabel("pressure coefficient Cp [-] (axis inverted: suction up)")
+    a1.axhline(0.0, color="0.6", lw=0.6)
+    a1.grid(True, alpha=0.3)
+    a1.legend(fontsize=8)
+    a1.set_title(f"{name}: α = {np.degrees(solution.alpha):.3g}°, cl = {solution.cl:.4f}, {z.size - 1} panels")
+    a2.fill(z.real, z.imag, color="0.35")
+    a2.set_aspect("equal")
+    a2.set_xlabel("x/c [-]")
+    a2.set_ylabel("y/c [-]")
     return fig

@@ -106,9 +106,12 @@ def _basis_from_zeta(body: ConformalBody, zeta):
 def basis_fields(body: ConformalBody, z):
     """The three basis complex-velocity fields at physical points.
 
+    Delegates to ``body.field_basis(z)``: any body with that method (a
+    :class:`~lateralline.panel.PanelBody` too) works here and downstream.
+
     Parameters
     ----------
-    body : ConformalBody
+    body : ConformalBody or PanelBody
     z : array_like of complex, shape (...)
         Physical points outside or on the body [m].
 
@@ -121,7 +124,7 @@ def basis_fields(body: ConformalBody, z):
         The field for ``(Q, alpha, Gamma_0)`` is
         ``Q cos(alpha) w_x + Q sin(alpha) w_y + Gamma_0 w_Gamma`` [1/m for w_Gamma].
     """
-    return _basis_from_zeta(body, body.to_circle(z))
+    return body.field_basis(z)
 
 
 def combine_basis(basis, speed, alpha, circulation=0.0):
@@ -187,14 +190,16 @@ def complex_velocity(body: ConformalBody, z, speed, alpha, circulation=0.0):
 def surface_complex_velocity(body: ConformalBody, theta, speed, alpha, circulation=0.0):
     """Complex velocity at surface points given by polar angle ``theta`` [rad].
 
-    Exact on the surface (no inverse map), including the trailing-edge cusp.
+    Delegates to ``body.surface_basis(theta)``; for a :class:`ConformalBody`
+    exact on the surface (no inverse map), including the trailing-edge cusp.
     Shapes as in :func:`complex_velocity` with ``theta`` in place of ``z``.
 
     Parameters
     ----------
-    body : ConformalBody
+    body : ConformalBody or PanelBody
     theta : array_like of float, shape (...)
-        Circle-plane polar angles of the surface points [rad].
+        Surface parameters [rad]: circle-plane polar angles of a
+        :class:`ConformalBody`, ``2 pi`` x arc-length fraction of a panel body.
     speed : float or array_like, shape (m,)
         Free-stream speed ``Q`` [m/s].
     alpha : float or array_like, shape (m,)
@@ -210,8 +215,7 @@ def surface_complex_velocity(body: ConformalBody, theta, speed, alpha, circulati
         ``w = u - i v`` on the surface [m/s]; leading axis over the flow
         conditions when ``speed``/``alpha`` are arrays.
     """
-    zeta = body.center + body.radius * np.exp(1j * np.asarray(theta, dtype=float))
-    return combine_basis(_basis_from_zeta(body, zeta), speed, alpha, circulation)
+    return combine_basis(body.surface_basis(theta), speed, alpha, circulation)
 
 
 def gauge_pressure(speed_local, speed_free, density=WATER_DENSITY):

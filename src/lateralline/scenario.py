@@ -29,11 +29,13 @@ __all__ = ["Scenario", "load_scenario", "BUILTIN", "parse_override", "scenario_t
 class BodySection:
     """The robot body."""
 
-    kind: str = "joukowski"  #: "circle" or "joukowski"
-    chord_m: float = 0.192  #: foil chord [m]
+    kind: str = "joukowski"  #: "circle", "joukowski" or "contour" (panel method)
+    chord_m: float = 0.192  #: foil chord [m]; for "contour", the body's length in x
     thickness_m: float = 0.038  #: foil maximum thickness [m]
     diameter_m: float = 0.058  #: circle diameter [m]
     circulation_m2_s: float = 0.0  #: circle circulation, clockwise positive [m^2/s]
+    contour: str = ""  #: for kind = "contour": file (relative to the scenario file), NACA code, circle, joukowski, fish
+    n_panels: int = 200  #: for kind = "contour": number of panels
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,7 @@ class SensorsSection:
 
     angles_deg: list = dc_field(default_factory=lambda: [160.0, 170.0, 190.0, 200.0])
     coordinates_m: list = dc_field(default_factory=list)  #: [[x, y], ...]; overrides angles_deg if given
+    arc_fractions: list = dc_field(default_factory=list)  #: arc-length fractions from the tail, counter-clockwise; overrides angles_deg if given
     noise_fraction: float = 0.10  #: sigma = fraction * rho Q^2 / 2 per sensor
     noise_pa: float = 0.0  #: absolute sigma [Pa]; used instead of noise_fraction if > 0
 
@@ -141,8 +144,10 @@ class Scenario:
         Scenario name shown in reports: the built-in scenario's name or the
         stem of the TOML file.
     body : BodySection
-        The robot body: ``kind`` (``"circle"`` or ``"joukowski"``), foil
-        chord and thickness [m], circle diameter [m] and circulation [m^2/s].
+        The robot body: ``kind`` (``"circle"``, ``"joukowski"`` or
+        ``"contour"``), foil chord and thickness [m], circle diameter [m] and
+        circulation [m^2/s]; for ``"contour"`` the contour (file, NACA code or
+        built-in name) and number of panels.
     fluid : FluidSection
         Fluid density [kg/m^3].
     library : LibrarySection
@@ -155,7 +160,8 @@ class Scenario:
         The reduced-order model: formulation, number of modes, mean
         subtraction, decomposition method and mode counts reported.
     sensors : SensorsSection
-        Sensor positions (polar angles [deg] or coordinates [m]) and noise
+        Sensor positions (polar angles [deg], arc-length fractions or
+        coordinates [m]) and noise
         (fraction of the free-stream dynamic pressure, or absolute [Pa]).
     filter : FilterSection
         The grid Bayesian filter: nodes per coefficient, grid margin,
@@ -187,6 +193,10 @@ class Scenario:
 BUILTIN = {
     "joukowski": {"body": {"kind": "joukowski"}},
     "circle": {"body": {"kind": "circle"}},
+    # sensors by arc-length fraction, 3 and 6 mm of arc either side of the head (0.5), as near
+    # the leading edge as the Joukowski robot's polar angles 160-200 deg put them
+    "naca0012": {"body": {"kind": "contour", "contour": "NACA0012"}, "sensors": {"arc_fractions": [0.485, 0.4925, 0.5075, 0.515]}},
+    "fish": {"body": {"kind": "contour", "contour": "fish"}, "sensors": {"arc_fractions": [0.485, 0.4925, 0.5075, 0.515]}},
 }
 
 
@@ -223,6 +233,7 @@ def _coerce(section, key, value, typ):
 LIST_ELEMENTS = {
     ("sensors", "angles_deg"): "number",
     ("sensors", "coordinates_m"): "pair",
+    ("sensors", "arc_fractions"): "number",
     ("filter", "diffusion"): "number",
 }
 
@@ -330,6 +341,9 @@ def load_scenario(source="joukowski", overrides=()):
             data = tomllib.loads(path.read_text())
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ConfigError(f"cannot parse scenario file {source!r}: {exc}") from None
+        contour = data.get("body", {}).get("contour") if isinstance(data.get("body"), dict) else None
+        if isinstance(contour, str) and contour and (path.parent / contour).is_file():
+            data["body"]["contour"] = str((path.parent / contour).resolve())  # relative to the scenario file
         scenario = _apply(replace(scenario, name=path.stem), data, repr(source))
     for text in overrides:
         scenario = _apply(scenario, parse_override(text), f"--set {text!r}")

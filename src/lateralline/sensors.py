@@ -71,6 +71,30 @@ class SensorLayout:
         return cls(theta=theta, z=body.surface_point(theta))
 
     @classmethod
+    def from_arc_fractions(cls, body: ConformalBody, fractions):
+        """Sensors at arc-length fractions of the perimeter, counter-clockwise from the tail (parameter 0).
+
+        Parameters
+        ----------
+        body : ConformalBody or PanelBody
+            Any body with ``surface_point``; its perimeter is measured on 4096
+            points uniform in the surface parameter.
+        fractions : array_like of float, shape (N,)
+            Fractions in [0, 1): 0 is the tail (trailing edge), about 0.5 the head.
+
+        Returns
+        -------
+        SensorLayout
+        """
+        f = np.atleast_1d(np.asarray(fractions, dtype=float))
+        _check_count(f)
+        if np.any((f < 0) | (f >= 1)):
+            raise ConfigError(f"sensor arc-length fractions must be in [0, 1), got {f.tolist()}")
+        grid = np.linspace(0.0, 2.0 * np.pi, 4097)
+        s = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(body.surface_point(grid))))])
+        return cls.from_angles(body, np.degrees(np.interp(f * s[-1], s, grid)))
+
+    @classmethod
     def from_coordinates(cls, body: ConformalBody, xy):
         """Sensors at physical coordinates ``[[x, y], ...]`` [m] that lie on the surface."""
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
