@@ -18,6 +18,7 @@ __all__ = [
     "plot_alpha_tracking",
     "plot_closed_loop",
     "plot_mapping_comparison",
+    "plot_cp",
 ]
 
 
@@ -355,4 +356,37 @@ def plot_mapping_comparison(comparison):
         ax.grid(True, axis="y", alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.suptitle(f"coefficient → (α, Q) mapping, {comparison.formulation} POD, {comparison.n_modes} modes", fontsize=10)
+    return fig
+
+
+def plot_cp(solution, name=""):
+    """Surface pressure coefficient against x/c, suction up (the Cp axis is inverted), with the contour below.
+
+    Parameters
+    ----------
+    solution : PanelSolution
+        A panel-method solution whose nodes are chord-normalised (x/c from 0 to 1).
+    name : str
+        Body name for the title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.2), sharex=True, height_ratios=[3, 1], constrained_layout=True)
+    z, cp = solution.z, solution.cp
+    half = int(np.argmin(z.real))
+    a1.plot(z.real[: half + 1], cp[: half + 1], "-", color="C3", label="upper side (trailing edge to head)")
+    a1.plot(z.real[half:], cp[half:], "-", color="C0", label="lower side")
+    a1.invert_yaxis()
+    a1.set_ylabel("pressure coefficient Cp [-] (axis inverted: suction up)")
+    a1.axhline(0.0, color="0.6", lw=0.6)
+    a1.grid(True, alpha=0.3)
+    a1.legend(fontsize=8)
+    a1.set_title(f"{name}: α = {np.degrees(solution.alpha):.3g}°, cl = {solution.cl:.4f}, {z.size - 1} panels")
+    a2.fill(z.real, z.imag, color="0.35")
+    a2.set_aspect("equal")
+    a2.set_xlabel("x/c [-]")
+    a2.set_ylabel("y/c [-]")
     return fig
