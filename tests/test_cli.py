@@ -189,3 +189,12 @@ def test_mapping_command_writes_a_loadable_mapping(tmp_path):
     m = load_mapping(tmp_path / "mapping.nc", pod=pod)
     a, q = m.predict(pod.coefficients_[:, :2])
     assert np.degrees(np.abs(a - snaps.alpha)).max() < 0.1 and np.abs(q - snaps.speed).max() < 1e-3
+    # the saved mapping is used by `estimate`; with another body's POD it is refused
+    short = ["--set", "motion.duration_s=1", "--set", f"mapping.file='{tmp_path / 'mapping.nc'}'"]
+    res = invoke("estimate", "joukowski", "--json", *short)
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output)["alpha_est_deg"][-1] == pytest.approx(json.loads(res.output)["alpha_true_deg"][-1], abs=1.0)
+    res = invoke("estimate", "joukowski", "--set", "body.chord_m=0.25", *short)
+    assert res.exit_code == 2 and "different POD model" in res.output and len(res.output.strip().splitlines()) == 1
+    res = invoke("control", "joukowski", "--set", "pod.formulation=speed", *short)
+    assert res.exit_code == 2 and "'components' POD, the model is 'speed'" in res.output

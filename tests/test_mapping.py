@@ -160,7 +160,7 @@ def test_gaussian_posterior_marginals_and_interval():
     w = np.exp(-0.5 * ((g1 - mu) / sd) ** 2) * np.exp(-0.5 * ((g0 - 0.3) / 0.01) ** 2)
     w /= w.sum()
     edges = np.linspace(-0.2, 0.2, 81)
-    pp = ParameterPosterior(nodes, _Identity(), edges, np.linspace(0.2, 0.4, 41), credibility=0.9)
+    pp = ParameterPosterior(nodes, _Identity(), edges, np.linspace(0.2, 0.4, 41), credibility=0.9, spacing=[0.001, 0.001])
     s = pp.summarise(w)
     assert np.sum(s.alpha_density * np.diff(edges)) == pytest.approx(1.0, abs=1e-9)
     centres = 0.5 * (edges[1:] + edges[:-1])
@@ -168,6 +168,21 @@ def test_gaussian_posterior_marginals_and_interval():
     np.testing.assert_allclose(s.alpha_interval, norm.ppf([0.05, 0.95], mu, sd), atol=2e-4)
     assert s.alpha_median == pytest.approx(mu, abs=2e-4)
     np.testing.assert_allclose(s.speed_interval, norm.ppf([0.05, 0.95], 0.3, 0.01), atol=1e-4)
+
+
+def test_point_masses_and_cell_spreading():
+    # three nodes 0.1 apart along c2; as point masses the median is the middle node, the interval the outer ones;
+    # spread over their cells (width 0.1) the distribution is uniform on [-0.15, 0.15]
+    nodes = np.array([[0.3, -0.1], [0.3, 0.0], [0.3, 0.1]])
+    w = np.ones(3) / 3
+    edges = np.linspace(-0.3, 0.3, 61)
+    spread = ParameterPosterior(nodes, _Identity(), edges, [0.2, 0.4], credibility=0.5, spacing=[0.05, 0.1]).summarise(w)
+    np.testing.assert_allclose(spread.alpha_interval, [-0.075, 0.075], atol=1e-9)
+    inside = np.abs(0.5 * (edges[1:] + edges[:-1])) < 0.15
+    np.testing.assert_allclose(spread.alpha_density[inside], 1 / 0.3, rtol=1e-9)
+    np.testing.assert_allclose(spread.alpha_density[~inside], 0.0, atol=1e-9)
+    point = ParameterPosterior(nodes, _Identity(), edges, [0.2, 0.4], credibility=0.5).summarise(w)
+    assert point.alpha_median == pytest.approx(0.0, abs=1e-9)
 
 
 def test_posterior_size_checked():

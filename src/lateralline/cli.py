@@ -282,7 +282,8 @@ def control(
             )
     if worst is not None:
         lines.append(f"max |alpha - alpha_des| for t >= {c.settle_after_s:g} s: {np.degrees(worst):.3f} deg (tolerance {c.tolerance_deg:g} deg)")
-    lines.append(f"settled within {c.tolerance_deg:g} deg from t = {settle} s; median step {upd_ms:.2f} ms")
+    settle_text = f"{settle:.2f} s" if settle is not None else "never"
+    lines.append(f"settled within {c.tolerance_deg:g} deg from t = {settle_text}; median step {upd_ms:.2f} ms")
     if out is not None:
         lines.append(f"wrote figures and results to {out}")
     _emit(summary, as_json, out, lines)

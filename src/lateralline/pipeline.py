@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ConfigError, ModelFileError
 from .estimation import DiffusionMotion, GridBayesFilter
 from .estimation.parameters import ParameterPosterior
 from .geometry import ConformalBody, circle, joukowski_foil
-from .mapping import InterpolationMapping, MLPMapping
+from .mapping import InterpolationMapping, MLPMapping, load_mapping
 from .pod import POD
 from .scenario import Scenario
 from .sensors import MeasurementModel, NoiseModel, SensorLayout
@@ -260,9 +260,21 @@ def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, k
     Returns
     -------
     MLPMapping or InterpolationMapping
-        Fitted.
+        Fitted, or loaded from ``mapping.file`` when that is set (and
+        neither ``hidden`` nor ``kind`` is given).
+
+    Raises
+    ------
+    ModelFileError
+        If ``mapping.file`` is unreadable or was trained on another POD model
+        or another number of modes.
     """
     mp = sc.mapping
+    if mp.file and hidden is None and kind is None:
+        mapping = load_mapping(mp.file, pod=pod)
+        if mapping.n_inputs_ != sc.pod.n_modes:
+            raise ModelFileError(f"mapping file {mp.file!r} maps {mapping.n_inputs_} coefficients, pod.n_modes is {sc.pod.n_modes}")
+        return mapping
     kind = kind or mp.kind
     if kind == "interpolation":
         mapping = InterpolationMapping()
@@ -301,7 +313,7 @@ def build_parameter_posterior(sc: Scenario, filt: GridBayesFilter, mapping) -> P
     a_edges = np.radians(np.arange(lib.alpha_min_deg - 5.0, lib.alpha_max_deg + 5.0 + 0.5 * step, step))
     span = lib.speed_max_m_s - lib.speed_min_m_s
     q_edges = np.linspace(lib.speed_min_m_s - 0.1 * span, lib.speed_max_m_s + 0.1 * span, 101)
-    return ParameterPosterior(filt.nodes, mapping, a_edges, q_edges, sc.mapping.credibility)
+    return ParameterPosterior(filt.nodes, mapping, a_edges, q_edges, sc.mapping.credibility, spacing=filt.spacing_)
 
 
 @dataclass(frozen=True, eq=False)

@@ -119,6 +119,7 @@ class MappingSection:
     """Coefficients -> (alpha, Q) mapping (thesis section 3.2)."""
 
     kind: str = "mlp"  #: "mlp" (the thesis' network) or "interpolation" (exact inverse of the library)
+    file: str = ""  #: a mapping saved by `lateralline mapping --out` to use instead of training one; checked against the POD
     hidden: int = 10  #: hidden tanh units
     restarts: int = 5  #: random initialisations, best validation error kept
     max_epochs: int = 500  #: Levenberg-Marquardt epochs per restart
@@ -389,9 +390,10 @@ def load_scenario(source="joukowski", overrides=()):
             data = tomllib.loads(path.read_text())
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ConfigError(f"cannot parse scenario file {source!r}: {exc}") from None
-        contour = data.get("body", {}).get("contour") if isinstance(data.get("body"), dict) else None
-        if isinstance(contour, str) and contour and (path.parent / contour).is_file():
-            data["body"]["contour"] = str((path.parent / contour).resolve())  # relative to the scenario file
+        for sec, key in (("body", "contour"), ("mapping", "file")):
+            value = data.get(sec, {}).get(key) if isinstance(data.get(sec), dict) else None
+            if isinstance(value, str) and value and (path.parent / value).is_file():
+                data[sec][key] = str((path.parent / value).resolve())  # relative to the scenario file
         scenario = _apply(replace(scenario, name=path.stem), data, repr(source))
     for text in overrides:
         scenario = _apply(scenario, parse_override(text), f"--set {text!r}")

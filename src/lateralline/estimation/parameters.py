@@ -43,8 +43,41 @@ class ParameterSummary:
     speed_median: float
 
 
+class _BoxMixture:
+    """CDF of a mixture of uniform densities on fixed intervals, with per-call weights.
+
+    Each grid cell of the filter maps to an interval of the parameter (its
+    image under the mapping, to first order); the events (interval ends) are
+    sorted once, so each call is one cumulative sum over them.
+    """
+
+    def __init__(self, centre, half_width):
+        scale = max(float(np.abs(centre).max()), 1.0)
+        half = np.maximum(half_width, 1e-12 * scale)
+        pos = np.concatenate([centre - half, centre + half])
+        self.order = np.argsort(pos, kind="stable")
+        self.x = pos[self.order]
+        n = centre.size
+        node = np.concatenate([np.arange(n), np.arange(n)])[self.order]
+        sign = np.concatenate([np.ones(n), -np.ones(n)])[self.order]
+        self.node = node
+        self.gain = sign / (2.0 * half[node])  # slope change per unit weight
+        self.dx = np.diff(self.x)
+
+    def cdf(self, weights):
+        slope = np.cumsum(self.gain * weights[self.node])
+        cdf = np.concatenate([[0.0], np.cumsum(slope[:-1] * self.dx)])
+        return cdf / cdf[-1]
+
+
 class ParameterPosterior:
     """Marginals of alpha and Q under a filter's grid posterior.
+
+    Each node's probability is spread uniformly over the image of its grid
+    cell (to first order: ``+-sum_j |d param / d c_j| h_j / 2`` around the
+    node's value, with ``h`` the grid spacing), so the density has no gaps
+    between the discrete values of the nodes and the quantiles interpolate
+    between them.
 
     Parameters
     ----------
@@ -58,6 +91,9 @@ class ParameterPosterior:
         Bin edges for the speed density [m/s], increasing.
     credibility : float
         Probability inside the credible intervals (default 0.95).
+    spacing : numpy.ndarray, shape (O,), optional
+        Grid spacing per coefficient (``GridBayesFilter.spacing_``); without
+        it each node is a point mass.
 
     Attributes
     ----------
@@ -65,20 +101,31 @@ class ParameterPosterior:
         The mapping at every node.
     """
 
-    def __init__(self, nodes, mapping, alpha_edges, speed_edges, credibility=0.95):
+    def __init__(self, nodes, mapping, alpha_edges, speed_edges, credibility=0.95, spacing=None):
         if not 0 < credibility < 1:
             raise ConfigError(f"credibility must lie strictly between 0 and 1, got {credibility!r}")
         self.alpha_edges = self._edges(alpha_edges, "alpha_edges")
         self.speed_edges = self._edges(speed_edges, "speed_edges")
         self.credibility = float(credibility)
-        a, q = mapping.predict(np.asarray(nodes, dtype=float))
+        nodes = np.asarray(nodes, dtype=float)
+        a, q = mapping.predict(nodes)
         self.node_alpha_ = np.asarray(a, dtype=float).ravel()
         self.node_speed_ = np.asarray(q, dtype=float).ravel()
-        # distinct values (nodes on a grid line share one) and each node's index among them
-        self._uniq_a, self._inv_a = np.unique(self.node_alpha_, return_inverse=True)
-        self._uniq_q, self._inv_q = np.unique(self.node_speed_, return_inverse=True)
-        self._bin_a = np.digitize(self.node_alpha_, self.alpha_edges) - 1
-        self._bin_q = np.digitize(self.node_speed_, self.speed_edges) - 1
+        half_a = np.zeros_like(self.node_alpha_)
+        half_q = np.zeros_like(self.node_speed_)
+        if spacing is not None:
+            spacing = np.asarray(spacing, dtype=float)
+            if spacing.shape != (nodes.shape[1],):
+                raise ConfigError(f"spacing must have {nodes.shape[1]} entries, got shape {spacing.shape}")
+            for j, h in enumerate(spacing):
+                step = np.zeros(nodes.shape[1])
+                step[j] = 0.5 * h
+                a_hi, q_hi = mapping.predict(nodes + step)
+                a_lo, q_lo = mapping.predict(nodes - step)
+                half_a += 0.5 * np.abs(np.ravel(a_hi) - np.ravel(a_lo))
+                half_q += 0.5 * np.abs(np.ravel(q_hi) - np.ravel(q_lo))
+        self._alpha = _BoxMixture(self.node_alpha_, half_a)
+        self._speed = _BoxMixture(self.node_speed_, half_q)
 
     @staticmethod
     def _edges(edges, name):
@@ -87,18 +134,12 @@ class ParameterPosterior:
             raise ConfigError(f"{name} must be at least two increasing values, got shape {e.shape}")
         return e
 
-    @staticmethod
-    def _density(weights, bins, edges):
-        inside = (bins >= 0) & (bins < edges.size - 1)
-        mass = np.bincount(bins[inside], weights=weights[inside], minlength=edges.size - 1)
-        return mass / np.diff(edges)
-
-    @staticmethod
-    def _quantiles(weights, uniq, inverse, probs):
-        w = np.bincount(inverse, weights=weights, minlength=uniq.size)
-        cdf = np.cumsum(w) - 0.5 * w  # mid-point rule: each value's mass centred on it
-        cdf /= cdf[-1] + 0.5 * w[-1]
-        return np.interp(probs, cdf, uniq)
+    def _marginal(self, mix, weights, edges, probs):
+        cdf = mix.cdf(weights)
+        density = np.diff(np.interp(edges, mix.x, cdf)) / np.diff(edges)
+        # the CDF is non-decreasing; a probability strictly between two levels falls in one rising segment
+        quant = np.interp(probs, cdf, mix.x)
+        return density, quant
 
     def summarise(self, posterior):
         """Marginal densities, medians and credible intervals.
@@ -117,13 +158,9 @@ class ParameterPosterior:
             raise ConfigError(f"posterior has {w.size} nodes, the mapping was evaluated on {self.node_alpha_.size}")
         tail = 0.5 * (1.0 - self.credibility)
         probs = np.array([tail, 0.5, 1.0 - tail])
-        qa = self._quantiles(w, self._uniq_a, self._inv_a, probs)
-        qq = self._quantiles(w, self._uniq_q, self._inv_q, probs)
+        da, qa = self._marginal(self._alpha, w, self.alpha_edges, probs)
+        dq, qq = self._marginal(self._speed, w, self.speed_edges, probs)
         return ParameterSummary(
-            alpha_density=self._density(w, self._bin_a, self.alpha_edges),
-            speed_density=self._density(w, self._bin_q, self.speed_edges),
-            alpha_interval=qa[[0, 2]],
-            speed_interval=qq[[0, 2]],
-            alpha_median=float(qa[1]),
-            speed_median=float(qq[1]),
+            alpha_density=da, speed_density=dq, alpha_interval=qa[[0, 2]], speed_interval=qq[[0, 2]],
+            alpha_median=float(qa[1]), speed_median=float(qq[1]),
         )
