@@ -1,4 +1,4 @@
-"""Benchmark: snapshot-library build, POD fit and filter update time.
+"""Benchmark: snapshot-library build, POD fit, filter update, mapping and control-step time.
 
 Run:  python benchmarks/bench_core.py
 Prints the median of several repetitions of each step for the default
@@ -13,7 +13,10 @@ import time
 
 import numpy as np
 
-from lateralline.pipeline import build_body, build_filter, build_layout, build_library, build_noise, build_pod
+from lateralline.control import PIDController, RotationDynamics
+from lateralline.pipeline import (
+    build_body, build_filter, build_layout, build_library, build_mapping, build_noise, build_parameter_posterior, build_pod,
+)
 from lateralline.scenario import load_scenario
 from lateralline.sensors import difference_matrix
 
@@ -56,6 +59,22 @@ def main():
         print(f"[{label}] library build {t_lib * 1e3:.1f} ms ({snaps.n_snapshots} snapshots x {snaps.n_points} points), "
               f"POD fit {t_pod * 1e3:.1f} ms, filter set-up {t_build * 1e3:.1f} ms, "
               f"filter predict+update median {np.median(steps) * 1e3:.2f} ms")
+        t_map = _median_time(lambda: build_mapping(sc, pod, snaps), 3)
+        mapping = build_mapping(sc, pod, snaps)
+        tic = time.perf_counter()
+        params = build_parameter_posterior(sc, filt, mapping)
+        t_params = time.perf_counter() - tic
+        est = filt.estimate()
+        t_pred = _median_time(lambda: mapping.predict(est.map), 50)
+        t_sum = _median_time(lambda: params.summarise(filt.posterior_), 20)
+        print(f"[{label}] MLP mapping fit ({sc.mapping.hidden} hidden, {sc.mapping.restarts} restarts) {t_map:.2f} s, "
+              f"posterior push-forward set-up {t_params * 1e3:.0f} ms, mapping of the MAP {t_pred * 1e6:.0f} us, "
+              f"alpha/Q marginals per sample {t_sum * 1e3:.2f} ms")
+    dyn = RotationDynamics(sc.control.inertia_kg_m2)
+    pid = PIDController(1.0, 0.02, dt=0.05)
+    state = np.array([np.radians(5.0), 0.0])
+    t_ode = _median_time(lambda: dyn.advance(state, pid.step(-state[0]), 0.3, 0.05), 50)
+    print(f"PID step + ODE integration over one 50 ms sample (LSODA): {t_ode * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":
