@@ -10,6 +10,7 @@ MODULES = [
     "lateralline.geometry", "lateralline.potential", "lateralline.snapshots", "lateralline.pod",
     "lateralline.sensors", "lateralline.estimation.grid", "lateralline.estimation.motion", "lateralline.study",
     "lateralline.scenario", "lateralline.pipeline", "lateralline.plotting", "lateralline.results",
+    "lateralline.placement", "lateralline.placement_search", "lateralline.placement_study",
 ]
 
 

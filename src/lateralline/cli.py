@@ -204,6 +204,70 @@ def estimate(
     _emit(summary, as_json, out, lines)
 
 
+@app.command("place-sensors")
+@_friendly
+def place_sensors(
+    scenario: str = typer.Argument(..., help=SCENARIO_HELP),
+    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for figures and results."),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+):
+    """Sensor placement by empirical observability (thesis sec. 3.3), checked by Monte Carlo estimation."""
+    from .placement import THESIS_OPTIMA_DEG
+    from .placement_study import placement_summary, run_placement_study
+    from .results import placement_dataset
+    from .scenario import load_scenario, scenario_to_toml
+
+    sc = load_scenario(scenario, set_)
+    out = _prepare_out(out)
+    study = run_placement_study(sc, progress=_progress("monte carlo runs"))
+    summary = placement_summary(study)
+    if out is not None:
+        from . import plotting
+
+        _write_text(out / "scenario.toml", scenario_to_toml(sc))
+        _write(out / "placement.nc", lambda p: placement_dataset(study).to_netcdf(p, engine="h5netcdf"))
+        marks = dict(THESIS_OPTIMA_DEG)
+        _save_fig(plotting.plot_placement_maps({"nominal": study.sweeps["nominal"]}, ["I1", "I2", "I3"], marks,
+                                               "thesis indices at the nominal point (Fig. 3.4)"), out / "placement_thesis_nominal.png")
+        _save_fig(plotting.plot_placement_maps({"envelope": study.sweeps["envelope"]}, ["I1", "I2", "I3", "Ic"], marks,
+                                               "thesis indices averaged over the library"), out / "placement_thesis_envelope.png")
+        _save_fig(plotting.plot_placement_maps(study.sweeps, ["neg_log_min_eig", "log_cond", "log_trace_inv"]), out / "placement_output.png")
+        if study.monte_carlo is not None:
+            _save_fig(plotting.plot_placement_errors(study, ["nominal:I1", "envelope:Ic", "nominal:log_trace_inv", "envelope:log_trace_inv"]),
+                      out / "placement_monte_carlo.png")
+    p = sc.placement
+    lines = [
+        f"{sc.name}: {sc.pod.formulation} POD, {sc.pod.n_modes} modes; nominal Q = {p.nominal_speed_m_s:g} m/s, "
+        f"alpha = {p.nominal_alpha_deg:g} deg; {summary['n_placements']} symmetric placements, gamma in "
+        f"[{p.gamma_min_deg:g}, {p.gamma_max_deg:g}] deg every {p.angle_step_deg:g} deg, separation >= {p.min_separation_deg:g} deg",
+        f"{'index':>16} | {'nominal best [deg]':>18} | {'envelope best [deg]':>19} | thesis [deg]",
+    ]
+
+    def pair(e):
+        return f"{e[0]:g} / {e[1]:g}" if e is not None else "(infinite)"
+
+    for key in study.sweeps["nominal"].maps:
+        thesis = THESIS_OPTIMA_DEG.get(key)
+        lines.append(f"{key:>16} | {pair(study.sweeps['nominal'].best[key]):>18} | {pair(study.sweeps['envelope'].best[key]):>19} | "
+                     + (f"{thesis[0]:g} / {thesis[1]:g}" if thesis else ""))
+    for name, opt in study.optima.items():
+        lines.append(f"optimiser ({name}, {p.criterion}, {opt.method}): {', '.join(f'{a:g}' for a in opt.angles_deg)} deg")
+    mc = study.monte_carlo
+    if mc is not None:
+        lines.append(f"Monte Carlo, {mc.seeds.size} seeds: mean ± sd of median Ē [%] and RMS alpha error [deg]")
+        for lab, c, e, a in zip(mc.labels, study.candidates, mc.ebar, mc.alpha_rmse_deg):
+            sd = e.std(ddof=1) if e.size > 1 else 0.0
+            asd = a.std(ddof=1) if a.size > 1 else 0.0
+            lines.append(f"  {', '.join(f'{x:g}' for x in c.angles_deg):>24} | {e.mean():7.2f} ± {sd:5.2f} | {a.mean():6.2f} ± {asd:5.2f} | {lab}")
+        lines.append("Spearman rank correlation of index with mean Ē (positive: the index is useful)")
+        for key, row in study.correlations.items():
+            lines.append(f"  {key:>24}: rho = {row['ebar_rho']:+.2f} (p = {row['ebar_p']:.2g}), alpha rho = {row['alpha_rho']:+.2f}")
+    if out is not None:
+        lines.append(f"wrote figures and results to {out}")
+    _emit(summary, as_json, out, lines)
+
+
 @config_app.command("show")
 @_friendly
 def config_show(

@@ -15,6 +15,8 @@ __all__ = [
     "plot_modes",
     "plot_estimated_fields",
     "plot_estimation_timeseries",
+    "plot_placement_maps",
+    "plot_placement_errors",
 ]
 
 
@@ -229,4 +231,108 @@ def plot_estimation_timeseries(study):
     axes[-1].set_xlabel("time t [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
+    return fig
+
+
+#: Colour-bar labels of the placement indices (all costs: lower is better).
+PLACEMENT_LABELS = {
+    "I1": "I₁ = log W_O(1,1)⁻¹",
+    "I2": "I₂ = log W_O(2,2)⁻¹",
+    "I3": "I₃ = log tr(W_O)⁻¹",
+    "Ic": "I_c = l₁I₁ + l₂I₂ + l₃I₃",
+    "neg_log_min_eig": "−log λ_min(W) (full vector)",
+    "log_cond": "log cond(W) (full vector)",
+    "log_trace_inv": "log tr(W⁻¹) (full vector)",
+}
+
+
+def plot_placement_maps(sweeps, names, marks=None, title=None):
+    """Fig. 3.4: index maps over the symmetric placements ``(gamma_1, gamma_2)``, optimum marked.
+
+    Parameters
+    ----------
+    sweeps : dict of str to PlacementSweep
+        One row of panels per sweep (e.g. ``{"nominal": ..., "envelope": ...}``).
+    names : sequence of str
+        One column per index (keys of ``PlacementSweep.maps``).
+    marks : dict of str to tuple, optional
+        Extra points ``(gamma_1, gamma_2)`` [deg] per index, drawn as crosses
+        (the thesis' optima).
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Separation-violating placements are blank; a panel whose index is
+        infinite everywhere says so.
+    """
+    plt = _plt()
+    rows = list(sweeps.items())
+    fig, axes = plt.subplots(len(rows), len(names), figsize=(4.3 * len(names), 3.7 * len(rows)), squeeze=False, constrained_layout=True)
+    for r, (row, sweep) in enumerate(rows):
+        g = sweep.gamma_deg
+        for c, name in enumerate(names):
+            ax = axes[r, c]
+            values = sweep.maps[name]
+            finite = np.isfinite(values)
+            ax.set_xlabel("γ₁ [deg]")
+            ax.set_ylabel("γ₂ [deg]")
+            ax.set_aspect("equal")
+            ax.set_title(f"{row}: {name}", fontsize=10)
+            ax.set_xlim(g[0], g[-1])
+            ax.set_ylim(g[0], g[-1])
+            if not finite.any():
+                ax.text(0.5, 0.5, f"{name} = +∞ at every placement\n(W entry is exactly 0)", ha="center", va="center", transform=ax.transAxes)
+                continue
+            m = ax.pcolormesh(g, g, np.where(finite, values, np.nan).T, shading="nearest", cmap="viridis")
+            fig.colorbar(m, ax=ax, label=PLACEMENT_LABELS.get(name, name), shrink=0.85)
+            best = sweep.best[name]
+            if best is not None:
+                ax.plot([best[0], best[1]], [best[1], best[0]], "w*", ms=11, mec="k", label=f"best ({best[0]:g}°, {best[1]:g}°)")
+            if marks and name in marks:
+                ax.plot(*marks[name], "rx", ms=9, mew=2, label=f"thesis ({marks[name][0]:g}°, {marks[name][1]:g}°)")
+            ax.legend(fontsize=7, loc="lower left")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def plot_placement_errors(study, names):
+    """Estimation error of each candidate placement against its index, one panel per index.
+
+    Parameters
+    ----------
+    study : PlacementStudy
+        With a Monte Carlo table.
+    names : sequence of str
+        Candidate index keys (e.g. ``"envelope:Ic"``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top row: mean Ē over the seeds (bars: standard deviation) [%]; bottom
+        row: RMS alpha error [deg] if available; Spearman rho in the titles.
+    """
+    plt = _plt()
+    mc = study.monte_carlo
+    have_alpha = np.isfinite(mc.alpha_rmse_deg).any()
+    nrow = 2 if have_alpha else 1
+    fig, axes = plt.subplots(nrow, len(names), figsize=(3.8 * len(names), 3.3 * nrow), squeeze=False, constrained_layout=True)
+    rows = [("ebar", mc.ebar, "median Ē, t ≥ 1 s [%]")]
+    if have_alpha:
+        rows.append(("alpha", mc.alpha_rmse_deg, "RMS α error, t ≥ 1 s [deg]"))
+    for c, name in enumerate(names):
+        x = np.array([cand.indices[name] for cand in study.candidates])
+        for r, (key, err, label) in enumerate(rows):
+            ax = axes[r, c]
+            ok = np.isfinite(x)
+            ax.errorbar(x[ok], err.mean(axis=1)[ok], yerr=err.std(axis=1, ddof=1)[ok] if err.shape[1] > 1 else None, fmt="o", ms=4, capsize=2)
+            ax.set_yscale("log")
+            ax.set_xlabel(f"{name} (lower = better)")
+            ax.set_ylabel(label)
+            rho = study.correlations.get(name, {}).get(f"{key}_rho", np.nan)
+            ax.set_title(f"Spearman ρ = {rho:+.2f}", fontsize=10)
+            ax.grid(True, alpha=0.3)
+    fig.suptitle(f"{len(study.candidates)} candidate placements, {mc.seeds.size} seeds each")
     return fig

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["estimation_dataset"]
+__all__ = ["estimation_dataset", "placement_dataset"]
 
 
 def estimation_dataset(study):
@@ -33,3 +33,45 @@ def estimation_dataset(study):
         coords={"time": ("time", run.times, {"units": "s"})},
         attrs={"lateralline_kind": "EstimationRun", "scenario_toml": scenario_to_toml(sc)},
     )
+
+
+def placement_dataset(study):
+    """A :class:`~lateralline.placement_study.PlacementStudy` as an :class:`xarray.Dataset`.
+
+    Parameters
+    ----------
+    study : PlacementStudy
+        Index maps (``<sweep>_<index>`` over ``gamma1, gamma2``), candidate
+        angles (NaN-padded), their indices and the Monte Carlo errors.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    import numpy as np
+    import xarray as xr
+
+    from .scenario import scenario_to_toml
+
+    sweep = study.sweeps["nominal"]
+    data = {
+        f"{name}_{key}": (("gamma1", "gamma2"), values, {"long_name": f"{key} ({name}), lower is better"})
+        for name, s in study.sweeps.items() for key, values in s.maps.items()
+    }
+    n = max(c.angles_deg.size for c in study.candidates)
+    angles = np.full((len(study.candidates), n), np.nan)
+    for i, c in enumerate(study.candidates):
+        angles[i, : c.angles_deg.size] = c.angles_deg
+    keys = list(study.candidates[0].indices)
+    data["candidate_angles"] = (("candidate", "slot"), angles, {"units": "deg"})
+    data["candidate_index"] = (("candidate", "index"), np.array([[c.indices[k] for k in keys] for c in study.candidates]))
+    coords = {
+        "gamma1": ("gamma1", sweep.gamma_deg, {"units": "deg"}), "gamma2": ("gamma2", sweep.gamma_deg, {"units": "deg"}),
+        "candidate": ("candidate", [c.label for c in study.candidates]), "index": ("index", keys),
+    }
+    mc = study.monte_carlo
+    if mc is not None:
+        coords["seed"] = ("seed", mc.seeds)
+        data["ebar"] = (("candidate", "seed"), mc.ebar, {"units": "%", "long_name": "median Ē over t >= 1 s"})
+        data["alpha_rmse"] = (("candidate", "seed"), mc.alpha_rmse_deg, {"units": "deg"})
+    return xr.Dataset(data, coords=coords, attrs={"lateralline_kind": "PlacementStudy", "scenario_toml": scenario_to_toml(study.scenario)})

@@ -118,6 +118,27 @@ class RunSection:
     seed: int = 0
 
 
+@dataclass(frozen=True)
+class PlacementSection:
+    """Sensor placement by empirical observability (thesis sec. 3.3; `lateralline place-sensors`)."""
+
+    nominal_speed_m_s: float = 0.3  #: operating point of the Gramian (thesis: 0.3 m/s, 0 deg)
+    nominal_alpha_deg: float = 0.0
+    epsilon_fraction: float = 0.01  #: perturbation of each POD coefficient, fraction of its library range
+    min_separation_deg: float = 3.0  #: sensor size: smallest polar-angle distance between sensors [deg]
+    angle_step_deg: float = 1.0  #: grid of candidate polar angles [deg]
+    gamma_min_deg: float = 90.0  #: symmetric sweep: angles of the sensors on one side (mirrored to 360 - gamma)
+    gamma_max_deg: float = 180.0
+    weights: list = dc_field(default_factory=lambda: [1.0, 1.0, 1.0])  #: l1, l2, l3 of I_c (eq. 3.7)
+    n_sensors: int = 4  #: sensors placed by the general optimiser (any layout, not only symmetric)
+    arc_min_deg: float = 90.0  #: general optimiser: candidate polar angles from arc_min to arc_max [deg]
+    arc_max_deg: float = 270.0
+    criterion: str = "trace_inv"  #: general optimiser: "trace_inv", "min_eig" or "cond" of the output Gramian
+    envelope_stride: int = 1  #: envelope average over every n-th library flow condition
+    mc_seeds: int = 5  #: Monte Carlo estimation runs per candidate placement (0: no Monte Carlo)
+    mc_random: int = 3  #: random symmetric placements added to the candidates
+
+
 SECTIONS = {
     "body": BodySection,
     "fluid": FluidSection,
@@ -128,6 +149,7 @@ SECTIONS = {
     "filter": FilterSection,
     "motion": MotionSection,
     "run": RunSection,
+    "placement": PlacementSection,
 }
 
 
@@ -166,6 +188,9 @@ class Scenario:
         [deg], frequency [Hz], duration [s] and sample rate [Hz].
     run : RunSection
         Reproducibility: the random seed.
+    placement : PlacementSection
+        Sensor placement: operating point, perturbation, sensor size [deg],
+        angle grids [deg], index weights, optimiser and Monte Carlo settings.
     """
 
     name: str = "joukowski"
@@ -178,6 +203,7 @@ class Scenario:
     filter: FilterSection = dc_field(default_factory=FilterSection)
     motion: MotionSection = dc_field(default_factory=MotionSection)
     run: RunSection = dc_field(default_factory=RunSection)
+    placement: PlacementSection = dc_field(default_factory=PlacementSection)
 
     def to_dict(self):
         """Nested plain dict (TOML-ready)."""
@@ -224,6 +250,7 @@ LIST_ELEMENTS = {
     ("sensors", "angles_deg"): "number",
     ("sensors", "coordinates_m"): "pair",
     ("filter", "diffusion"): "number",
+    ("placement", "weights"): "number",
 }
 
 
@@ -357,6 +384,31 @@ def _validate(scenario: Scenario):
         raise ConfigError(
             f"motion.duration_s x motion.sample_rate_hz = {m.duration_s * m.sample_rate_hz:.3g} samples; at most 1e6 are allowed"
         )
+    _validate_placement(scenario.placement)
+
+
+def _validate_placement(p: PlacementSection):
+    checks = [
+        (p.nominal_speed_m_s > 0, f"placement.nominal_speed_m_s must be positive, got {p.nominal_speed_m_s!r}"),
+        (0 < p.epsilon_fraction <= 0.5, f"placement.epsilon_fraction must be in (0, 0.5], got {p.epsilon_fraction!r}"),
+        (0 <= p.min_separation_deg < 90, f"placement.min_separation_deg must be in [0, 90), got {p.min_separation_deg!r}"),
+        (0.05 <= p.angle_step_deg <= 30, f"placement.angle_step_deg must be in [0.05, 30], got {p.angle_step_deg!r}"),
+        (0 <= p.gamma_min_deg < p.gamma_max_deg <= 180,
+         f"placement needs 0 <= gamma_min_deg < gamma_max_deg <= 180, got {p.gamma_min_deg!r}, {p.gamma_max_deg!r}"),
+        (p.arc_min_deg < p.arc_max_deg <= p.arc_min_deg + 360,
+         f"placement needs arc_min_deg < arc_max_deg <= arc_min_deg + 360, got {p.arc_min_deg!r}, {p.arc_max_deg!r}"),
+        (len(p.weights) == 3 and all(w >= 0 for w in p.weights),
+         f"placement.weights must be three non-negative numbers l1, l2, l3, got {p.weights!r}"),
+        (p.n_sensors >= 2, f"placement.n_sensors must be at least 2, got {p.n_sensors}"),
+        (p.criterion in ("trace_inv", "min_eig", "cond"),
+         f"placement.criterion must be 'trace_inv', 'min_eig' or 'cond', got {p.criterion!r}"),
+        (p.envelope_stride >= 1, f"placement.envelope_stride must be at least 1, got {p.envelope_stride}"),
+        (p.mc_seeds >= 0 and p.mc_random >= 0,
+         f"placement.mc_seeds and mc_random must be non-negative, got {p.mc_seeds}, {p.mc_random}"),
+    ]
+    for ok, message in checks:
+        if not ok:
+            raise ConfigError(message)
 
 
 def _resolve(scenario: Scenario):

@@ -1,0 +1,320 @@
+"""Sensor placement: empirical Gramians, thesis indices, sweeps, optimiser, Monte Carlo, CLI.
+
+Independent references: the analytic Gramian ``H^T R^T R H`` of a linear
+model, the rank-one Gramian of a sum of absolute values, the exact Jacobian of
+the measurement model (:meth:`MeasurementModel.jacobian`) whitened by
+:meth:`NoiseModel.whitener`, mirror symmetry of the flow past the symmetric
+foil, the closed-form optimum of a circle criterion, and brute-force
+separation checks.
+"""
+
+import json
+import time
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from lateralline.cli import app
+from lateralline.errors import ConfigError
+from lateralline import placement
+from lateralline.geometry import joukowski_foil
+
+from lateralline.placement import (
+    SurfaceSensitivity, circular_distance_deg, empirical_gramian, gramian_measures, measure_costs,
+    output_gramians, separation_ok, surface_sensitivity, sweep_symmetric, symmetric_placements,
+    thesis_gramians, thesis_indices,
+)
+from lateralline.placement_search import feasible_combinations, optimise_placement
+from lateralline.placement_study import Candidate, MonteCarloTable, rank_correlations, run_monte_carlo
+from lateralline.pod import POD
+from lateralline.scenario import load_scenario
+from lateralline.sensors import MeasurementModel, NoiseModel, SensorLayout
+from lateralline.snapshots import FieldGrid, generate_library, parameter_grid
+from lateralline.study import TrueFlow
+
+RHO = 1000.0
+SIGMA = 4.5
+STEP = 5.0
+ANGLES = np.arange(0.0, 360.0, STEP)
+
+
+@pytest.fixture(scope="module")
+def foil():
+    return joukowski_foil()
+
+
+@pytest.fixture(scope="module")
+def lib(foil):
+    grid = FieldGrid(-0.192, 0.192, -0.096, 0.096, 21, 11)
+    speed, alpha = parameter_grid()
+    return generate_library(foil, grid, speed, alpha, np.radians(ANGLES))
+
+
+@pytest.fixture(scope="module")
+def pod(lib):
+    return POD("components").fit(lib)
+
+
+def coefficients_at(foil, lib, pod, speed, alpha_deg):
+    u, v = TrueFlow(foil, lib.points(), np.zeros(0)).field(speed, np.radians(alpha_deg))
+    return pod.transform(pod.field_vectors(u, v), 2)
+
+
+@pytest.fixture(scope="module")
+def c0(foil, lib, pod):
+    return coefficients_at(foil, lib, pod, 0.3, 0.0)
+
+
+@pytest.fixture(scope="module")
+def eps(pod):
+    return 0.01 * np.ptp(pod.coefficients_[:, :2], axis=0)
+
+
+# ------------------------------------------------------------ generic Gramian
+def test_linear_model_gramian_is_htr_trh():
+    rng = np.random.default_rng(1)
+    h = rng.normal(size=(6, 3))
+    r = rng.normal(size=(4, 6))
+    x0 = rng.normal(size=3)
+    for e in (1e-6, 0.3, 10.0):  # exact for any perturbation: the model is linear
+        np.testing.assert_allclose(empirical_gramian(lambda x: x @ h.T, x0, e), h.T @ h, rtol=1e-7 if e < 1e-3 else 1e-12)
+        np.testing.assert_allclose(empirical_gramian(lambda x: x @ h.T, x0, e, r), h.T @ r.T @ r @ h, rtol=1e-7 if e < 1e-3 else 1e-12)
+    with pytest.raises(ConfigError):
+        empirical_gramian(lambda x: x @ h.T, x0, 0.0)
+
+
+def test_sum_of_absolute_values_gives_rank_one_gramian():
+    # thesis eq. 3.2 with y = H x: Dp_sum = s^T H x near x0 (s = sign(H x0)), so W = H^T s s^T H
+    rng = np.random.default_rng(2)
+    h = rng.normal(size=(6, 2))
+    x0 = np.array([3.0, -2.0])
+    s = np.sign(h @ x0)
+    eps = 1e-3 * np.min(np.abs(h @ x0)) / np.abs(h).max()
+    w = empirical_gramian(lambda x: np.abs(x @ h.T).sum(-1), x0, eps)
+    np.testing.assert_allclose(w, np.outer(h.T @ s, h.T @ s), rtol=1e-9)
+    assert abs(np.linalg.det(w)) < 1e-9 * np.trace(w) ** 2
+
+
+# ----------------------------------------------------- vectorised vs direct
+def test_output_gramian_equals_whitened_jacobian_of_the_measurement_model(foil, pod, c0, eps):
+    angles = [150.0, 165.0, 200.0, 230.0, 250.0]  # asymmetric, five sensors
+    layout = SensorLayout.from_angles(foil, angles)
+    model = MeasurementModel(pod, layout, 2, RHO)
+    whiten = NoiseModel.absolute(SIGMA, 5).whitener()
+    jac = whiten @ model.jacobian(c0)
+    direct = empirical_gramian(model.predict, c0, eps, whiten)
+    np.testing.assert_allclose(direct, jac.T @ jac, rtol=1e-9)
+    for scale in (1.0, 100.0):  # central differences of a quadratic model are exact: eps does not matter
+        sens = surface_sensitivity(pod, ANGLES, c0, scale * eps, SIGMA, RHO)
+        w = output_gramians(sens, sens.index_of(angles)[None])[0]
+        np.testing.assert_allclose(w, jac.T @ jac, rtol=1e-9)
+    # with equal noise the unwhitened sum over all pairs is N sigma^2 times the whitened Gramian, and the
+    # thesis' independent-pairs likelihood (eq. 2.11) N/2 times it: the same ranking for a fixed N
+    raw = model.jacobian(c0)
+    np.testing.assert_allclose(raw.T @ raw, 5 * SIGMA**2 * jac.T @ jac, rtol=1e-9)
+    indep = NoiseModel.absolute(SIGMA, 5).whitener(correlated=False) @ raw
+    np.testing.assert_allclose(indep.T @ indep, 5 / 2 * jac.T @ jac, rtol=1e-9)
+
+
+def test_thesis_gramian_equals_direct_sum_of_absolute_differences(foil, pod, c0, eps):
+    angles = [140.0, 160.0, 175.0, 215.0]
+    model = MeasurementModel(pod, SensorLayout.from_angles(foil, angles), 2, RHO)
+    direct = empirical_gramian(lambda c: np.abs(model.predict(c)).sum(-1), c0, eps)
+    sens = surface_sensitivity(pod, ANGLES, c0, eps, SIGMA, RHO)
+    np.testing.assert_allclose(thesis_gramians(sens, sens.index_of(angles)[None])[0], direct, rtol=1e-9)
+
+
+def test_envelope_average_is_mean_of_pointwise_gramians(foil, lib, pod, eps, monkeypatch):
+    ops = np.array([coefficients_at(foil, lib, pod, q, a) for q, a in ((0.25, -8.0), (0.3, 4.0), (0.38, 16.0))])
+    angles = [150.0, 170.0, 195.0, 225.0]
+    idx = lambda s: s.index_of(angles)[None]  # noqa: E731
+    env = surface_sensitivity(pod, ANGLES, ops, eps, SIGMA, RHO)
+    singles = [surface_sensitivity(pod, ANGLES, op, eps, SIGMA, RHO) for op in ops]
+    for fn in (output_gramians, thesis_gramians):
+        np.testing.assert_allclose(fn(env, idx(env))[0], np.mean([fn(s, idx(s))[0] for s in singles], axis=0), rtol=1e-12)
+    # the pair-table shortcut and the loop over operating points agree
+    table = output_gramians(env, idx(env))
+    monkeypatch.setattr(placement, "PAIR_TABLE_LIMIT", 0)
+    np.testing.assert_allclose(output_gramians(env, idx(env)), table, rtol=1e-12)
+
+
+# --------------------------------------------------------------- symmetry
+def test_symmetric_placements_give_symmetric_maps_and_unobservable_c2_for_the_thesis(pod, c0, eps):
+    sens = surface_sensitivity(pod, ANGLES, c0, eps, SIGMA, RHO)
+    sweep = sweep_symmetric(sens, np.arange(100.0, 180.1, STEP), 10.0)
+    for name, m in sweep.maps.items():
+        np.testing.assert_array_equal(np.isnan(m), np.isnan(m.T), err_msg=name)
+        np.testing.assert_allclose(m[~np.isnan(m)], m.T[~np.isnan(m)], rtol=1e-12, err_msg=name)
+    # alpha = 0 and a mirror-symmetric layout: Dp_sum is even in c2, so W_22 = 0 and I_2 = +inf ...
+    feas = sweep.feasible
+    assert np.all(np.isposinf(sweep.maps["I2"][feas])) and sweep.best["I2"] is None
+    np.testing.assert_array_equal(sweep.maps["I3"][feas], sweep.maps["I1"][feas])
+    # ... while the full vector observes c2 (finite costs) with c1 and c2 decoupled
+    assert np.all(np.isfinite(sweep.maps["log_trace_inv"][feas]))
+    angles, _ = symmetric_placements(np.array([160.0, 170.0]), 3.0)
+    w = output_gramians(sens, sens.index_of(angles[0, 1])[None])[0]
+    assert abs(w[0, 1]) < 1e-9 * np.sqrt(w[0, 0] * w[1, 1]) and w[1, 1] > 0
+
+
+def test_mirrored_placement_at_mirrored_alpha_has_mirrored_gramian(foil, lib, pod, eps):
+    plus = surface_sensitivity(pod, ANGLES, coefficients_at(foil, lib, pod, 0.3, 6.0), eps, SIGMA, RHO)
+    minus = surface_sensitivity(pod, ANGLES, coefficients_at(foil, lib, pod, 0.3, -6.0), eps, SIGMA, RHO)
+    angles = np.array([135.0, 160.0, 185.0, 240.0])
+    flip = np.diag([1.0, -1.0])  # c2 (~ Q sin alpha) changes sign under the mirror
+    for fn in (output_gramians, thesis_gramians):
+        a = fn(plus, plus.index_of(angles)[None])[0]
+        b = fn(minus, minus.index_of(360.0 - angles)[None])[0]
+        np.testing.assert_allclose(b, flip @ a @ flip, rtol=1e-9, atol=1e-12 * np.abs(a).max())
+
+
+# ------------------------------------------------------------- separation
+def test_separation_across_the_wrap():
+    assert circular_distance_deg(359.0, 2.0) == pytest.approx(3.0)
+    assert separation_ok([359.0, 2.0, 180.0], 3.0) and not separation_ok([359.0, 1.0, 180.0], 3.0)
+    angles, feasible = symmetric_placements(np.arange(0.0, 181.0, 1.0), 4.0)
+    d = circular_distance_deg(angles[..., :, None], angles[..., None, :])
+    d[..., np.arange(4), np.arange(4)] = np.inf
+    np.testing.assert_array_equal(feasible, d.min(axis=(-1, -2)) >= 4.0)
+    assert not feasible[179, 179] and not feasible[179, 100]  # 179 is 2 deg from its mirror 181
+    assert feasible[178, 100] and not feasible[0, 90]  # 0 deg is its own mirror
+
+
+def test_every_optimiser_output_honours_the_separation_across_the_wrap():
+    cand = np.arange(0.0, 360.0, 2.0)
+
+    def near_zero(idx):  # wants all sensors on top of each other at 0 deg
+        return (circular_distance_deg(cand[idx], 0.0) ** 2).sum(-1)
+
+    for method in ("exhaustive", "greedy"):
+        opt = optimise_placement(near_zero, cand, 3, 10.0, method=method)
+        assert opt.method.startswith(method[:6])
+        np.testing.assert_allclose(opt.angles_deg, [0.0, 10.0, 350.0])
+        assert separation_ok(opt.angles_deg, 10.0)
+    combos = feasible_combinations(cand, 3, 10.0)
+    assert np.all(separation_ok(cand[combos], 10.0))
+    with pytest.raises(ConfigError, match="do not fit"):
+        optimise_placement(near_zero, cand, 40, 10.0)
+
+
+# -------------------------------------------------------------- optimiser
+def circle_sensitivity(angles_deg):
+    """Pressure sensitivities g = (cos t, sin t) with unit noise: W = sum g g^T - (sum g)(sum g)^T / N."""
+    t = np.radians(angles_deg)
+    g = np.stack([np.cos(t), np.sin(t)], axis=-1)[None]
+    return SurfaceSensitivity(np.asarray(angles_deg, float), np.zeros((1, 2)), np.ones(2), g, -g, 1.0)
+
+
+@pytest.mark.parametrize("n, method", [(3, "auto"), (4, "greedy"), (5, "greedy"), (6, "greedy")])
+def test_optimiser_finds_the_analytic_optimum(n, method):
+    # trace W <= N, so tr(W^-1) >= 4/N and the smallest eigenvalue <= N/2, both reached exactly when
+    # sum e^(i t) = sum e^(2 i t) = 0, e.g. by regular polygons (on the 3 deg grid for N = 3...6)
+    cand = np.arange(0.0, 360.0, 3.0)
+    sens = circle_sensitivity(cand)
+    cost = lambda idx: measure_costs(output_gramians(sens, idx))["log_trace_inv"]  # noqa: E731
+    opt = optimise_placement(cost, cand, n, 20.0, method=method, rng=np.random.default_rng(0))
+    m = gramian_measures(output_gramians(sens, opt.indices[None]))
+    assert m["trace_inv"][0] == pytest.approx(4.0 / n, rel=1e-9) and m["min_eig"][0] == pytest.approx(n / 2, rel=1e-9)
+    if n <= 4:  # the equilateral triangle and the square are the only optima
+        np.testing.assert_allclose(np.diff(opt.angles_deg), 360.0 / n)
+    assert separation_ok(opt.angles_deg, 20.0) and opt.method.startswith("exhaustive" if method == "auto" else "greedy")
+
+
+def test_greedy_matches_exhaustive_on_the_foil(pod, c0, eps):
+    cand = np.arange(100.0, 260.1, STEP)
+    sens = surface_sensitivity(pod, cand, c0, eps, SIGMA, RHO)
+    cost = lambda idx: measure_costs(output_gramians(sens, idx))["log_trace_inv"]  # noqa: E731
+    ex = optimise_placement(cost, cand, 3, 5.0, method="exhaustive")
+    gr = optimise_placement(cost, cand, 3, 5.0, method="greedy")
+    assert ex.evaluations == len(feasible_combinations(cand, 3, 5.0))
+    assert gr.cost == pytest.approx(ex.cost, abs=1e-9)
+
+
+def test_indices_and_measures_by_hand():
+    w = np.array([[[4.0, 1.0], [1.0, 2.0]], [[1.0, 0.0], [0.0, 0.0]]])
+    idx = thesis_indices(w, weights=(0.5, 0.0, 2.0))
+    np.testing.assert_allclose(idx["I1"], [-np.log(4.0), 0.0])
+    assert idx["I2"][1] == np.inf and idx["I3"][0] == pytest.approx(-np.log(6.0))
+    np.testing.assert_allclose(idx["Ic"], [0.5 * -np.log(4.0) + 2.0 * -np.log(6.0), 0.0])  # l2 = 0 drops I2
+    m = gramian_measures(w)
+    lam = np.linalg.eigvalsh(w[0])
+    assert m["min_eig"][0] == pytest.approx(lam[0]) and m["cond"][0] == pytest.approx(lam[1] / lam[0])
+    assert m["trace_inv"][0] == pytest.approx(np.trace(np.linalg.inv(w[0])))
+    assert m["cond"][1] == np.inf and m["trace_inv"][1] == np.inf
+
+
+def test_one_degree_sweep_takes_well_under_a_second(pod, c0, eps):
+    gamma = np.arange(90.0, 180.1, 1.0)
+    lib_angles = np.unique(np.mod(np.concatenate([gamma, 360 - gamma]), 360))
+    sens = surface_sensitivity(pod, lib_angles, c0, eps, SIGMA, RHO)
+    tic = time.perf_counter()
+    sweep = sweep_symmetric(sens, gamma, 3.0)
+    assert time.perf_counter() - tic < 2.0
+    assert sweep.maps["I1"].shape == (91, 91) and 0 < sweep.seconds < 2.0
+
+
+# --------------------------------------------------------------- scenario
+@pytest.mark.parametrize(
+    "override, pattern",
+    [
+        ("placement.min_separation_degs=3", "unknown scenario key placement.min_separation_degs"),
+        ("placement.weights=[1, 2]", "three non-negative numbers"),
+        ("placement.criterion=det", "criterion must be"),
+        ("placement.gamma_min_deg=190", "gamma_min_deg < gamma_max_deg"),
+        ("placement.epsilon_fraction=0", "epsilon_fraction"),
+        ("placement.n_sensors=1", "at least 2"),
+        ("placement.mc_seeds=-1", "non-negative"),
+    ],
+)
+def test_placement_section_is_validated(override, pattern):
+    with pytest.raises(ConfigError, match=pattern):
+        load_scenario("joukowski", [override])
+
+
+# ------------------------------------------------------------ Monte Carlo
+def test_rank_correlation_signs():
+    cands = [Candidate(str(k), np.array([float(k)]), {"good": float(k), "bad": -float(k), "flat": 1.0}) for k in range(5)]
+    err = np.arange(5.0)[:, None] + np.array([[0.0, 0.2]])
+    corr = rank_correlations(cands, MonteCarloTable([c.label for c in cands], np.arange(2), err, err))
+    assert corr["good"]["ebar_rho"] == pytest.approx(1.0) and corr["bad"]["alpha_rho"] == pytest.approx(-1.0)
+    assert np.isnan(corr["flat"]["ebar_rho"]) and corr["good"]["n"] == 5
+
+
+def test_monte_carlo_run_equals_run_estimation_study():
+    from lateralline.pipeline import build_body, build_layout, build_library, build_pod, run_estimation_study
+
+    small = ["field.nx=41", "field.ny=21", "motion.duration_s=1.5", "filter.grid_points=41"]
+    sc = load_scenario("joukowski", small)
+    body = build_body(sc)
+    snaps = build_library(sc, body, build_layout(sc, body))
+    pod = build_pod(sc, snaps)
+    angles = [150.0, 165.0, 195.0, 210.0]
+    table = run_monte_carlo(sc, body, snaps, pod, [Candidate("x", np.array(angles), {})], [3])
+    ref = run_estimation_study(load_scenario("joukowski", small + [f"sensors.angles_deg={angles}", "run.seed=3"])).run
+    assert table.ebar[0, 0] == pytest.approx(ref.median_ebar(1.0), rel=1e-9)
+
+
+# ---------------------------------------------------------------------- CLI
+def test_place_sensors_cli(tmp_path):
+    args = ["place-sensors", "joukowski", "--json", "--out", str(tmp_path)]
+    for s in ("field.nx=41", "field.ny=21", "motion.duration_s=1.5", "filter.grid_points=41", "placement.angle_step_deg=5",
+              "placement.mc_seeds=2", "placement.mc_random=1", "placement.envelope_stride=7", "placement.min_separation_deg=5"):
+        args += ["--set", s]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output)
+    best = s["best"]["nominal"]["I1"]["gamma_deg"]
+    assert best[0] > best[1] and separation_ok([best[0], best[1], 360 - best[1], 360 - best[0]], 5.0)
+    assert s["best"]["nominal"]["I2"] is None  # alpha = 0, symmetric layouts: W_22 = 0
+    assert s["thesis_best_gamma_deg"]["I1"] == [160.21, 159.39]
+    rows = s["monte_carlo"]["rows"]
+    assert s["monte_carlo"]["seeds"] == [0, 1] and rows[0]["label"].startswith("scenario layout")
+    assert all(r["ebar_mean_percent"] > 0 for r in rows)
+    for opt in s["optimiser"].values():
+        assert separation_ok(opt["angles_deg"], 5.0) and len(opt["angles_deg"]) == 4
+    for name in ("scenario.toml", "summary.json", "placement.nc", "placement_thesis_nominal.png",
+                 "placement_thesis_envelope.png", "placement_output.png", "placement_monte_carlo.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert not list(tmp_path.glob("*.part"))
+    bad = CliRunner().invoke(app, ["place-sensors", "joukowski", "--set", "placement.weights=[1]"])
+    assert bad.exit_code == 2 and len(bad.output.strip().splitlines()) == 1
