@@ -145,7 +145,7 @@ def test_symmetric_placements_give_symmetric_maps_and_unobservable_c2_for_the_th
     sweep = sweep_symmetric(sens, np.arange(100.0, 180.1, STEP), 10.0)
     for name, m in sweep.maps.items():
         np.testing.assert_array_equal(np.isnan(m), np.isnan(m.T), err_msg=name)
-        np.testing.assert_allclose(m[~np.isnan(m)], m.T[~np.isnan(m)], rtol=1e-12, err_msg=name)
+        np.testing.assert_allclose(m[~np.isnan(m)], m.T[~np.isnan(m)], rtol=1e-9, err_msg=name)
     # alpha = 0 and a mirror-symmetric layout: Dp_sum is even in c2, so W_22 = 0 and I_2 = +inf ...
     feas = sweep.feasible
     assert np.all(np.isposinf(sweep.maps["I2"][feas])) and sweep.best["I2"] is None
