@@ -22,7 +22,7 @@ from lateralline.geometry import joukowski_foil
 
 from lateralline.placement import (
     SurfaceSensitivity, circular_distance_deg, empirical_gramian, gramian_measures, measure_costs,
-    output_gramians, separation_ok, surface_sensitivity, sweep_symmetric, symmetric_placements,
+    output_gramians, placement_costs, separation_ok, surface_sensitivity, sweep_symmetric, symmetric_placements,
     thesis_gramians, thesis_indices,
 )
 from lateralline.placement_search import feasible_combinations, optimise_placement
@@ -133,6 +133,10 @@ def test_envelope_average_is_mean_of_pointwise_gramians(foil, lib, pod, eps, mon
     singles = [surface_sensitivity(pod, ANGLES, op, eps, SIGMA, RHO) for op in ops]
     for fn in (output_gramians, thesis_gramians):
         np.testing.assert_allclose(fn(env, idx(env))[0], np.mean([fn(s, idx(s))[0] for s in singles], axis=0), rtol=1e-12)
+    # averaging the cost instead: the mean of each point's own costs
+    mean_cost = placement_costs(env, idx(env), average="cost")
+    for key, value in mean_cost.items():
+        assert value[0] == pytest.approx(np.mean([placement_costs(s, idx(s))[key][0] for s in singles]), rel=1e-9), key
     # the pair-table shortcut and the loop over operating points agree
     table = output_gramians(env, idx(env))
     monkeypatch.setattr(placement, "PAIR_TABLE_LIMIT", 0)
@@ -297,21 +301,22 @@ def test_monte_carlo_run_equals_run_estimation_study():
 # ---------------------------------------------------------------------- CLI
 def test_place_sensors_cli(tmp_path):
     args = ["place-sensors", "joukowski", "--json", "--out", str(tmp_path)]
-    for s in ("field.nx=41", "field.ny=21", "motion.duration_s=1.5", "filter.grid_points=41", "placement.angle_step_deg=5",
-              "placement.mc_seeds=2", "placement.mc_random=1", "placement.envelope_stride=7", "placement.min_separation_deg=5"):
+    for s in ("field.nx=31", "field.ny=15", "motion.duration_s=1.2", "filter.grid_points=31", "placement.angle_step_deg=6",
+              "placement.gamma_min_deg=120", "placement.arc_min_deg=120", "placement.arc_max_deg=240",
+              "placement.mc_seeds=2", "placement.mc_random=1", "placement.envelope_stride=11", "placement.min_separation_deg=6"):
         args += ["--set", s]
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
     s = json.loads(res.output)
     best = s["best"]["nominal"]["I1"]["gamma_deg"]
-    assert best[0] > best[1] and separation_ok([best[0], best[1], 360 - best[1], 360 - best[0]], 5.0)
+    assert best[0] > best[1] and separation_ok([best[0], best[1], 360 - best[1], 360 - best[0]], 6.0)
     assert s["best"]["nominal"]["I2"] is None  # alpha = 0, symmetric layouts: W_22 = 0
     assert s["thesis_best_gamma_deg"]["I1"] == [160.21, 159.39]
     rows = s["monte_carlo"]["rows"]
     assert s["monte_carlo"]["seeds"] == [0, 1] and rows[0]["label"].startswith("scenario layout")
     assert all(r["ebar_mean_percent"] > 0 for r in rows)
     for opt in s["optimiser"].values():
-        assert separation_ok(opt["angles_deg"], 5.0) and len(opt["angles_deg"]) == 4
+        assert separation_ok(opt["angles_deg"], 6.0) and len(opt["angles_deg"]) == 4
     for name in ("scenario.toml", "summary.json", "placement.nc", "placement_thesis_nominal.png",
                  "placement_thesis_envelope.png", "placement_output.png", "placement_monte_carlo.png"):
         assert (tmp_path / name).stat().st_size > 0

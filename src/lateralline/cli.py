@@ -230,18 +230,19 @@ def place_sensors(
         marks = dict(THESIS_OPTIMA_DEG)
         _save_fig(plotting.plot_placement_maps({"nominal": study.sweeps["nominal"]}, ["I1", "I2", "I3"], marks,
                                                "thesis indices at the nominal point (Fig. 3.4)"), out / "placement_thesis_nominal.png")
-        _save_fig(plotting.plot_placement_maps({"envelope": study.sweeps["envelope"]}, ["I1", "I2", "I3", "Ic"], marks,
-                                               "thesis indices averaged over the library"), out / "placement_thesis_envelope.png")
+        envelope = {k: v for k, v in study.sweeps.items() if k != "nominal"}
+        _save_fig(plotting.plot_placement_maps(envelope, ["I1", "I2", "I3", "Ic"], marks, "thesis indices over the library's flow conditions"),
+                  out / "placement_thesis_envelope.png")
         _save_fig(plotting.plot_placement_maps(study.sweeps, ["neg_log_min_eig", "log_cond", "log_trace_inv"]), out / "placement_output.png")
         if study.monte_carlo is not None:
-            _save_fig(plotting.plot_placement_errors(study, ["nominal:I1", "envelope:Ic", "nominal:log_trace_inv", "envelope:log_trace_inv"]),
+            _save_fig(plotting.plot_placement_errors(study, ["nominal:I1", "envelope_W:Ic", "nominal:log_trace_inv", "envelope_mean:log_trace_inv"]),
                       out / "placement_monte_carlo.png")
     p = sc.placement
     lines = [
         f"{sc.name}: {sc.pod.formulation} POD, {sc.pod.n_modes} modes; nominal Q = {p.nominal_speed_m_s:g} m/s, "
         f"alpha = {p.nominal_alpha_deg:g} deg; {summary['n_placements']} symmetric placements, gamma in "
         f"[{p.gamma_min_deg:g}, {p.gamma_max_deg:g}] deg every {p.angle_step_deg:g} deg, separation >= {p.min_separation_deg:g} deg",
-        f"{'index':>16} | {'nominal best [deg]':>18} | {'envelope best [deg]':>19} | thesis [deg]",
+        "best gamma_1 / gamma_2 [deg] by index: " + " | ".join(f"{k:>13}" for k in study.sweeps) + " | thesis",
     ]
 
     def pair(e):
@@ -249,7 +250,7 @@ def place_sensors(
 
     for key in study.sweeps["nominal"].maps:
         thesis = THESIS_OPTIMA_DEG.get(key)
-        lines.append(f"{key:>16} | {pair(study.sweeps['nominal'].best[key]):>18} | {pair(study.sweeps['envelope'].best[key]):>19} | "
+        lines.append(f"{key:>38} | " + " | ".join(f"{pair(sw.best[key]):>13}" for sw in study.sweeps.values()) + " | "
                      + (f"{thesis[0]:g} / {thesis[1]:g}" if thesis else ""))
     for name, opt in study.optima.items():
         lines.append(f"optimiser ({name}, {p.criterion}, {opt.method}): {', '.join(f'{a:g}' for a in opt.angles_deg)} deg")

@@ -53,7 +53,7 @@ __all__ = [
     "THESIS_INDICES", "MEASURES", "COSTS", "THESIS_OPTIMA_DEG",
     "circular_distance_deg", "separation_ok", "empirical_gramian",
     "SurfaceSensitivity", "surface_sensitivity", "thesis_gramians", "output_gramians",
-    "thesis_indices", "gramian_measures", "measure_costs",
+    "placement_costs", "thesis_indices", "gramian_measures", "measure_costs",
     "symmetric_placements", "PlacementSweep", "sweep_symmetric",
 ]
 
@@ -168,7 +168,7 @@ class SurfaceSensitivity:
     pressure_minus: np.ndarray
     sigma_pa: float
 
-    @property
+    @cached_property
     def gradient(self):
         """Central-difference ``dp/dLambda`` per angle, shape (R, A, O) [Pa per unit coefficient]."""
         return (self.pressure_plus - self.pressure_minus) / (2.0 * self.epsilon)
@@ -245,6 +245,31 @@ def _blocks(n_ops, per_op):
     return [slice(k, min(k + size, n_ops)) for k in range(0, n_ops, size)]
 
 
+def _thesis_points(sens, idx, blk, rtol):
+    """Per-operating-point thesis Gramians of the points in ``blk``, shape (r, P, O, O)."""
+    pairs = pair_indices(idx.shape[1])
+    sums = []
+    for table in (sens.pressure_plus, sens.pressure_minus):
+        x = table[blk][:, idx]  # (r, P, N, O)
+        sums.append(np.abs(x[:, :, pairs[:, 0]] - x[:, :, pairs[:, 1]]).sum(axis=2))  # (r, P, O)
+    dp = sums[0] - sums[1]
+    dp[np.abs(dp) <= rtol * (sums[0] + sums[1])] = 0.0
+    d = dp / (2.0 * sens.epsilon)
+    return d[..., :, None] * d[..., None, :]
+
+
+def _output_points(sens, idx, blk):
+    """Per-operating-point output Gramians of the points in ``blk``, shape (r, P, O, O)."""
+    g = sens.gradient[blk][:, idx]  # (r, P, N, O)
+    g = g - g.mean(axis=2, keepdims=True)
+    return np.matmul(g.swapaxes(-1, -2), g) / sens.sigma_pa**2
+
+
+def _point_blocks(sens, idx):
+    k = idx.shape[1] * (idx.shape[1] + 1)
+    return _blocks(sens.coefficients.shape[0], idx.shape[0] * k * sens.coefficients.shape[1] ** 2)
+
+
 def thesis_gramians(sens: SurfaceSensitivity, placements, rtol=1e-9):
     """The thesis' Gramian (eq. 3.2-3.3) of many placements, averaged over the operating points.
 
@@ -262,19 +287,11 @@ def thesis_gramians(sens: SurfaceSensitivity, placements, rtol=1e-9):
         ``mean_r dp_i dp_j / (4 eps_i eps_j)`` [Pa^2 per unit coefficient^2].
     """
     idx = np.asarray(placements, int)
-    pairs = pair_indices(idx.shape[1])
-    n_ops, o = sens.coefficients.shape
+    o = sens.coefficients.shape[1]
     w = np.zeros((idx.shape[0], o, o))
-    for blk in _blocks(n_ops, idx.shape[0] * (idx.size + pairs.size) * o):
-        sums = []
-        for table in (sens.pressure_plus, sens.pressure_minus):
-            x = table[blk][:, idx]  # (r, P, N, O)
-            sums.append(np.abs(x[:, :, pairs[:, 0]] - x[:, :, pairs[:, 1]]).sum(axis=2))  # (r, P, O)
-        dp = sums[0] - sums[1]
-        dp[np.abs(dp) <= rtol * (sums[0] + sums[1])] = 0.0
-        d = dp / (2.0 * sens.epsilon)
-        w += np.einsum("rpi,rpj->pij", d, d)
-    return w / n_ops
+    for blk in _point_blocks(sens, idx):
+        w += _thesis_points(sens, idx, blk, rtol).sum(axis=0)
+    return w / sens.coefficients.shape[0]
 
 
 def output_gramians(sens: SurfaceSensitivity, placements):
@@ -294,7 +311,7 @@ def output_gramians(sens: SurfaceSensitivity, placements):
         (:meth:`NoiseModel.whitener`) [per unit coefficient^2].
     """
     idx = np.asarray(placements, int)
-    n_ops, o = sens.coefficients.shape
+    o = sens.coefficients.shape[1]
     n = idx.shape[1]
     if (sens.theta_deg.size * o) ** 2 <= PAIR_TABLE_LIMIT:
         # W = sum_s C[s, s] - sum_{s,t} C[s, t] / N with C the pair table: independent of the number of operating points
@@ -304,13 +321,50 @@ def output_gramians(sens: SurfaceSensitivity, placements):
             c = sens.pair_table[part[:, :, None], part[:, None, :]]  # (p, N, N, O, O)
             w[blk] = np.einsum("pssij->pij", c) - c.sum(axis=(1, 2)) / n
         return w
-    grad = sens.gradient
     w = np.zeros((idx.shape[0], o, o))
-    for blk in _blocks(n_ops, idx.size * o):
-        g = grad[blk][:, idx]  # (r, P, N, O)
-        g = g - g.mean(axis=2, keepdims=True)
-        w += np.einsum("rpni,rpnj->pij", g, g)
-    return w / (n_ops * sens.sigma_pa**2)
+    for blk in _point_blocks(sens, idx):
+        w += _output_points(sens, idx, blk).sum(axis=0)
+    return w / sens.coefficients.shape[0]
+
+
+def placement_costs(sens: SurfaceSensitivity, placements, weights=(1.0, 1.0, 1.0), average="gramian", thesis=True):
+    """Every cost (thesis indices and output-Gramian measures) of many placements.
+
+    Parameters
+    ----------
+    sens : SurfaceSensitivity
+    placements : array_like of int, shape (P, N)
+        Indices into ``sens.theta_deg``.
+    weights : sequence of 3 float
+        ``l_1, l_2, l_3`` of ``I_c``.
+    average : {"gramian", "cost"}
+        With several operating points: the cost of the Gramians averaged
+        over them (``"gramian"``, information summed, dominated by the most
+        informative conditions), or the cost averaged over them
+        (``"cost"``, a placement blind at some condition pays for it there;
+        infinite if it is blind, e.g. ``I_2`` at ``alpha = 0``).
+    thesis : bool
+        Also compute the thesis' indices (False: only the output-Gramian costs).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray, shape (P,)
+        ``"I1", "I2", "I3", "Ic", "neg_log_min_eig", "log_cond", "log_trace_inv"``; lower is better.
+    """
+    if average not in ("gramian", "cost"):
+        raise ConfigError(f"average must be 'gramian' or 'cost', got {average!r}")
+    idx = np.asarray(placements, int)
+    if average == "gramian" or sens.coefficients.shape[0] == 1:
+        out = measure_costs(output_gramians(sens, idx))
+        return {**thesis_indices(thesis_gramians(sens, idx), weights), **out} if thesis else out
+    total = None
+    for blk in _point_blocks(sens, idx):
+        costs = measure_costs(_output_points(sens, idx, blk))
+        if thesis:
+            costs = {**thesis_indices(_thesis_points(sens, idx, blk, 1e-9), weights), **costs}
+        part = {k: v.sum(axis=0) for k, v in costs.items()}
+        total = part if total is None else {k: total[k] + part[k] for k in total}
+    return {k: v / sens.coefficients.shape[0] for k, v in total.items()}
 
 
 def _neg_log(x):
@@ -345,6 +399,15 @@ def thesis_indices(gramians, weights=(1.0, 1.0, 1.0)):
     return out
 
 
+def _eigvalsh(w):
+    """Ascending eigenvalues of symmetric matrices; closed form for 2 x 2 (the default, and fast)."""
+    if w.shape[-1] != 2:
+        return np.linalg.eigvalsh(w)
+    mid = 0.5 * (w[..., 0, 0] + w[..., 1, 1])
+    rad = np.hypot(0.5 * (w[..., 0, 0] - w[..., 1, 1]), 0.5 * (w[..., 0, 1] + w[..., 1, 0]))
+    return np.stack([mid - rad, mid + rad], axis=-1)
+
+
 def gramian_measures(gramians):
     """Smallest eigenvalue, condition number and trace of the inverse.
 
@@ -360,7 +423,7 @@ def gramian_measures(gramians):
         (smaller is better; ``inf`` for a singular Gramian, i.e. smallest
         eigenvalue below 1e-12 of the largest).
     """
-    lam = np.linalg.eigvalsh(np.asarray(gramians, float))
+    lam = _eigvalsh(np.asarray(gramians, float))
     lo, hi = lam[..., 0], lam[..., -1]
     singular = ~(lo > 1e-12 * np.maximum(hi, 1e-300))
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -455,7 +518,7 @@ def _extreme(values, feasible, gamma, worst):
     return a, b, float(values[i, j])
 
 
-def sweep_symmetric(sens: SurfaceSensitivity, gamma_deg, min_separation_deg, weights=(1.0, 1.0, 1.0)):
+def sweep_symmetric(sens: SurfaceSensitivity, gamma_deg, min_separation_deg, weights=(1.0, 1.0, 1.0), average="gramian"):
     """Every index for every symmetric placement on a grid of ``(gamma_1, gamma_2)``.
 
     Parameters
@@ -468,6 +531,8 @@ def sweep_symmetric(sens: SurfaceSensitivity, gamma_deg, min_separation_deg, wei
         Sensor size: smallest circular distance between sensors [deg].
     weights : sequence of 3 float
         ``l_1, l_2, l_3`` of ``I_c``.
+    average : {"gramian", "cost"}
+        How several operating points are combined (:func:`placement_costs`).
 
     Returns
     -------
@@ -479,7 +544,7 @@ def sweep_symmetric(sens: SurfaceSensitivity, gamma_deg, min_separation_deg, wei
     gamma = np.asarray(gamma_deg, float)
     angles, feasible = symmetric_placements(gamma, min_separation_deg)
     idx = sens.index_of(angles.reshape(-1, 4))
-    maps = {**thesis_indices(thesis_gramians(sens, idx), weights), **measure_costs(output_gramians(sens, idx))}
+    maps = placement_costs(sens, idx, weights, average)
     maps = {k: np.where(feasible, v.reshape(feasible.shape), np.nan) for k, v in maps.items()}
     best = {k: _extreme(v, feasible, gamma, False) for k, v in maps.items()}
     worst = {k: _extreme(v, feasible, gamma, True) for k, v in maps.items()}

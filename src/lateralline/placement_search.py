@@ -20,6 +20,9 @@ from .placement import circular_distance_deg
 
 __all__ = ["PlacementOptimum", "feasible_combinations", "optimise_placement"]
 
+#: Largest move of each sensor in a two-sensor exchange, in candidate spacings.
+PAIR_WINDOW = 8
+
 
 @dataclass(frozen=True, eq=False)
 class PlacementOptimum:
@@ -115,8 +118,9 @@ def optimise_placement(cost, angles_deg, n_sensors, min_separation_deg, method="
         a time, then run exchange passes (move one sensor to any feasible
         candidate) until no move improves the cost; the best result over
         several starting sets is kept and polished by moves of two sensors
-        at once (a local search of single moves stalls where only moving
-        several sensors together helps).
+        at once, each by up to :data:`PAIR_WINDOW` candidate spacings (a
+        local search of single moves stalls where only moving several
+        sensors together helps).
     max_combinations : int
         Largest number of sets enumerated by the exhaustive search.
     chunk : int
@@ -207,18 +211,21 @@ def _greedy(cost, a, n_sensors, min_sep, chunk, starts, rng, random_starts):
     return _result(a, np.array(best)[None, :], np.array([best_value]), "greedy+exchange", count)
 
 
-def _pair_exchange(cost, clash, current, value, chunk, min_sep, a):
-    """The best move of two sensors to any feasible pair of candidates, if it lowers the cost."""
+def _pair_exchange(cost, clash, current, value, chunk, min_sep, a, window=PAIR_WINDOW):
+    """The best move of two sensors, each by at most ``window`` candidate spacings, if it lowers the cost."""
     best, best_value, count = None, value, 0
     n = len(current)
+    step = np.median(np.diff(np.sort(a))) if a.size > 1 else 1.0
     for s in range(n):
         for t in range(s + 1, n):
             others = [m for k, m in enumerate(current) if k not in (s, t)]
             free = np.flatnonzero(~clash[others].any(axis=0)) if others else np.arange(a.size)
-            duo = feasible_combinations(a[free], 2, min_sep, max_count=np.iinfo(np.int64).max)
+            near = [free[circular_distance_deg(a[free], a[current[k]]) <= window * step + 1e-9] for k in (s, t)]
+            duo = np.stack(np.meshgrid(near[0], near[1], indexing="ij"), axis=-1).reshape(-1, 2)
+            duo = duo[~clash[duo[:, 0], duo[:, 1]]]
             if not len(duo):
                 continue
-            trial = np.concatenate([np.repeat([others], len(duo), axis=0).reshape(len(duo), n - 2), free[duo]], axis=1)
+            trial = np.concatenate([np.repeat([others], len(duo), axis=0).reshape(len(duo), n - 2), duo], axis=1)
             v = _evaluate(cost, trial, chunk)
             count += len(duo)
             v = np.where(np.isfinite(v), v, np.inf)

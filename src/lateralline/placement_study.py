@@ -17,11 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import ConformalBody
-from .placement import (
-    COSTS, PlacementSweep, SurfaceSensitivity, measure_costs, output_gramians, surface_sensitivity,
-    sweep_symmetric, thesis_gramians, thesis_indices,
-)
-from .placement_search import PlacementOptimum, optimise_placement
+from .placement import COSTS, placement_costs, surface_sensitivity, sweep_symmetric
+from .placement_search import optimise_placement
 from .pipeline import (
     build_body, build_filter, build_layout, build_library, build_noise, build_pod, run_estimation_study,
 )
@@ -32,7 +29,7 @@ from .snapshots import SnapshotSet
 from .study import EstimationRun, SinusoidalMotion, TrueFlow, simulate_estimation
 
 __all__ = [
-    "Candidate", "MonteCarloTable", "PlacementStudy", "nominal_coefficients", "placement_sensitivities",
+    "SCORINGS", "Candidate", "MonteCarloTable", "PlacementStudy", "nominal_coefficients", "placement_sensitivities",
     "candidate_indices", "run_monte_carlo", "rank_correlations", "run_placement_study", "placement_summary",
 ]
 
@@ -93,10 +90,11 @@ class PlacementStudy:
     epsilon : numpy.ndarray, shape (O,)
         Perturbation of each coefficient.
     sweeps : dict of str to PlacementSweep
-        ``"nominal"`` and ``"envelope"`` (Gramians averaged over the library).
+        ``"nominal"``, ``"envelope_W"`` (Gramians averaged over the library's
+        flow conditions) and ``"envelope_mean"`` (costs averaged over them).
     optima : dict of str to PlacementOptimum
         Free placement of ``placement.n_sensors`` by ``placement.criterion``,
-        ``"nominal"`` and ``"envelope"``.
+        ``"nominal"`` and ``"envelope_mean"``.
     candidates : list of Candidate
     monte_carlo : MonteCarloTable or None
         None when ``placement.mc_seeds = 0``.
@@ -176,8 +174,8 @@ def placement_sensitivities(sc: Scenario, pod: POD, coefficients, theta_deg):
     }
 
 
-def _all_costs(sens: SurfaceSensitivity, idx, weights):
-    return {**thesis_indices(thesis_gramians(sens, idx), weights), **measure_costs(output_gramians(sens, idx))}
+#: The three ways of scoring a placement: (name, operating points, how several points are combined).
+SCORINGS = (("nominal", "nominal", "gramian"), ("envelope_W", "envelope", "gramian"), ("envelope_mean", "envelope", "cost"))
 
 
 def candidate_indices(sc: Scenario, pod: POD, coefficients, angle_sets):
@@ -195,16 +193,19 @@ def candidate_indices(sc: Scenario, pod: POD, coefficients, angle_sets):
     Returns
     -------
     list of dict of str to float
-        Per placement, ``"nominal:<cost>"`` and ``"envelope:<cost>"``.
+        Per placement, ``"<scoring>:<cost>"`` for the scorings of
+        :data:`SCORINGS` (nominal point; Gramian averaged over the envelope;
+        cost averaged over the envelope).
     """
     grid = np.unique(np.mod(np.concatenate([np.ravel(a) for a in angle_sets]), 360.0))
     sens = placement_sensitivities(sc, pod, coefficients, grid)
     out = []
     for angles in angle_sets:
         row = {}
-        for name, s in sens.items():
-            idx = s.index_of(np.asarray(angles, float))[None, :]
-            row.update({f"{name}:{k}": float(v[0]) for k, v in _all_costs(s, idx, sc.placement.weights).items()})
+        for name, key, average in SCORINGS:
+            idx = sens[key].index_of(np.asarray(angles, float))[None, :]
+            costs = placement_costs(sens[key], idx, sc.placement.weights, average)
+            row.update({f"{name}:{k}": float(v[0]) for k, v in costs.items()})
         out.append(row)
     return out
 
@@ -389,18 +390,18 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
     arc = np.unique(np.round(np.mod(arc, 360.0), 9))
     grid = np.unique(np.round(np.mod(np.concatenate([gamma, 360.0 - gamma, arc]), 360.0), 9))
     sens = placement_sensitivities(sc, pod, coeffs, grid)
-    sweeps = {name: sweep_symmetric(s, gamma, p.min_separation_deg, p.weights) for name, s in sens.items()}
+    sweeps = {name: sweep_symmetric(sens[key], gamma, p.min_separation_deg, p.weights, average) for name, key, average in SCORINGS}
+    rng = np.random.default_rng(sc.run.seed)
     optima = {}
-    for name, s in sens.items():
-        arc_idx = s.index_of(arc)
-        cost = COSTS[p.criterion]
+    for name, key, average in (SCORINGS[0], SCORINGS[2]):  # the nominal point and the robust envelope score
+        arc_idx = sens[key].index_of(arc)
 
-        def fn(idx, s=s, arc_idx=arc_idx, cost=cost):
-            return measure_costs(output_gramians(s, arc_idx[idx]))[cost]
+        def fn(idx, s=sens[key], arc_idx=arc_idx, average=average):
+            return placement_costs(s, arc_idx[idx], average=average, thesis=False)[COSTS[p.criterion]]
 
-        optima[name] = optimise_placement(fn, arc, p.n_sensors, p.min_separation_deg)
+        optima[name] = optimise_placement(fn, arc, p.n_sensors, p.min_separation_deg, rng=rng)
     default_deg = np.degrees(np.mod(layout.theta, 2 * np.pi))
-    labelled = _candidates(sc, default_deg, sweeps, optima, np.random.default_rng(sc.run.seed))
+    labelled = _candidates(sc, default_deg, sweeps, optima, rng)
     values = candidate_indices(sc, pod, coeffs, [a for _, a in labelled])
     candidates = [Candidate(label, angles, v) for (label, angles), v in zip(labelled, values)]
     table, corr = None, {}

@@ -269,7 +269,8 @@ def plot_placement_maps(sweeps, names, marks=None, title=None):
     """
     plt = _plt()
     rows = list(sweeps.items())
-    fig, axes = plt.subplots(len(rows), len(names), figsize=(4.3 * len(names), 3.7 * len(rows)), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(len(rows), len(names), figsize=(4.3 * len(names), 3.7 * len(rows) + 0.4), squeeze=False)
+    fig.subplots_adjust(left=0.06, right=0.97, bottom=0.1, top=0.88 if title else 0.93, wspace=0.35, hspace=0.35)
     for r, (row, sweep) in enumerate(rows):
         g = sweep.gamma_deg
         for c, name in enumerate(names):
@@ -318,7 +319,8 @@ def plot_placement_errors(study, names):
     mc = study.monte_carlo
     have_alpha = np.isfinite(mc.alpha_rmse_deg).any()
     nrow = 2 if have_alpha else 1
-    fig, axes = plt.subplots(nrow, len(names), figsize=(3.8 * len(names), 3.3 * nrow), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(nrow, len(names), figsize=(3.8 * len(names), 3.3 * nrow + 0.4), squeeze=False)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.86, wspace=0.35, hspace=0.45)
     rows = [("ebar", mc.ebar, "median Ē, t ≥ 1 s [%]")]
     if have_alpha:
         rows.append(("alpha", mc.alpha_rmse_deg, "RMS α error, t ≥ 1 s [deg]"))
