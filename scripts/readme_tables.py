@@ -1,6 +1,7 @@
 """Regenerate the numbers quoted in the README (prints Markdown tables).
 
 Run:  python scripts/readme_tables.py > /tmp/tables.md
+      python scripts/readme_tables.py placement   (only the sensor-placement section)
 Also writes the README figures to docs/img/.
 """
 
@@ -103,8 +104,101 @@ def sweeps():
         print(f"| {kind} | {label} | {run.median_ebar():.2f} % |")
 
 
+def placement_tables():
+    """Sensor placement (thesis sec. 3.3): optimal angles, epsilon, formulation, Monte Carlo, rank correlations."""
+    from lateralline.placement import THESIS_OPTIMA_DEG, sweep_symmetric
+    from lateralline.placement_study import candidate_indices, placement_sensitivities, run_placement_study
+
+    sc = load_scenario("joukowski")
+    st = run_placement_study(sc)
+    sweeps = st.sweeps
+    p = sc.placement
+    print(f"\n### Sensor placement: best symmetric placements (gamma_1 / gamma_2, mirrored), {p.angle_step_deg:g}° grid, "
+          f"γ ∈ [{p.gamma_min_deg:g}°, {p.gamma_max_deg:g}°], separation ≥ {p.min_separation_deg:g}°\n")
+    print("| index | " + " | ".join(sweeps) + " | thesis |")
+    print("|---|" + "---|" * (len(sweeps) + 1))
+    for key in sweeps["nominal"].maps:
+        cells = [f"{b[0]:g}° / {b[1]:g}°" if (b := sw.best[key]) else "+∞ everywhere" for sw in sweeps.values()]
+        th = THESIS_OPTIMA_DEG.get(key)
+        print(f"| {key} | " + " | ".join(cells) + f" | {f'{th[0]:g}° / {th[1]:g}°' if th else ''} |")
+    print("\nSweep times: " + ", ".join(f"{k} {v.seconds * 1e3:.0f} ms" for k, v in sweeps.items())
+          + f" ({int(sweeps['nominal'].feasible.sum())} feasible placements, all seven indices).")
+    for name, opt in st.optima.items():
+        print(f"Free optimiser ({name}, {p.criterion}, N = {p.n_sensors}, arc [{p.arc_min_deg:g}°, {p.arc_max_deg:g}°]): "
+              f"{', '.join(f'{a:g}°' for a in opt.angles_deg)} ({opt.method}, {opt.evaluations} placements evaluated)")
+    body = st.body
+    b = sweeps["nominal"].best["I1"]
+    z = body.surface_point(np.radians([b[0], b[1]]))
+    print(f"Nominal I1 optimum on the foil: ({z[0].real * 100:.3f}, ±{z[0].imag * 100:.3f}) cm and "
+          f"({z[1].real * 100:.3f}, ±{z[1].imag * 100:.3f}) cm; surface arc per degree at 160°: "
+          f"{abs(body.surface_tangent(np.radians(160.0))) * np.pi / 180 * 1000:.2f} mm")
+    print("\nThe thesis' optima scored by our indices (percentile: share of feasible placements scoring better):\n")
+    print("| thesis optimum | scoring | I1 | I2 | I3 | log tr W⁻¹ |")
+    print("|---|---|---|---|---|---|")
+    thesis_sets = [(k, [g[0], g[1], 360 - g[1], 360 - g[0]]) for k, g in THESIS_OPTIMA_DEG.items()]
+    values = candidate_indices(sc, st.pod, st.coefficients, [a for _, a in thesis_sets])
+    for (k, a), v in zip(thesis_sets, values):
+        for name, sw in sweeps.items():
+            cells = []
+            for key in ("I1", "I2", "I3", "log_trace_inv"):
+                x, m = v[f"{name}:{key}"], sw.maps[key][sw.feasible]
+                cells.append(f"{x:.2f} ({100 * np.mean(m < x):.0f} %)" if np.isfinite(x) else "+∞")
+            print(f"| {k}: {a[0]:g}° / {a[1]:g}° | {name} | " + " | ".join(cells) + " |")
+
+    print("\nPerturbation ε (fraction of each coefficient's library range) against the optimum:\n")
+    print("| ε fraction | nominal I1 | nominal log tr W⁻¹ | envelope_W I2 |")
+    print("|---|---|---|---|")
+    gamma = sweeps["nominal"].gamma_deg
+    grid = np.unique(np.mod(np.concatenate([gamma, 360 - gamma]), 360))
+    for frac in (1e-4, 1e-3, 1e-2, 1e-1):
+        s2 = load_scenario("joukowski", [f"placement.epsilon_fraction={frac}"])
+        sens = placement_sensitivities(s2, st.pod, st.coefficients, grid)
+        nom = sweep_symmetric(sens["nominal"], gamma, p.min_separation_deg)
+        env = sweep_symmetric(sens["envelope"], gamma, p.min_separation_deg)
+        cell = lambda e: f"{e[0]:g}° / {e[1]:g}° ({e[2]:.6f})"  # noqa: E731
+        print(f"| {frac:g} | {cell(nom.best['I1'])} | {cell(nom.best['log_trace_inv'])} | {cell(env.best['I2'])} |")
+
+    sp = run_placement_study(load_scenario("joukowski", ["pod.formulation=speed", "pod.n_modes=4", "placement.mc_seeds=0"]))
+    print("\n`speed` formulation, 4 modes (the thesis' reading), best placements:\n")
+    print("| index | " + " | ".join(sp.sweeps) + " |")
+    print("|---|" + "---|" * len(sp.sweeps))
+    for key in sp.sweeps["nominal"].maps:
+        print(f"| {key} | " + " | ".join(f"{b[0]:g}° / {b[1]:g}°" if (b := sw.best[key]) else "+∞ everywhere" for sw in sp.sweeps.values()) + " |")
+
+    mc = st.monte_carlo
+    print(f"\n### Monte Carlo: chapter-4 rotation (±5° at 0.2 Hz, 0.3 m/s, 10 % noise, 10 s), seeds {mc.seeds[0]}-{mc.seeds[-1]}\n")
+    print("| sensors [deg] | why | median Ē [%]: mean ± sd (min-max) | RMS α error [deg]: mean ± sd |")
+    print("|---|---|---|---|")
+    order = np.argsort(mc.ebar.mean(axis=1))
+    for i in order:
+        e, a = mc.ebar[i], mc.alpha_rmse_deg[i]
+        print(f"| {', '.join(f'{x:g}' for x in st.candidates[i].angles_deg)} | {mc.labels[i]} | {e.mean():.2f} ± {e.std(ddof=1):.2f} "
+              f"({e.min():.2f}-{e.max():.2f}) | {a.mean():.2f} ± {a.std(ddof=1):.2f} |")
+    print(f"\nSpearman rank correlation between index and mean error over the {len(st.candidates)} candidates "
+          "(positive: better-scored placements estimate better):\n")
+    print("| index | candidates with a finite index | ρ (Ē) | p | ρ (α error) | p |")
+    print("|---|---|---|---|---|---|")
+    for key, row in st.correlations.items():
+        print(f"| {key} | {row['n']} | {row['ebar_rho']:+.2f} | {row['ebar_p']:.2g} | {row['alpha_rho']:+.2f} | {row['alpha_p']:.2g} |")
+
+    marks = dict(THESIS_OPTIMA_DEG)
+    plotting.plot_placement_maps({"nominal": sweeps["nominal"]}, ["I1", "I2", "I3"], marks,
+                                 "Fig. 3.4: thesis indices at Q = 0.3 m/s, α = 0").savefig(IMG / "placement_fig3_4.png", dpi=90)
+    plotting.plot_placement_maps({k: v for k, v in sweeps.items() if k != "nominal"}, ["I1", "I2", "I3", "Ic"], marks,
+                                 "thesis indices over the library's flow conditions").savefig(IMG / "placement_thesis_envelope.png", dpi=80)
+    plotting.plot_placement_maps(sweeps, ["neg_log_min_eig", "log_cond", "log_trace_inv"]).savefig(IMG / "placement_output.png", dpi=80)
+    plotting.plot_placement_errors(st, ["nominal:I1", "envelope_W:Ic", "nominal:log_trace_inv", "envelope_mean:log_trace_inv"]).savefig(
+        IMG / "placement_monte_carlo.png", dpi=90)
+
+
 if __name__ == "__main__":
-    table_3_1()
-    estimation_tables()
-    information_bound()
-    sweeps()
+    import sys
+
+    if sys.argv[1:] == ["placement"]:  # only the sensor-placement section (a few minutes)
+        placement_tables()
+    else:
+        table_3_1()
+        estimation_tables()
+        information_bound()
+        sweeps()
+        placement_tables()

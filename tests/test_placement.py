@@ -161,6 +161,21 @@ def test_symmetric_placements_give_symmetric_maps_and_unobservable_c2_for_the_th
     assert abs(w[0, 1]) < 1e-9 * np.sqrt(w[0, 0] * w[1, 1]) and w[1, 1] > 0
 
 
+def test_thesis_gramian_at_alpha_zero_is_the_closed_form_pressure_difference(foil, pod, c0, eps):
+    # alpha = 0, sensors at g1, g2 and mirrors: Dp_sum = 4 |p(g1) - p(g2)| and p is quadratic in c1 alone,
+    # so dDp_sum/dc1 = 8 |p(g1) - p(g2)| / c1 and W_11 = (8 |p(g1) - p(g2)| / c1)^2
+    gamma = np.array([100.0, 130.0, 155.0, 170.0])
+    zeta = foil.center + foil.radius * np.exp(1j * np.radians(gamma))
+    speed = 2 * 0.3 * np.abs(np.sin(np.radians(gamma))) / np.abs(1 - foil.a**2 / zeta**2)
+    p = 0.5 * RHO * (0.3**2 - speed**2)
+    sens = surface_sensitivity(pod, ANGLES, c0, eps, SIGMA, RHO)
+    for i in range(gamma.size):
+        for j in range(i):
+            w = thesis_gramians(sens, sens.index_of([gamma[i], gamma[j], 360 - gamma[j], 360 - gamma[i]])[None])[0]
+            assert w[0, 0] == pytest.approx((8 * abs(p[i] - p[j]) / c0[0]) ** 2, rel=1e-6)
+            assert w[1, 1] == 0.0 and w[0, 1] == 0.0
+
+
 def test_mirrored_placement_at_mirrored_alpha_has_mirrored_gramian(foil, lib, pod, eps):
     plus = surface_sensitivity(pod, ANGLES, coefficients_at(foil, lib, pod, 0.3, 6.0), eps, SIGMA, RHO)
     minus = surface_sensitivity(pod, ANGLES, coefficients_at(foil, lib, pod, 0.3, -6.0), eps, SIGMA, RHO)

@@ -284,7 +284,7 @@ def plot_placement_maps(sweeps, names, marks=None, title=None):
             ax.set_xlim(g[0], g[-1])
             ax.set_ylim(g[0], g[-1])
             if not finite.any():
-                ax.text(0.5, 0.5, f"{name} = +∞ at every placement\n(W entry is exactly 0)", ha="center", va="center", transform=ax.transAxes)
+                ax.text(0.5, 0.5, f"{name} = +∞ at every placement\n(a Gramian entry is 0 at an operating point)", ha="center", va="center", transform=ax.transAxes)
                 continue
             m = ax.pcolormesh(g, g, np.where(finite, values, np.nan).T, shading="nearest", cmap="viridis")
             fig.colorbar(m, ax=ax, label=PLACEMENT_LABELS.get(name, name), shrink=0.85)
