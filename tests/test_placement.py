@@ -117,6 +117,21 @@ def test_output_gramian_equals_whitened_jacobian_of_the_measurement_model(foil, 
     np.testing.assert_allclose(indep.T @ indep, 5 / 2 * jac.T @ jac, rtol=1e-9)
 
 
+def test_off_probe_angles_with_sensor_probes_repeating_ring_probes(foil):
+    # build_library puts the sensors first and then the ring: 160 deg is a probe twice
+    speed, alpha = parameter_grid()
+    probes = np.radians(np.concatenate([[160.0, 170.0], ANGLES]))
+    lib = generate_library(foil, FieldGrid(-0.192, 0.192, -0.096, 0.096, 21, 11), speed, alpha, probes)
+    pod = POD("components").fit(lib)
+    c = coefficients_at(foil, lib, pod, 0.3, 0.0)
+    gamma = np.array([160.21, 159.39, 123.4])
+    sens = surface_sensitivity(pod, gamma, c, 1e-9, SIGMA, RHO)
+    zeta = foil.center + foil.radius * np.exp(1j * np.radians(gamma))
+    speed = 2 * 0.3 * np.abs(np.sin(np.radians(gamma))) / np.abs(1 - foil.a**2 / zeta**2)
+    # the periodic spline through the 5 deg probe ring gives the closed-form pressure between probes
+    np.testing.assert_allclose(sens.pressure_plus[0, :, 0], -0.5 * RHO * speed**2, rtol=2e-3)
+
+
 def test_thesis_gramian_equals_direct_sum_of_absolute_differences(foil, pod, c0, eps):
     angles = [140.0, 160.0, 175.0, 215.0]
     model = MeasurementModel(pod, SensorLayout.from_angles(foil, angles), 2, RHO)

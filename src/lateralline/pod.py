@@ -280,6 +280,8 @@ class POD:
             if spline is None:
                 order = np.argsort(wrapped)
                 tt, vals = wrapped[order], table[order]
+                keep = np.concatenate([[True], np.diff(tt) > 1e-12])  # a sensor probe may repeat a ring probe
+                tt, vals = tt[keep], vals[keep]
                 if tt.size < 8:
                     raise GeometryError(
                         f"no surface probe at polar angle {np.degrees(t):.3f} deg and too few probes to interpolate"
