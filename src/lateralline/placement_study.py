@@ -20,13 +20,13 @@ from .geometry import ConformalBody
 from .placement import COSTS, placement_costs, surface_sensitivity, sweep_symmetric
 from .placement_search import optimise_placement
 from .pipeline import (
-    build_body, build_filter, build_layout, build_library, build_noise, build_pod, run_estimation_study,
+    build_body, build_filter, build_layout, build_library, build_mapping, build_noise, build_pod, run_estimation_study,
 )
 from .pod import POD
 from .scenario import Scenario
 from .sensors import SensorLayout
 from .snapshots import SnapshotSet
-from .study import EstimationRun, SinusoidalMotion, TrueFlow, simulate_estimation
+from .study import SinusoidalMotion, TrueFlow, simulate_estimation
 
 __all__ = [
     "SCORINGS", "Candidate", "MonteCarloTable", "PlacementStudy", "nominal_coefficients", "placement_sensitivities",
@@ -65,8 +65,8 @@ class MonteCarloTable:
     ebar : numpy.ndarray, shape (C, S)
         Median Ē over ``t >= 1 s`` of each run [%].
     alpha_rmse_deg : numpy.ndarray, shape (C, S)
-        RMS error of the estimated angle of attack over ``t >= 1 s`` [deg];
-        NaN when no coefficient-to-alpha mapping is available.
+        RMS error over ``t >= 1 s`` of the angle of attack mapped from the
+        MAP coefficients (:meth:`EstimationRun.alpha_rmse`) [deg].
     """
 
     labels: list
@@ -94,7 +94,9 @@ class PlacementStudy:
         flow conditions) and ``"envelope_mean"`` (costs averaged over them).
     optima : dict of str to PlacementOptimum
         Free placement of ``placement.n_sensors`` by ``placement.criterion``,
-        ``"nominal"`` and ``"envelope_mean"``.
+        ``"nominal"`` and ``"envelope_mean"``; empty when there are no more
+        sensors than modes (N - 1 independent differences cannot observe O
+        coefficients: every Gramian is singular).
     candidates : list of Candidate
     monte_carlo : MonteCarloTable or None
         None when ``placement.mc_seeds = 0``.
@@ -210,24 +212,7 @@ def candidate_indices(sc: Scenario, pod: POD, coefficients, angle_sets):
     return out
 
 
-def _alpha_mapping(sc, pod, snapshots):
-    """The coefficient -> (alpha, speed) mapping of issue 3, or None before it exists."""
-    try:
-        from .pipeline import build_mapping
-    except ImportError:
-        return None
-    return build_mapping(sc, pod, snapshots)
-
-
-def _alpha_rmse_deg(mapping, run: EstimationRun, t_min=1.0):
-    if mapping is None:
-        return float("nan")
-    alpha_est, _ = mapping.predict(run.coeff_map)
-    sel = run.times >= t_min - 1e-12
-    return float(np.degrees(np.sqrt(np.mean((np.asarray(alpha_est)[sel] - run.alpha_true[sel]) ** 2))))
-
-
-def _simulate(sc, body, snapshots, pod, angles_deg, seed):
+def _simulate(sc, body, snapshots, pod, angles_deg, seed, mapping):
     """The chapter-4 run of :func:`run_estimation_study` with another layout and seed, offline stage shared."""
     layout = SensorLayout.from_angles(body, angles_deg)
     noise = build_noise(sc, layout.n_sensors)
@@ -237,11 +222,11 @@ def _simulate(sc, body, snapshots, pod, angles_deg, seed):
     return simulate_estimation(
         body, snapshots, pod, layout, noise, filt, motion, speed=m.speed_m_s, duration=m.duration_s,
         sample_rate=m.sample_rate_hz, rng=np.random.default_rng(seed), circulation=_circulation(sc, body),
-        density=sc.fluid.density_kg_m3,
+        density=sc.fluid.density_kg_m3, mapping=mapping,
     )
 
 
-def run_monte_carlo(sc: Scenario, body, snapshots, pod, candidates, seeds, first_run=None, progress=None):
+def run_monte_carlo(sc: Scenario, body, snapshots, pod, candidates, seeds, first_run=None, mapping=None, progress=None):
     """Estimation errors of candidate placements over seeds.
 
     Each run is :func:`~lateralline.pipeline.run_estimation_study` with
@@ -262,6 +247,9 @@ def run_monte_carlo(sc: Scenario, body, snapshots, pod, candidates, seeds, first
         Noise seeds; every candidate sees the same seeds.
     first_run : EstimationRun, optional
         Already computed run of ``candidates[0]`` with ``seeds[0]``.
+    mapping : object, optional
+        Coefficient -> (alpha, Q) mapping (``predict``); default: trained by
+        :func:`~lateralline.pipeline.build_mapping`.
     progress : callable, optional
         Called as ``progress(k, n)`` after each of the n runs.
 
@@ -270,7 +258,7 @@ def run_monte_carlo(sc: Scenario, body, snapshots, pod, candidates, seeds, first
     MonteCarloTable
     """
     seeds = np.asarray(seeds, int)
-    mapping = _alpha_mapping(sc, pod, snapshots)
+    mapping = build_mapping(sc, pod, snapshots) if mapping is None else mapping
     ebar = np.empty((len(candidates), seeds.size))
     alpha = np.empty_like(ebar)
     total, k = ebar.size, 0
@@ -279,9 +267,10 @@ def run_monte_carlo(sc: Scenario, body, snapshots, pod, candidates, seeds, first
             if c == 0 and s == 0 and first_run is not None:
                 run = first_run
             else:
-                run = _simulate(sc, body, snapshots, pod, cand.angles_deg, int(seed))
+                run = _simulate(sc, body, snapshots, pod, cand.angles_deg, int(seed), mapping)
             ebar[c, s] = run.median_ebar(1.0)
-            alpha[c, s] = _alpha_rmse_deg(mapping, run)
+            rmse = run.alpha_rmse(1.0)
+            alpha[c, s] = np.degrees(rmse) if rmse is not None else np.nan
             k += 1
             if progress is not None:
                 progress(k, total)
@@ -375,10 +364,10 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
     """
     p = sc.placement
     seeds = sc.run.seed + np.arange(p.mc_seeds)
-    first_run = None
-    if p.mc_seeds:  # validates the motion too; its offline stage is shared
+    first_run = mapping = None
+    if p.mc_seeds:  # validates the motion too; its offline stage and mapping are shared
         first = run_estimation_study(sc)
-        body, snaps, pod, layout, first_run = first.body, first.snapshots, first.pod, first.layout, first.run
+        body, snaps, pod, layout, first_run, mapping = first.body, first.snapshots, first.pod, first.layout, first.run, first.mapping
     else:
         body = build_body(sc)
         layout = build_layout(sc, body)
@@ -393,7 +382,9 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
     sweeps = {name: sweep_symmetric(sens[key], gamma, p.min_separation_deg, p.weights, average) for name, key, average in SCORINGS}
     rng = np.random.default_rng(sc.run.seed)
     optima = {}
-    for name, key, average in (SCORINGS[0], SCORINGS[2]):  # the nominal point and the robust envelope score
+    # N sensors give N - 1 independent differences: with fewer than O + 1 every Gramian is singular
+    free = (SCORINGS[0], SCORINGS[2]) if p.n_sensors > sc.pod.n_modes else ()
+    for name, key, average in free:  # the nominal point and the robust envelope score
         arc_idx = sens[key].index_of(arc)
 
         def fn(idx, s=sens[key], arc_idx=arc_idx, average=average):
@@ -406,7 +397,7 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
     candidates = [Candidate(label, angles, v) for (label, angles), v in zip(labelled, values)]
     table, corr = None, {}
     if p.mc_seeds:
-        table = run_monte_carlo(sc, body, snaps, pod, candidates, seeds, first_run, progress)
+        table = run_monte_carlo(sc, body, snaps, pod, candidates, seeds, first_run, mapping, progress)
         corr = rank_correlations(candidates, table)
     eps = sens["nominal"].epsilon
     return PlacementStudy(sc, body, pod, snaps, coeffs, eps, sweeps, optima, candidates, table, corr)
