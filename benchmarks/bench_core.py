@@ -60,7 +60,7 @@ def main():
 
 def bench_placement():
     """Symmetric four-sensor sweeps on a 1 deg grid (nominal point and 231-point envelope) and the free optimiser."""
-    from lateralline.placement import COSTS, measure_costs, output_gramians, sweep_symmetric
+    from lateralline.placement import COSTS, placement_costs, sweep_symmetric
     from lateralline.placement_search import optimise_placement
     from lateralline.placement_study import nominal_coefficients, placement_sensitivities
 
@@ -71,21 +71,25 @@ def bench_placement():
     coeffs = nominal_coefficients(sc, body, snaps, pod)
     ring = np.arange(0.0, 360.0, 1.0)
     sens = placement_sensitivities(sc, pod, coeffs, ring)
+    runs = (("nominal", "nominal", "gramian"), ("envelope, mean Gramian", "envelope", "gramian"), ("envelope, mean index", "envelope", "cost"))
     for lo in (90.0, 0.0):
         gamma = np.arange(lo, 180.5, 1.0)
-        for name, s in sens.items():
+        for label, key, average in runs:
+            s = sens[key]
             sweep_symmetric(s, gamma[:5], 3.0)  # warm-up (pair table)
-            t = _median_time(lambda: sweep_symmetric(s, gamma, 3.0), 3)
+            t = _median_time(lambda: sweep_symmetric(s, gamma, 3.0, average=average), 3)
             print(f"[placement] symmetric sweep gamma in [{lo:g}, 180] deg, 1 deg grid ({gamma.size ** 2} placements), "
-                  f"{name} ({s.coefficients.shape[0]} operating points): {t * 1e3:.0f} ms for all 7 indices")
+                  f"{label} ({s.coefficients.shape[0]} operating points): {t * 1e3:.0f} ms for all 7 indices")
     arc = np.arange(90.0, 270.5, 1.0)
-    s = sens["envelope"]
-    idx = s.index_of(arc)
     cost = COSTS[sc.placement.criterion]
-    tic = time.perf_counter()
-    opt = optimise_placement(lambda i: measure_costs(output_gramians(s, idx[i]))[cost], arc, 4, 3.0, rng=np.random.default_rng(0))
-    print(f"[placement] free optimiser, 4 sensors on [90, 270] deg (envelope, {cost}): {time.perf_counter() - tic:.2f} s, "
-          f"{opt.evaluations} placements evaluated, {opt.method}")
+    for label, key, average in runs:
+        s = sens[key]
+        idx = s.index_of(arc)
+        tic = time.perf_counter()
+        opt = optimise_placement(lambda i: placement_costs(s, idx[i], average=average, thesis=False)[cost], arc, 4, 3.0,
+                                 rng=np.random.default_rng(0))
+        print(f"[placement] free optimiser, 4 sensors on [90, 270] deg ({label}, {cost}): {time.perf_counter() - tic:.2f} s, "
+              f"{opt.evaluations} placements evaluated, {opt.method}")
 
 
 if __name__ == "__main__":

@@ -274,7 +274,13 @@ def test_indices_and_measures_by_hand():
     lam = np.linalg.eigvalsh(w[0])
     assert m["min_eig"][0] == pytest.approx(lam[0]) and m["cond"][0] == pytest.approx(lam[1] / lam[0])
     assert m["trace_inv"][0] == pytest.approx(np.trace(np.linalg.inv(w[0])))
-    assert m["cond"][1] == np.inf and m["trace_inv"][1] == np.inf
+    assert m["cond"][1] == np.inf and m["trace_inv"][1] == np.inf and m["min_eig"][1] == 0.0
+    # four sensors give three independent differences: four coefficients are never all observable
+    rng = np.random.default_rng(3)
+    g = rng.normal(size=(1, 12, 4))
+    sens = SurfaceSensitivity(np.arange(0.0, 360.0, 30.0), np.zeros((1, 4)), np.ones(4), g, -g, 1.0)
+    costs = measure_costs(output_gramians(sens, feasible_combinations(sens.theta_deg, 4, 10.0)))
+    assert all(np.all(np.isposinf(v)) for v in costs.values())
 
 
 def test_one_degree_sweep_takes_well_under_a_second(pod, c0, eps):

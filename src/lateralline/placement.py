@@ -419,9 +419,9 @@ def gramian_measures(gramians):
     Returns
     -------
     dict of str to numpy.ndarray, shape (...)
-        ``"min_eig"`` (larger is better), ``"cond"`` and ``"trace_inv"``
-        (smaller is better; ``inf`` for a singular Gramian, i.e. smallest
-        eigenvalue below 1e-12 of the largest).
+        ``"min_eig"`` (larger is better; 0 for a singular Gramian),
+        ``"cond"`` and ``"trace_inv"`` (smaller is better; ``inf`` for a
+        singular Gramian, i.e. smallest eigenvalue below 1e-12 of the largest).
     """
     lam = _eigvalsh(np.asarray(gramians, float))
     lo, hi = lam[..., 0], lam[..., -1]
@@ -429,7 +429,7 @@ def gramian_measures(gramians):
     with np.errstate(divide="ignore", invalid="ignore"):
         cond = np.where(singular, np.inf, hi / lo)
         tr = np.where(singular, np.inf, np.sum(1.0 / np.where(singular[..., None], 1.0, lam), axis=-1))
-    return {"min_eig": np.maximum(lo, 0.0), "cond": cond, "trace_inv": tr}
+    return {"min_eig": np.where(singular, 0.0, lo), "cond": cond, "trace_inv": tr}
 
 
 def measure_costs(gramians):
