@@ -323,7 +323,7 @@ def test_rank_correlation_signs():
 def test_monte_carlo_run_equals_run_estimation_study():
     from lateralline.pipeline import build_body, build_layout, build_library, build_pod, run_estimation_study
 
-    small = ["field.nx=41", "field.ny=21", "motion.duration_s=1.5", "filter.grid_points=41"]
+    small = ["field.nx=31", "field.ny=15", "motion.duration_s=1.2", "filter.grid_points=31", "mapping.kind=interpolation"]
     sc = load_scenario("joukowski", small)
     body = build_body(sc)
     snaps = build_library(sc, body, build_layout(sc, body))
@@ -332,6 +332,7 @@ def test_monte_carlo_run_equals_run_estimation_study():
     table = run_monte_carlo(sc, body, snaps, pod, [Candidate("x", np.array(angles), {})], [3])
     ref = run_estimation_study(load_scenario("joukowski", small + [f"sensors.angles_deg={angles}", "run.seed=3"])).run
     assert table.ebar[0, 0] == pytest.approx(ref.median_ebar(1.0), rel=1e-9)
+    assert table.alpha_rmse_deg[0, 0] == pytest.approx(np.degrees(ref.alpha_rmse(1.0)), rel=1e-9)
 
 
 # ---------------------------------------------------------------------- CLI
@@ -339,7 +340,8 @@ def test_place_sensors_cli(tmp_path):
     args = ["place-sensors", "joukowski", "--json", "--out", str(tmp_path)]
     for s in ("field.nx=31", "field.ny=15", "motion.duration_s=1.2", "filter.grid_points=31", "placement.angle_step_deg=6",
               "placement.gamma_min_deg=120", "placement.arc_min_deg=120", "placement.arc_max_deg=240",
-              "placement.mc_seeds=2", "placement.mc_random=1", "placement.envelope_stride=11", "placement.min_separation_deg=6"):
+              "placement.mc_seeds=2", "placement.mc_random=1", "placement.envelope_stride=11", "placement.min_separation_deg=6",
+              "mapping.kind=interpolation"):
         args += ["--set", s]
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
@@ -350,7 +352,7 @@ def test_place_sensors_cli(tmp_path):
     assert s["thesis_best_gamma_deg"]["I1"] == [160.21, 159.39]
     rows = s["monte_carlo"]["rows"]
     assert s["monte_carlo"]["seeds"] == [0, 1] and rows[0]["label"].startswith("scenario layout")
-    assert all(r["ebar_mean_percent"] > 0 for r in rows)
+    assert all(r["ebar_mean_percent"] > 0 and r["alpha_rmse_mean_deg"] > 0 for r in rows)
     for opt in s["optimiser"].values():
         assert separation_ok(opt["angles_deg"], 6.0) and len(opt["angles_deg"]) == 4
     for name in ("scenario.toml", "summary.json", "placement.nc", "placement_thesis_nominal.png",
