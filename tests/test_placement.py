@@ -359,5 +359,7 @@ def test_place_sensors_cli(tmp_path):
                  "placement_thesis_envelope.png", "placement_output.png", "placement_monte_carlo.png"):
         assert (tmp_path / name).stat().st_size > 0
     assert not list(tmp_path.glob("*.part"))
-    bad = CliRunner().invoke(app, ["place-sensors", "joukowski", "--set", "placement.weights=[1]"])
-    assert bad.exit_code == 2 and len(bad.output.strip().splitlines()) == 1
+    for setting in ("placement.weights=[1]", "motion.duration_s=0.5"):
+        bad = CliRunner().invoke(app, ["place-sensors", "joukowski", "--set", setting, "--out", str(tmp_path / "bad")])
+        assert bad.exit_code == 2 and len(bad.output.strip().splitlines()) == 1, bad.output
+        assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())

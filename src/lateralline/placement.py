@@ -30,6 +30,11 @@ layout ``Dp_sum`` is an *even* function of ``c_2``: ``dp_2 = 0`` exactly,
 vector still observes ``c_2``: the differences across the body change sign).
 Values of ``dp`` below ``rtol`` times ``Dp_sum`` are rounding and set to 0.
 
+Several operating points (the envelope): either the Gramian is averaged over
+them (information summed; dominated by the fast, high-alpha conditions whose
+pressure signals are strongest) or each point's cost is averaged (a placement
+blind at some condition pays for it there); see :func:`placement_costs`.
+
 Sign ambiguity: pressure is quadratic in ``Lambda``, so ``D(-Lambda) =
 D(Lambda)`` and both Gramians are the same at ``-Lambda_0``; they measure
 local observability only (the filter's grid excludes the mirror branch).
@@ -50,18 +55,14 @@ from .potential import WATER_DENSITY
 from .sensors import pair_indices
 
 __all__ = [
-    "THESIS_INDICES", "MEASURES", "COSTS", "THESIS_OPTIMA_DEG",
+    "COSTS", "THESIS_OPTIMA_DEG",
     "circular_distance_deg", "separation_ok", "empirical_gramian",
     "SurfaceSensitivity", "surface_sensitivity", "thesis_gramians", "output_gramians",
     "placement_costs", "thesis_indices", "gramian_measures", "measure_costs",
     "symmetric_placements", "PlacementSweep", "sweep_symmetric",
 ]
 
-#: The thesis' indices (eq. 3.4-3.7), lower is better.
-THESIS_INDICES = ("I1", "I2", "I3", "Ic")
-#: Scalar measures of the output Gramian.
-MEASURES = ("min_eig", "cond", "trace_inv")
-#: Cost (lower is better) derived from each measure, by name.
+#: Cost (lower is better) derived from each scalar measure of the output Gramian, by name.
 COSTS = {"min_eig": "neg_log_min_eig", "cond": "log_cond", "trace_inv": "log_trace_inv"}
 #: The optima printed in the thesis (sec. 3.3) [deg]: (gamma_1, gamma_2).
 THESIS_OPTIMA_DEG = {"I1": (160.21, 159.39), "I2": (168.15, 153.42), "I3": (169.04, 168.15)}

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ConfigError
 from .geometry import ConformalBody
 from .placement import COSTS, placement_costs, surface_sensitivity, sweep_symmetric
 from .placement_search import optimise_placement
@@ -363,6 +364,8 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
         If a setting is invalid or the sensors do not fit with the separation.
     """
     p = sc.placement
+    if p.mc_seeds and not sc.motion.duration_s >= 1.0:
+        raise ConfigError(f"the placement Monte Carlo scores Ē over t >= 1 s: motion.duration_s must be at least 1 s, got {sc.motion.duration_s!r}")
     seeds = sc.run.seed + np.arange(p.mc_seeds)
     first_run = mapping = None
     if p.mc_seeds:  # validates the motion too; its offline stage and mapping are shared
