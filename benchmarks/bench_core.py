@@ -77,5 +77,40 @@ def main():
     print(f"PID step + ODE integration over one 50 ms sample (LSODA): {t_ode * 1e3:.2f} ms")
 
 
+def bench_placement():
+    """Symmetric four-sensor sweeps on a 1 deg grid (nominal point and 231-point envelope) and the free optimiser."""
+    from lateralline.placement import COSTS, placement_costs, sweep_symmetric
+    from lateralline.placement_search import optimise_placement
+    from lateralline.placement_study import nominal_coefficients, placement_sensitivities
+
+    sc = load_scenario("joukowski")
+    body = build_body(sc)
+    snaps = build_library(sc, body, build_layout(sc, body))
+    pod = build_pod(sc, snaps)
+    coeffs = nominal_coefficients(sc, body, snaps, pod)
+    ring = np.arange(0.0, 360.0, 1.0)
+    sens = placement_sensitivities(sc, pod, coeffs, ring)
+    runs = (("nominal", "nominal", "gramian"), ("envelope, mean Gramian", "envelope", "gramian"), ("envelope, mean index", "envelope", "cost"))
+    for lo in (90.0, 0.0):
+        gamma = np.arange(lo, 180.5, 1.0)
+        for label, key, average in runs:
+            s = sens[key]
+            sweep_symmetric(s, gamma[:5], 3.0)  # warm-up (pair table)
+            t = _median_time(lambda: sweep_symmetric(s, gamma, 3.0, average=average), 3)
+            print(f"[placement] symmetric sweep gamma in [{lo:g}, 180] deg, 1 deg grid ({gamma.size ** 2} placements), "
+                  f"{label} ({s.coefficients.shape[0]} operating points): {t * 1e3:.0f} ms for all 7 indices")
+    arc = np.arange(90.0, 270.5, 1.0)
+    cost = COSTS[sc.placement.criterion]
+    for label, key, average in runs:
+        s = sens[key]
+        idx = s.index_of(arc)
+        tic = time.perf_counter()
+        opt = optimise_placement(lambda i: placement_costs(s, idx[i], average=average, thesis=False)[cost], arc, 4, 3.0,
+                                 rng=np.random.default_rng(0))
+        print(f"[placement] free optimiser, 4 sensors on [90, 270] deg ({label}, {cost}): {time.perf_counter() - tic:.2f} s, "
+              f"{opt.evaluations} placements evaluated, {opt.method}")
+
+
 if __name__ == "__main__":
     main()
+    bench_placement()
