@@ -9,7 +9,6 @@ separation checks.
 """
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -283,14 +282,20 @@ def test_indices_and_measures_by_hand():
     assert all(np.all(np.isposinf(v)) for v in costs.values())
 
 
-def test_one_degree_sweep_takes_well_under_a_second(pod, c0, eps):
+def test_one_degree_sweep_covers_the_feasible_grid(pod, c0, eps):
+    # (its speed is measured by benchmarks/bench_core.py, not asserted here)
     gamma = np.arange(90.0, 180.1, 1.0)
     lib_angles = np.unique(np.mod(np.concatenate([gamma, 360 - gamma]), 360))
     sens = surface_sensitivity(pod, lib_angles, c0, eps, SIGMA, RHO)
-    tic = time.perf_counter()
     sweep = sweep_symmetric(sens, gamma, 3.0)
-    assert time.perf_counter() - tic < 2.0
-    assert sweep.maps["I1"].shape == (91, 91) and 0 < sweep.seconds < 2.0
+    i1 = sweep.maps["I1"]
+    assert i1.shape == (91, 91) and sweep.seconds > 0
+    g1, g2 = np.meshgrid(gamma, gamma, indexing="ij")
+    # feasible: the four sensors g1, g2, 360 - g1, 360 - g2 pairwise at least 3 deg apart (README: 7 482 pairs)
+    feasible = (np.abs(g1 - g2) >= 3) & (np.minimum(360 - 2 * g1, 2 * g1) >= 3) & (np.minimum(360 - 2 * g2, 2 * g2) >= 3)
+    feasible &= (np.abs(g1 - (360 - g2)) >= 3)
+    assert feasible.sum() == 7482
+    assert np.array_equal(~np.isnan(i1), feasible)
 
 
 # --------------------------------------------------------------- scenario
