@@ -441,6 +441,48 @@ def place_sensors(
     _emit(summary, as_json, out, lines)
 
 
+@app.command()
+@_friendly
+def reproduce(
+    out: Path = typer.Option(..., "--out", help="Directory for report.html, results.json and the netCDF results."),
+    quick: bool = typer.Option(False, "--quick", help="Reduced grids and durations (a smoke test, well under a minute)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the results as JSON on stdout."),
+):
+    """Every study of the thesis end to end: a self-contained HTML report with the thesis' values beside ours."""
+    import time
+
+    from .reproduce import run_reproduction
+
+    out = _prepare_out(out)
+    start = time.perf_counter()
+
+    def progress(k, n, title):
+        if k < n:
+            typer.echo(f"[{k + 1}/{n}] {title} (t = {time.perf_counter() - start:.0f} s)", err=True)
+
+    rep = run_reproduction(quick=quick, progress=progress)
+    for name, ds in rep.datasets.items():
+        _write(out / f"{name}.nc", lambda p, ds=ds: ds.to_netcdf(p, engine="h5netcdf"))
+    _write_text(out / "report.html", rep.report.html())
+    text = json.dumps(rep.results, default=_json_default)
+    _write_text(out / "results.json", text + "\n")
+    if as_json:
+        typer.echo(text)
+    else:
+        typer.echo(f"wrote {out / 'report.html'} ({len(rep.report.sections)} sections, {time.perf_counter() - start:.0f} s), results.json and "
+                   f"{len(rep.datasets)} netCDF files to {out}")
+
+
+def _json_default(value):
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, tuple):
+        return list(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
 @config_app.command("show")
 @_friendly
 def config_show(

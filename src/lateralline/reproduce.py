@@ -1,0 +1,269 @@
+"""Every study of the thesis, end to end, as one report (``lateralline reproduce``).
+
+Runs Table 3.1 / Fig. 3.1 (POD error), Fig. 5.2 (modes), Tables 4.1 / 4.2 and
+Figs. 4.2 / 4.3 (estimation), the section 3.2 mapping comparison, Fig. 3.4
+(sensor placement indices), Fig. 5.4 (alpha tracking) and Fig. 5.5 (closed
+loop, with our model and with the thesis' four speed modes), each timed, and
+returns a :class:`~lateralline.report.Report` beside the raw results.  No
+files are written here: the CLI writes what this returns.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import plotting
+from .report import Figure, Report, Section, Table, figure_png
+from .scenario import load_scenario, scenario_to_toml
+
+__all__ = ["THESIS", "Reproduction", "run_reproduction"]
+
+#: Published values (Dang 2018) shown beside ours.
+THESIS = {
+    "table_3_1": {1: 2.57, 2: 0.18, 3: 0.16, 4: 0.07},
+    "table_4_1": {0.0: 3.53, 1.25: 0.90, 2.5: 1.02, 3.75: 1.03, 5.0: 1.02},
+    "table_4_2": {0.0: 26.9, 0.5: 1.0, 1.0: 0.94, 1.5: 0.94, 2.0: 1.15, 2.5: 1.15, 3.0: 3.44, 3.5: 2.86, 4.0: 0.87, 4.5: 0.98, 5.0: 1.02},
+    "fig_3_4": {"I1": (160.21, 159.39), "I2": (168.15, 153.42), "I3": (169.04, 168.15)},
+}
+
+SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.grid_points=31", "filter.diffusion=[0.002, 0.04, 0.04, 0.04]"]
+QUICK = [
+    "field.nx=61", "field.ny=31", "motion.duration_s=3", "mapping.restarts=1", "mapping.compare_hidden=[2, 10]",
+    "mapping.test_points=100", "control.duration_s=8",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class Reproduction:
+    """What :func:`run_reproduction` produced.
+
+    Parameters
+    ----------
+    report : Report
+        The HTML report's content.
+    results : dict
+        JSON-ready numbers of every study.
+    datasets : dict of str to xarray.Dataset
+        Raw time series (estimation and closed-loop runs), for netCDF files.
+    """
+
+    report: Report
+    results: dict
+    datasets: dict
+
+
+def _fmt(x, digits=3):
+    if x is None or (isinstance(x, float) and not np.isfinite(x)):
+        return "–" if x is None else str(x)
+    return f"{x:.{digits}g}"
+
+
+def _at(times, values, t):
+    k = int(np.argmin(np.abs(times - t)))
+    return float(values[k]) if abs(times[k] - t) < 1e-9 else None
+
+
+def _versions():
+    import matplotlib
+    import scipy
+    import xarray
+
+    from . import __version__
+
+    return {
+        "lateralline": __version__, "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
+        "xarray": xarray.__version__, "matplotlib": matplotlib.__version__,
+        "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cores, {platform.system()}",
+    }
+
+
+def _pod_section(extra, results, report):
+    from .pipeline import run_pod_study
+
+    sc = load_scenario("joukowski", extra)
+    speed = run_pod_study(sc, "speed")
+    comp = run_pod_study(sc, "components")
+    rows = []
+    for k in range(1, 5):
+        e_s = speed.ebar_mean[k - 1] if k <= speed.n_modes.size else None
+        e_c = comp.ebar_mean[k - 1] if k <= comp.n_modes.size else None
+        rows.append((str(k), f"{THESIS['table_3_1'][k]:.2f}", _fmt(e_s), "exact (no further mode)" if e_c is None else _fmt(e_c)))
+    results["table_3_1"] = {"modes": [1, 2, 3, 4], "thesis_percent": list(THESIS["table_3_1"].values()),
+                            "speed_percent": speed.ebar_mean[:4].tolist(), "components_percent": comp.ebar_mean.tolist()}
+    report.settings["POD and estimation (Joukowski)"] = scenario_to_toml(sc)
+    return (
+        Table(("modes", "thesis Ē [%]", "ours, speed |u| Ē [%]", "ours, components (u, v) Ē [%]"), tuple(rows),
+              "Table 3.1: POD modelling error, mean over the 231 library snapshots"),
+        "The thesis' values are consistent with a POD of the speed |u|; (u, v) snapshots of potential flow span exactly "
+        "two dimensions. Ē depends strongly on the grid extent (README: on a ±5 chord grid the one-mode speed error is 2.3 %).",
+        Figure(figure_png(plotting.plot_pod_error_maps(speed)), "Fig. 3.1 equivalent: speed reconstruction error maps (speed POD)"),
+        Figure(figure_png(plotting.plot_pod_convergence([speed, comp])), "Ē and energy fraction against the number of modes"),
+        Figure(figure_png(plotting.plot_modes(speed, 4)), "Fig. 5.2 equivalent: the four leading speed modes"),
+    )
+
+
+def _estimation_section(kind, extra, results, datasets):
+    from .pipeline import run_estimation_study
+    from .results import estimation_dataset
+
+    st = run_estimation_study(load_scenario(kind, extra))
+    run = st.run
+    key = "table_4_1" if kind == "circle" else "table_4_2"
+    rows = []
+    for t, ref in THESIS[key].items():
+        ours = _at(run.times, run.ebar, t)
+        rows.append((f"{t:g}", f"{ref:g}", _fmt(ours)))
+    med = run.median_ebar(1.0)
+    results[key] = {"times_s": list(THESIS[key]), "thesis_percent": list(THESIS[key].values()),
+                    "ours_percent": [_at(run.times, run.ebar, t) for t in THESIS[key]], "median_after_1s_percent": med,
+                    "alpha_rmse_deg": None if run.alpha_rmse() is None else float(np.degrees(run.alpha_rmse()))}
+    datasets[f"estimate_{kind}"] = estimation_dataset(st)
+    fig_no = "4.2" if kind == "circle" else "4.3"
+    items = [
+        Table(("t [s]", "thesis Ē [%]", "ours Ē [%]"), tuple(rows),
+              f"Table {key[-3:].replace('_', '.')}: estimation error, {kind} robot rotating ±5° at 0.2 Hz, 10 % noise, seed 0"),
+        f"Median Ē over t ≥ 1 s: {_fmt(med)} %.",
+        Figure(figure_png(plotting.plot_estimated_fields(st), dpi=80), f"Fig. {fig_no} equivalent: true and estimated speed fields"),
+        Figure(figure_png(plotting.plot_estimation_timeseries(st), dpi=80), "Ē(t) and coefficient tracking"),
+    ]
+    return st, items
+
+
+def _tracking_items(st, results):
+    run = st.run
+    rmse = np.degrees(run.alpha_rmse(1.0)) if run.alpha_rmse(1.0) is not None else None
+    sel = run.times >= 1.0
+    cover = float(((run.alpha_true >= run.alpha_interval[:, 0]) & (run.alpha_true <= run.alpha_interval[:, 1]))[sel].mean()) if sel.any() else None
+    results["fig_5_4"] = {"alpha_rmse_deg": rmse, "interval_coverage": cover, "amplitude_deg": st.scenario.motion.amplitude_deg}
+    return (
+        Table(("quantity", "value"), (("α RMSE, t ≥ 1 s [deg]", _fmt(rmse)), ("motion amplitude [deg]", _fmt(st.scenario.motion.amplitude_deg)),
+                                      ("true α inside the 95 % credible interval", _fmt(cover))), "Fig. 5.4: tracking α"),
+        Figure(figure_png(plotting.plot_alpha_tracking(st)), "Fig. 5.4 equivalent: true and estimated α over the posterior density"),
+    )
+
+
+def _mapping_items(extra, results):
+    from .studies import run_mapping_study
+
+    comp = run_mapping_study(load_scenario("joukowski", extra))
+    rows = tuple(
+        (name, _fmt(e["validation"]["alpha_deg"]), _fmt(e["off_library"]["alpha_deg"]), _fmt(e["validation"]["speed_m_s"]),
+         _fmt(e["off_library"]["speed_m_s"]))
+        for name, e in comp.errors.items()
+    )
+    results["mapping"] = comp.errors
+    return (
+        Table(("mapping", "validation α [deg]", "off-library α [deg]", "validation Q [m/s]", "off-library Q [m/s]"), rows,
+              f"Section 3.2: coefficient → (α, Q) mappings, {comp.formulation} POD, {comp.n_modes} modes (RMS errors; the thesis gives none)"),
+        Figure(figure_png(plotting.plot_mapping_comparison(comp)), "Mapping errors by hidden-layer size and the interpolation baseline"),
+    )
+
+
+def _placement_items(extra, results):
+    from .placement_study import run_placement_study
+
+    # Fig. 3.4 only: no Monte Carlo and no free optimiser (n_sensors <= n_modes), both in `lateralline place-sensors`
+    st = run_placement_study(load_scenario("joukowski", extra + ["placement.mc_seeds=0", "placement.n_sensors=2"]))
+    nominal = st.sweeps["nominal"]
+    rows = []
+    for name in ("I1", "I2", "I3"):
+        best = nominal.best.get(name)
+        ours = "infinite everywhere" if best is None else f"{best[0]:g} / {best[1]:g}"
+        env = st.sweeps["envelope_W"].best.get(name)
+        rows.append((name, "{:.2f} / {:.2f}".format(*THESIS["fig_3_4"][name]), ours, "–" if env is None else f"{env[0]:g} / {env[1]:g}"))
+    results["fig_3_4"] = {"thesis": THESIS["fig_3_4"], "nominal": {k: None if v is None else list(v[:2]) for k, v in nominal.best.items()}}
+    marks = {k: THESIS["fig_3_4"][k] for k in ("I1", "I2", "I3")}
+    return (
+        Table(("index", "thesis γ₁ / γ₂ [deg]", "ours, Q = 0.3 m/s, α = 0", "ours, Gramian averaged over the library"), tuple(rows),
+              "Fig. 3.4: optimal symmetric sensor angles (our reasons for the differences: README, 'Sensor placement')"),
+        "At α = 0 the flow is mirror-symmetric, so the thesis' Δp_sum is even in the second coefficient and I₂ is infinite for "
+        "every symmetric layout. The Monte Carlo check of the indices against the filter's error is in `lateralline place-sensors`.",
+        Figure(figure_png(plotting.plot_placement_maps({"nominal": nominal}, ["I1", "I2", "I3"], marks)),
+               "Fig. 3.4 equivalent: the thesis' indices over (γ₁, γ₂); crosses: the thesis' optima"),
+    )
+
+
+def _control_items(label, extra, results, datasets, key):
+    from .results import control_dataset
+    from .studies import run_control_study
+
+    st = run_control_study(load_scenario("joukowski", extra))
+    run = st.run
+    c = st.scenario.control
+    worst = run.max_abs_error_after(c.settle_after_s)
+    settle = run.settling_time(np.radians(c.tolerance_deg))
+    results[key] = {"max_abs_alpha_after_deg": None if worst is None else float(np.degrees(worst)), "settling_time_s": settle,
+                    "tolerance_deg": c.tolerance_deg, "settle_after_s": c.settle_after_s, "formulation": st.pod.formulation,
+                    "n_modes": st.scenario.pod.n_modes}
+    datasets[key] = control_dataset(st)
+    row = (label, _fmt(None if worst is None else float(np.degrees(worst))), "never" if settle is None else f"{settle:.2f}",
+           "yes" if worst is not None and np.degrees(worst) <= c.tolerance_deg else "no")
+    fig = Figure(figure_png(plotting.plot_closed_loop(st)), f"Fig. 5.5 equivalent, {label}: α with its posterior density, and the torque")
+    return row, fig
+
+
+def run_reproduction(quick=False, progress=None):
+    """Run every study and assemble the report.
+
+    Parameters
+    ----------
+    quick : bool
+        Reduced grids and durations, one network restart, no four-mode runs
+        (a smoke test of the whole chain in well under a minute).
+    progress : callable, optional
+        Called as ``progress(k, n, title)`` when study ``k`` of ``n`` starts.
+
+    Returns
+    -------
+    Reproduction
+    """
+    extra = list(QUICK) if quick else []
+    report = Report(
+        "lateralline: reproduction of Dang (2018), POD-based flow estimation" + (" (quick)" if quick else ""),
+        notes=[
+            "Every number and figure below was computed by this run; the thesis' published values are shown beside ours.",
+            "Settings: the built-in scenarios (listed at the end) with SI units; noise 10 % of the free-stream dynamic pressure.",
+        ],
+        versions=_versions(),
+    )
+    results, datasets = {"quick": bool(quick)}, {}
+    control_rows, control_figs = [], []
+    studies = [
+        ("POD modelling error (Table 3.1, Figs. 3.1, 5.2)", lambda: _pod_section(extra, results, report)),
+        ("Estimation, circle (Table 4.1, Fig. 4.2)", lambda: _estimation_section("circle", extra, results, datasets)[1]),
+        ("Estimation and α tracking, Joukowski foil (Table 4.2, Figs. 4.3, 5.4)",
+         lambda: (lambda st_items: (*st_items[1], *_tracking_items(st_items[0], results)))(_estimation_section("joukowski", extra, results, datasets))),
+        ("Coefficients to α and Q (section 3.2)", lambda: _mapping_items(extra, results)),
+        ("Sensor placement (Fig. 3.4)", lambda: _placement_items(extra, results)),
+        ("Closed loop, components POD, 2 modes (Fig. 5.5)",
+         lambda: _collect(control_rows, control_figs, _control_items("components, 2 modes", extra, results, datasets, "control_components"))),
+    ]
+    if not quick:
+        studies.append(("Closed loop, the thesis' 4 speed modes (Fig. 5.5)",
+                        lambda: _collect(control_rows, control_figs, _control_items("speed, 4 modes (thesis)", SPEED4, results, datasets, "control_speed4"))))
+    for k, (title, fn) in enumerate(studies):
+        if progress is not None:
+            progress(k, len(studies), title)
+        tic = time.perf_counter()
+        items = fn()
+        report.sections.append(Section(title, tuple(items), time.perf_counter() - tic))
+    if progress is not None:
+        progress(len(studies), len(studies), "done")
+    table = Table(("model", "max |α| for t ≥ 7 s [deg]", "stays within 0.5° from [s]", "within 0.5° after 7 s"), tuple(control_rows),
+                  "Closed-loop convergence from 5° (thesis: 'converges to near 0° within 7 seconds')")
+    report.sections.insert(len(report.sections), Section("Closed-loop convergence, summary", (table,), 0.0))
+    report.settings["closed loop (Joukowski)"] = scenario_to_toml(load_scenario("joukowski", extra))
+    report.settings["circle"] = scenario_to_toml(load_scenario("circle", extra))
+    results["seconds"] = {s.title: s.seconds for s in report.sections}
+    return Reproduction(report=report, results=results, datasets=datasets)
+
+
+def _collect(rows, figs, row_fig):
+    row, fig = row_fig
+    rows.append(row)
+    figs.append(fig)
+    return (fig,)
