@@ -109,7 +109,23 @@ class _Scaler:
         return y * self.half + self.mid
 
 
-class MLPMapping:
+class _Saveable:
+    """``save`` for the mappings (each defines ``kind``, ``_arrays`` and ``_attrs``)."""
+
+    def save(self, path, pod=None):
+        """Write to netCDF; see :func:`load_mapping`.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+        pod : POD, optional
+            The model the mapping was trained on; its fingerprint is stored so
+            that loading with another model fails.
+        """
+        _save(self, path, pod)
+
+
+class MLPMapping(_Saveable):
     """One-hidden-layer tanh network from O coefficients to (alpha, speed).
 
     Parameters
@@ -313,20 +329,8 @@ class MLPMapping:
         obj._set(arrays["theta"], o)
         return obj
 
-    def save(self, path, pod=None):
-        """Write to netCDF; see :func:`load_mapping`.
 
-        Parameters
-        ----------
-        path : str or pathlib.Path
-        pod : POD, optional
-            The model the mapping was trained on; its fingerprint is stored so
-            that loading with another model fails.
-        """
-        _save(self, path, pod)
-
-
-class InterpolationMapping:
+class InterpolationMapping(_Saveable):
     """Exact baseline: invert spline surfaces c_i(Q, alpha) of a regular library.
 
     Parameters
@@ -458,17 +462,6 @@ class InterpolationMapping:
         obj._set(arrays["speed_axis"], arrays["alpha_axis"], g)
         obj.errors_ = {}
         return obj
-
-    def save(self, path, pod=None):
-        """Write to netCDF; see :func:`load_mapping`.
-
-        Parameters
-        ----------
-        path : str or pathlib.Path
-        pod : POD, optional
-            The model the mapping was trained on (its fingerprint is stored).
-        """
-        _save(self, path, pod)
 
 
 _KINDS = {"mlp": MLPMapping, "interpolation": InterpolationMapping}

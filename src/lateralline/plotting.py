@@ -246,6 +246,17 @@ def _density_image(ax, times, edges, density, cmap="viridis"):
     return ax.pcolormesh(t_edges, np.degrees(edges), per_deg.T, cmap=cmap, shading="flat", rasterized=True)
 
 
+def _alpha_panel(fig, ax, run, est_label):
+    """Posterior density of alpha with its colour bar, the true and the estimated alpha."""
+    m = _density_image(ax, run.times, run.alpha_edges, run.alpha_density)
+    fig.colorbar(m, ax=ax, label="posterior density of α [1/deg]")
+    ax.plot(run.times, np.degrees(run.alpha_true), color="tab:blue", lw=1.8, label="true α")
+    ax.plot(run.times, np.degrees(run.alpha_est), color="tab:red", lw=1.0, label=est_label)
+    _alpha_axes_limits(ax, run.alpha_true, run.alpha_est)
+    ax.set_ylabel("angle of attack α [deg]")
+    return ax
+
+
 def _alpha_axes_limits(ax, *series):
     lo = min(float(np.min(np.degrees(s))) for s in series)
     hi = max(float(np.max(np.degrees(s))) for s in series)
@@ -268,14 +279,8 @@ def plot_alpha_tracking(study):
     plt = _plt()
     run = study.run
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True, constrained_layout=True, height_ratios=[3, 1.3])
-    ax = axes[0]
-    m = _density_image(ax, run.times, run.alpha_edges, run.alpha_density)
-    fig.colorbar(m, ax=ax, label="posterior density of α [1/deg]")
-    ax.plot(run.times, np.degrees(run.alpha_true), color="tab:blue", lw=1.8, label="true α")
-    ax.plot(run.times, np.degrees(run.alpha_est), color="tab:red", lw=1.0, label="estimated α (mapping of MAP)")
+    ax = _alpha_panel(fig, axes[0], run, "estimated α (mapping of MAP)")
     ax.plot(run.times, np.degrees(run.alpha_interval), color="white", lw=0.6, ls=":")
-    _alpha_axes_limits(ax, run.alpha_true, run.alpha_est)
-    ax.set_ylabel("angle of attack α [deg]")
     rmse = run.alpha_rmse(1.0)
     ax.set_title(
         f"{study.scenario.name}: α tracking, RMSE {np.degrees(rmse):.2f}° for t ≥ 1 s (dotted: credible interval)"
@@ -306,18 +311,12 @@ def plot_closed_loop(study):
     run = study.run
     sc = study.scenario.control
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True, constrained_layout=True, height_ratios=[3, 1.5])
-    ax = axes[0]
-    m = _density_image(ax, run.times, run.alpha_edges, run.alpha_density)
-    fig.colorbar(m, ax=ax, label="posterior density of α [1/deg]")
-    ax.plot(run.times, np.degrees(run.alpha_true), color="tab:blue", lw=1.8, label="true α")
-    ax.plot(run.times, np.degrees(run.alpha_est), color="tab:red", lw=0.9, label="estimated α (fed back)")
+    ax = _alpha_panel(fig, axes[0], run, "estimated α (fed back)")
     tol = sc.tolerance_deg
     des = np.degrees(run.alpha_desired)
     for sign in (-1, 1):
         ax.axhline(des + sign * tol, color="w", lw=0.7, ls="--")
     ax.axvline(sc.settle_after_s, color="w", lw=0.7, ls=":")
-    _alpha_axes_limits(ax, run.alpha_true, run.alpha_est)
-    ax.set_ylabel("angle of attack α [deg]")
     worst = run.max_abs_error_after(sc.settle_after_s)
     worst_text = f"max |α − α_des| after {sc.settle_after_s:g} s: {np.degrees(worst):.2f}°" if worst is not None else ""
     ax.set_title(
