@@ -16,7 +16,7 @@ from typing import List, Optional
 import numpy as np
 import typer
 
-from .errors import ConfigError, LateralLineError
+from .errors import ConfigError, LateralLineError, StreamError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, help="POD-based flow sensing from body pressure sensors.")
 config_app = typer.Typer(no_args_is_help=True, help="Inspect scenarios.")
@@ -386,6 +386,151 @@ def config_show(
     from .scenario import load_scenario, scenario_to_toml
 
     typer.echo(scenario_to_toml(load_scenario(scenario, set_)), nl=False)
+
+
+@app.command()
+@_friendly
+def init(
+    directory: Path = typer.Argument(..., help="Directory for scenario.toml (created if needed)."),
+):
+    """Write DIR/scenario.toml: every scenario key with its unit, meaning and default, to describe your robot."""
+    from .scenario import scenario_template
+
+    path = directory / "scenario.toml"
+    if path.exists():
+        raise ConfigError(f"{str(path)!r} already exists; remove it or choose another directory")
+    if directory.exists() and not directory.is_dir():
+        raise ConfigError(f"{str(directory)!r} exists and is not a directory")
+    directory.mkdir(parents=True, exist_ok=True)
+    _write_text(path, scenario_template())
+    typer.echo(f"wrote {path}: describe your robot in it, then run: lateralline build {path} --out model.nc")
+
+
+@app.command()
+@_friendly
+def build(
+    scenario: str = typer.Argument(..., help=SCENARIO_HELP),
+    out: Path = typer.Option(..., "--out", help="The model file to write (netCDF-4, e.g. model.nc)."),
+    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+):
+    """Offline stage, once per robot: snapshot library, POD, mode selection, mapping; saves one model file for `track`."""
+    import time
+
+    from .model_file import build_model, load_model, save_model
+    from .scenario import load_scenario
+
+    sc = load_scenario(scenario, set_)
+    if out.is_dir():
+        raise ConfigError(f"--out {str(out)!r} is a directory; give the model file name, e.g. {str(out / 'model.nc')!r}")
+    if not out.parent.is_dir():
+        raise ConfigError(f"--out {str(out)!r}: directory {str(out.parent)!r} does not exist")
+    tic = time.perf_counter()
+    model = build_model(sc, progress=_progress("training the mapping"))
+    save_model(model, out)
+    load_model(out, sc)  # the file just written must pass every check of `track`
+    seconds = time.perf_counter() - tic
+    energy = float(np.sum(model.singular_values[: model.n_modes] ** 2) / np.sum(model.singular_values**2))
+    errors = getattr(model.mapping, "errors_", {})
+    summary = {
+        "scenario": sc.name, "model_file": str(out), "bytes": out.stat().st_size, "seconds": seconds,
+        "formulation": sc.pod.formulation, "n_modes": model.n_modes, "energy_fraction": energy,
+        "n_sensors": model.n_sensors, "sensor_xy_m": [[float(z.real), float(z.imag)] for z in model.layout.z],
+        "noise_pa": model.noise.sigma.tolist(), "filter_points": model.filter_points.tolist(),
+        "mapping": model.mapping.kind, "mapping_errors": errors, "lateralline_version": model.version,
+    }
+    lines = [
+        f"{sc.name}: {sc.pod.formulation} POD of {model.library_alpha.size} snapshots, {model.n_modes} modes "
+        f"({energy * 100:.6g} % of the energy), {model.n_sensors} sensors, noise {model.noise.sigma[0]:.3g} Pa, "
+        f"filter grid {' x '.join(str(n) for n in model.filter_points)}, {model.mapping.kind} mapping",
+    ]
+    if "validation" in errors:
+        lines.append(f"mapping RMS error on held-out library samples: {errors['validation']['alpha_deg']:.3g} deg, "
+                     f"{errors['validation']['speed_m_s']:.3g} m/s")
+    lines.append(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB) in {seconds:.1f} s; next: lateralline track {out} --input pressures.csv")
+    _emit(summary, as_json, None, lines)
+
+
+def _parse_sample(line, lineno, n_sensors):
+    """``(t, pressures)`` of one CSV line; None for a blank or comment line, "header" if field 1 is not a number."""
+    from .errors import ModelFileError
+
+    text = line.strip()
+    if not text or text.startswith("#"):
+        return None
+    fields = [f.strip() for f in text.split(",")]
+    if len(fields) != n_sensors + 1:
+        raise ModelFileError(
+            f"line {lineno}: {len(fields)} fields, but the model has {n_sensors} sensors, so each line must be "
+            f"t, p1, ..., p{n_sensors} ({n_sensors + 1} fields)"
+        )
+    try:
+        t = float(fields[0]) if fields[0] else np.nan
+    except ValueError:
+        return "header"
+    if not np.isfinite(t):
+        raise StreamError(f"line {lineno}: the time (field 1) is missing")
+    values = np.empty(n_sensors)
+    for k, f in enumerate(fields[1:]):
+        try:
+            values[k] = float(f) if f else np.nan
+        except ValueError:
+            raise StreamError(f"line {lineno}, field {k + 2}: {f!r} is not a number") from None
+    return t, values
+
+
+@app.command()
+@_friendly
+def track(
+    model_file: Path = typer.Argument(..., metavar="MODEL", help="A model file written by `lateralline build`."),
+    input_: str = typer.Option("-", "--input", help="CSV lines 't, p1, ..., pN' (time [s], gauge pressures [Pa]); '-' is stdin."),
+    output: Optional[Path] = typer.Option(None, "--output", help="Write the JSON lines to this file instead of stdout."),
+    scenario: Optional[str] = typer.Option(None, "--scenario", help="Refuse the model unless it was built from this scenario."),
+):
+    """Live estimation: one JSON line per pressure sample (time, POD coefficients, alpha and Q with credible intervals, health).
+
+    Empty fields and NaN are missing readings; blank lines, lines starting with '#' and a header line are skipped.
+    Per-sample latency (median, 95th percentile, max) is printed on stderr at the end of the stream.
+    """
+    import time
+
+    from .estimator import Estimator
+    from .scenario import load_scenario
+
+    expected = load_scenario(scenario) if scenario is not None else None
+    est = Estimator.from_file(model_file, expected)
+    n = est.n_sensors
+    latencies = []
+    src = sys.stdin if input_ == "-" else open(input_, encoding="utf-8")
+    dst = sys.stdout if output is None else open(output, "w", encoding="utf-8")
+    try:
+        for lineno, line in enumerate(iter(src.readline, ""), start=1):
+            tic = time.perf_counter()
+            sample = _parse_sample(line, lineno, n)
+            if sample is None or (sample == "header" and not latencies):
+                continue
+            if sample == "header":
+                raise StreamError(f"line {lineno}, field 1: {line.split(',')[0].strip()!r} is not a number")
+            try:
+                result = est.update(*sample)
+            except StreamError as exc:
+                raise StreamError(f"line {lineno}: {exc}") from None
+            dst.write(json.dumps(result.to_dict()) + "\n")
+            dst.flush()
+            latencies.append(time.perf_counter() - tic)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if src is not sys.stdin:
+            src.close()
+        if dst is not sys.stdout:
+            dst.close()
+    if latencies:
+        ms = np.array(latencies) * 1e3
+        typer.echo(f"track: {ms.size} samples; per-sample latency (parse, filter, posterior, JSON) median {np.median(ms):.2f} ms, "
+                   f"95th percentile {np.percentile(ms, 95):.2f} ms, max {ms.max():.2f} ms", err=True)
+    else:
+        typer.echo("track: no samples in the input", err=True)
 
 
 def main():

@@ -13,6 +13,7 @@ __all__ = [
     "ConfigError",
     "GeometryError",
     "ModelFileError",
+    "StreamError",
 ]
 
 
@@ -30,3 +31,7 @@ class GeometryError(LateralLineError, ValueError):
 
 class ModelFileError(LateralLineError, ValueError):
     """A results or model file is missing, truncated or inconsistent."""
+
+
+class StreamError(LateralLineError, ValueError):
+    """A live pressure stream is malformed (unparsable line, time not increasing...)."""

@@ -24,7 +24,7 @@ from .study import EstimationRun, SinusoidalMotion, simulate_estimation
 
 __all__ = [
     "build_body", "build_grid", "build_layout", "build_library", "build_pod", "build_noise",
-    "build_filter", "build_mapping", "build_parameter_posterior", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
+    "build_filter", "build_mapping", "build_parameter_posterior", "parameter_bins", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
 ]
 
 
@@ -308,12 +308,32 @@ def build_parameter_posterior(sc: Scenario, filt: GridBayesFilter, mapping) -> P
         widened by 5 deg each side; 100 speed bins over the library's speed
         range widened by 10 % each side.
     """
+    a_edges, q_edges = parameter_bins(sc)
+    return ParameterPosterior(filt.nodes, mapping, a_edges, q_edges, sc.mapping.credibility, spacing=filt.spacing_)
+
+
+def parameter_bins(sc: Scenario):
+    """Bin edges of the posterior densities of alpha and Q.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses the library's (Q, alpha) range and ``mapping.alpha_bin_deg``.
+
+    Returns
+    -------
+    alpha_edges : numpy.ndarray, shape (B + 1,)
+        Every ``mapping.alpha_bin_deg`` over the library's alpha range widened
+        by 5 deg each side [rad].
+    speed_edges : numpy.ndarray, shape (101,)
+        100 bins over the library's speed range widened by 10 % each side [m/s].
+    """
     lib = sc.library
     step = sc.mapping.alpha_bin_deg
     a_edges = np.radians(np.arange(lib.alpha_min_deg - 5.0, lib.alpha_max_deg + 5.0 + 0.5 * step, step))
     span = lib.speed_max_m_s - lib.speed_min_m_s
     q_edges = np.linspace(lib.speed_min_m_s - 0.1 * span, lib.speed_max_m_s + 0.1 * span, 101)
-    return ParameterPosterior(filt.nodes, mapping, a_edges, q_edges, sc.mapping.credibility, spacing=filt.spacing_)
+    return a_edges, q_edges
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,7 +22,7 @@ import tomli_w
 
 from .errors import ConfigError
 
-__all__ = ["Scenario", "load_scenario", "BUILTIN", "parse_override", "scenario_to_toml"]
+__all__ = ["Scenario", "load_scenario", "BUILTIN", "parse_override", "scenario_to_toml", "scenario_from_toml", "scenario_template"]
 
 
 @dataclass(frozen=True)
@@ -49,12 +49,12 @@ class FluidSection:
 class LibrarySection:
     """The snapshot library's grid of flow conditions."""
 
-    speed_min_m_s: float = 0.2
-    speed_max_m_s: float = 0.4
-    speed_step_m_s: float = 0.02
-    alpha_min_deg: float = -20.0
-    alpha_max_deg: float = 20.0
-    alpha_step_deg: float = 2.0
+    speed_min_m_s: float = 0.2  #: slowest free-stream speed of the operating envelope [m/s]
+    speed_max_m_s: float = 0.4  #: fastest free-stream speed [m/s]
+    speed_step_m_s: float = 0.02  #: speed spacing of the library [m/s]
+    alpha_min_deg: float = -20.0  #: smallest angle of attack of the envelope [deg]
+    alpha_max_deg: float = 20.0  #: largest angle of attack [deg]
+    alpha_step_deg: float = 2.0  #: angle spacing of the library [deg]
     probe_step_deg: float = 1.0  #: spacing of the ring of surface probes [deg]
 
 
@@ -62,12 +62,12 @@ class LibrarySection:
 class FieldSection:
     """The regular grid of field points (NaN: derived from the body size)."""
 
-    x_min_m: float = float("nan")
-    x_max_m: float = float("nan")
-    y_min_m: float = float("nan")
-    y_max_m: float = float("nan")
-    nx: int = 141
-    ny: int = 71
+    x_min_m: float = float("nan")  #: grid extent in the body frame [m]; nan: -L (foil) or -2D (circle)
+    x_max_m: float = float("nan")  #: [m]; nan: L or 2D
+    y_min_m: float = float("nan")  #: [m]; nan: -L/2 or -D
+    y_max_m: float = float("nan")  #: [m]; nan: L/2 or D
+    nx: int = 141  #: grid points along x
+    ny: int = 71  #: grid points along y
 
 
 @dataclass(frozen=True)
@@ -75,8 +75,8 @@ class PodSection:
     """The reduced-order model."""
 
     formulation: str = "components"  #: "components" (u, v) or "speed" (|u|)
-    n_modes: int = 2
-    subtract_mean: bool = False
+    n_modes: int = 2  #: POD coefficients estimated by the filter (components: 2 are exact for potential flow)
+    subtract_mean: bool = False  #: subtract the library mean before the POD (the thesis does not)
     method: str = "svd"  #: "svd" or "snapshots"
     max_modes_report: int = 6  #: mode counts reported by `lateralline pod`
 
@@ -85,7 +85,7 @@ class PodSection:
 class SensorsSection:
     """Pressure sensors and their noise."""
 
-    angles_deg: list = dc_field(default_factory=lambda: [160.0, 170.0, 190.0, 200.0])
+    angles_deg: list = dc_field(default_factory=lambda: [160.0, 170.0, 190.0, 200.0])  #: sensor positions: circle-plane polar angle (180 = head, 0 = tail), on a contour body 360 x arc fraction
     coordinates_m: list = dc_field(default_factory=list)  #: [[x, y], ...]; overrides angles_deg if given
     arc_fractions: list = dc_field(default_factory=list)  #: arc-length fractions from the tail, counter-clockwise; overrides angles_deg if given
     noise_fraction: float = 0.10  #: sigma = fraction * rho Q^2 / 2 per sensor
@@ -106,12 +106,12 @@ class FilterSection:
 class MotionSection:
     """The simulated rotation of chapter 4."""
 
-    speed_m_s: float = 0.3
-    amplitude_deg: float = 5.0
-    frequency_hz: float = 0.2
-    offset_deg: float = 0.0
-    duration_s: float = 10.0
-    sample_rate_hz: float = 20.0
+    speed_m_s: float = 0.3  #: free-stream speed [m/s]; also sets the noise when sensors.noise_fraction is used
+    amplitude_deg: float = 5.0  #: rotation amplitude [deg]
+    frequency_hz: float = 0.2  #: rotation frequency [Hz]
+    offset_deg: float = 0.0  #: mean angle of attack [deg]
+    duration_s: float = 10.0  #: simulated time [s]
+    sample_rate_hz: float = 20.0  #: sensor sample rate [Hz]
 
 
 @dataclass(frozen=True)
@@ -124,8 +124,8 @@ class MappingSection:
     restarts: int = 5  #: random initialisations, best validation error kept
     max_epochs: int = 500  #: Levenberg-Marquardt epochs per restart
     patience: int = 6  #: early stopping: epochs without validation improvement
-    validation_fraction: float = 0.15
-    test_fraction: float = 0.15
+    validation_fraction: float = 0.15  #: share of the library held out for early stopping
+    test_fraction: float = 0.15  #: share of the library held out for the test error
     seed: int = 0  #: seeds the split and initial weights
     compare_hidden: list = dc_field(default_factory=lambda: [2, 5, 10, 20])  #: sizes compared by `lateralline mapping`
     test_points: int = 400  #: random off-library flow conditions for the generalisation error
@@ -147,8 +147,8 @@ class ControlSection:
     torque_limit_n_m: float = 0.0  #: largest |T_c| [N m]; 0: no limit
     alpha0_deg: float = 5.0  #: initial angle of attack [deg]
     alpha_desired_deg: float = 0.0  #: set point [deg]
-    duration_s: float = 20.0
-    tolerance_deg: float = 0.5  #: band reported as settled
+    duration_s: float = 20.0  #: simulated time [s]
+    tolerance_deg: float = 0.5  #: band reported as settled [deg]
     settle_after_s: float = 7.0  #: the loop must stay within tolerance_deg from this time on
 
 
@@ -156,7 +156,7 @@ class ControlSection:
 class RunSection:
     """Reproducibility."""
 
-    seed: int = 0
+    seed: int = 0  #: seeds the simulated sensor noise
 
 
 SECTIONS = {
@@ -477,3 +477,96 @@ def scenario_to_toml(scenario: Scenario):
     """The scenario as TOML text (loadable by :func:`load_scenario`)."""
     data = scenario.to_dict()
     return tomli_w.dumps(data)
+
+
+def scenario_from_toml(text, name="scenario", origin="scenario text"):
+    """Resolve a scenario from TOML text (as written by :func:`scenario_to_toml`).
+
+    Parameters
+    ----------
+    text : str
+        TOML with the sections of :class:`Scenario`; a ``name`` key, if
+        present, names the scenario.
+    name : str
+        Name used when the text has no ``name`` key.
+    origin : str
+        Where the text comes from, for error messages.
+
+    Returns
+    -------
+    Scenario
+        Resolved as by :func:`load_scenario` (relative file names are not
+        resolved: there is no directory to resolve them against).
+
+    Raises
+    ------
+    ConfigError
+        If the text is not valid TOML or holds an unknown or invalid setting.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"cannot parse {origin}: {exc}") from None
+    return _resolve(_apply(Scenario(name=name), data, origin))
+
+
+_UNITS = (("_kg_m3", "kg/m^3"), ("_kg_m2", "kg m^2"), ("_m2_s", "m^2/s"), ("_m_s", "m/s"), ("_n_m", "N m"),
+          ("_deg", "deg"), ("_hz", "Hz"), ("_pa", "Pa"), ("_m", "m"), ("_s", "s"))
+
+
+def _key_comments(cls):
+    """``{key: comment}`` from the ``#:`` comments of a section dataclass's source."""
+    import ast
+    import inspect
+
+    lines = inspect.getsource(cls).splitlines()
+    out = {}
+    for node in ast.parse("\n".join(lines)).body[0].body:
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            line = lines[node.lineno - 1]
+            out[node.target.id] = line.split("#:", 1)[1].strip() if "#:" in line else ""
+    return out
+
+
+def _literal(value):
+    """One TOML value on one line."""
+    if isinstance(value, list):
+        return "[" + ", ".join(_literal(v) for v in value) + "]"
+    return tomli_w.dumps({"v": value}).strip()[len("v = "):]
+
+
+def scenario_template():
+    """A commented scenario TOML with every key of every section at its default.
+
+    Generated from the section dataclasses and their ``#:`` comments, so it
+    lists exactly the keys :func:`load_scenario` accepts; loading it gives the
+    default scenario (``joukowski``) under the file's name.
+
+    Returns
+    -------
+    str
+        TOML text: a header, then per section its description and, per key,
+        a comment with its meaning, unit and default above ``key = default``.
+    """
+    out = [
+        "# lateralline scenario: your robot, its operating envelope, sensors, noise and filter.",
+        "# Every key is listed at its default; units are in the key names ([m], [deg], [m/s]...).",
+        "# Offline stage:  lateralline build scenario.toml --out model.nc",
+        "# Live stage:     lateralline track model.nc --input pressures.csv",
+        "# Check the resolved values with: lateralline config show scenario.toml",
+    ]
+    defaults = Scenario()
+    for sec, cls in SECTIONS.items():
+        doc = (cls.__doc__ or "").strip().splitlines()[0]
+        out += ["", f"# {doc}", f"[{sec}]"]
+        comments = _key_comments(cls)
+        for f in fields(cls):
+            value = getattr(getattr(defaults, sec), f.name)
+            literal = _literal(value)
+            note = comments.get(f.name, "")
+            unit = next((u for suffix, u in _UNITS if f.name.endswith(suffix)), None)
+            if unit and f"[{unit}]" not in note:
+                note = f"{note} [{unit}]".strip()
+            out.append(f"# {note + '; ' if note else ''}default: {literal}")
+            out.append(f"{f.name} = {literal}")
+    return "\n".join(out) + "\n"

@@ -229,6 +229,8 @@ class MeasurementModel:
 
     Attributes
     ----------
+    sensor_modes_ : numpy.ndarray, shape (N, C, O+1)
+        The affine velocity model at the sensors (:meth:`POD.modes_at`).
     forms_ : numpy.ndarray, shape (K, O+1, O+1)
         Symmetric matrices ``A_k`` with ``D_k = [1, Lambda] A_k [1, Lambda]^T`` [Pa].
     speed_forms_ : numpy.ndarray, shape (N, O+1, O+1)
@@ -236,11 +238,50 @@ class MeasurementModel:
     """
 
     def __init__(self, pod: POD, layout: SensorLayout, n_modes, density=WATER_DENSITY):
+        self._set(layout, pod.modes_at(layout.theta, int(n_modes)), density, pod.formulation)
+
+    @classmethod
+    def from_sensor_modes(cls, sensor_modes, layout: SensorLayout, density=WATER_DENSITY, formulation="components"):
+        """The model from stored modes at the sensors, without the POD (for a saved model file).
+
+        Parameters
+        ----------
+        sensor_modes : numpy.ndarray, shape (N, C, O+1)
+            :attr:`sensor_modes_` of a model built from a POD: per sensor and
+            velocity channel, the row ``[mean, mode_1, ..., mode_O]``.
+        layout : SensorLayout
+            The N sensors.
+        density : float
+            Fluid density [kg/m^3].
+        formulation : {"components", "speed"}
+            The POD formulation the rows come from (C = 2 or 1).
+
+        Returns
+        -------
+        MeasurementModel
+
+        Raises
+        ------
+        ConfigError
+            If the rows do not match the layout or the formulation.
+        """
+        rows = np.asarray(sensor_modes, dtype=float)
+        channels = 1 if formulation == "speed" else 2
+        if rows.ndim != 3 or rows.shape[:2] != (layout.n_sensors, channels) or rows.shape[2] < 2:
+            raise ConfigError(
+                f"sensor modes must have shape ({layout.n_sensors}, {channels}, O+1) for {layout.n_sensors} sensors "
+                f"and the {formulation!r} formulation, got {rows.shape}"
+            )
+        obj = cls.__new__(cls)
+        obj._set(layout, rows, density, formulation)
+        return obj
+
+    def _set(self, layout, rows, density, formulation):
         self.layout = layout
-        self.n_modes = int(n_modes)
+        self.n_modes = rows.shape[2] - 1
         self.density = float(density)
-        self.formulation = pod.formulation
-        rows = pod.modes_at(layout.theta, self.n_modes)  # (N, C, O+1)
+        self.formulation = formulation
+        self.sensor_modes_ = rows  # (N, C, O+1)
         self.speed_forms_ = np.einsum("nca,ncb->nab", rows, rows)
         pairs = pair_indices(layout.n_sensors)
         self.forms_ = 0.5 * self.density * (self.speed_forms_[pairs[:, 1]] - self.speed_forms_[pairs[:, 0]])

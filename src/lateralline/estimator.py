@@ -1,0 +1,302 @@
+"""Live estimation: one model file, one pressure sample at a time.
+
+:class:`Estimator` is rebuilt from a model file alone (no snapshot library,
+no POD, no training): ``Estimator.from_file("model.nc")``.  Each call of
+:meth:`Estimator.update` takes the time and the N gauge pressures of one
+sample, forms the pairwise differences, runs the filter's ``predict(dt)``
+(none before the first sample) and ``update``, and returns an
+:class:`Estimate`, exactly as the batch study
+(:func:`~lateralline.pipeline.run_estimation_study`) does sample by sample.
+
+Health flag of an estimate, in order of precedence:
+
+``"no-data"``
+    Fewer than two sensors reported: the estimate is the prediction alone.
+``"outside-envelope"``
+    The MAP node lies on the edge of the filter grid (the flow is probably
+    outside the library's (Q, alpha) range), or no node of the grid explains
+    the readings: the smallest chi-square of the whitened residual over the
+    grid exceeds the level that noise alone reaches with probability
+    :data:`MISFIT_PROBABILITY` (wrong noise level, a faulty sensor, a flow the
+    model does not describe).
+``"missing:<i>,<j>..."``
+    Those sensors (1-based, the column numbers of ``p1 ... pN``) gave no
+    reading (NaN); the others were used.
+``"ok"``
+    Otherwise.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+
+from .errors import ModelFileError, StreamError
+from .model_file import TrainedModel, build_model, load_model
+from .scenario import Scenario
+from .sensors import pair_indices
+
+__all__ = ["MISFIT_PROBABILITY", "Estimate", "Estimator"]
+
+#: false-alarm probability per sample of the misfit test of the health flag
+MISFIT_PROBABILITY = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class Estimate:
+    """The flow estimate after one pressure sample.
+
+    Parameters
+    ----------
+    time : float
+        Sample time [s].
+    coefficients : numpy.ndarray, shape (O,)
+        MAP POD coefficients (sub-grid refined), as the batch study's ``coeff_map``.
+    coefficients_mean : numpy.ndarray, shape (O,)
+        Posterior mean of the coefficients.
+    coefficients_cov : numpy.ndarray, shape (O, O)
+        Posterior covariance of the coefficients.
+    alpha : float
+        Angle of attack of the MAP coefficients through the mapping [rad]
+        (the batch study's ``alpha_est``).
+    alpha_median : float
+        Posterior median of alpha [rad].
+    alpha_interval : numpy.ndarray, shape (2,)
+        Equal-tailed credible interval of alpha [rad].
+    speed : float
+        Flow speed of the MAP coefficients [m/s].
+    speed_median : float
+        Posterior median of the speed [m/s].
+    speed_interval : numpy.ndarray, shape (2,)
+        Credible interval of the speed [m/s].
+    credibility : float
+        Probability inside the intervals.
+    health : str
+        ``"ok"``, ``"missing:<i>,..."``, ``"outside-envelope"`` or
+        ``"no-data"`` (see the module docstring).
+    missing : tuple of int
+        0-based indices of the sensors without a reading.
+    misfit : float
+        Smallest chi-square of the whitened residual over the grid nodes
+        (NaN without data); about ``dof`` when the model explains the readings.
+    dof : int
+        Independent pressure differences used (N - 1 of the reporting
+        sensors for the exact likelihood).
+    on_edge : bool
+        The MAP node lies on the boundary of the filter grid.
+    latency_s : float
+        Wall time of this update [s].
+    """
+
+    time: float
+    coefficients: np.ndarray
+    coefficients_mean: np.ndarray
+    coefficients_cov: np.ndarray
+    alpha: float
+    alpha_median: float
+    alpha_interval: np.ndarray
+    speed: float
+    speed_median: float
+    speed_interval: np.ndarray
+    credibility: float
+    health: str
+    missing: tuple
+    misfit: float
+    dof: int
+    on_edge: bool
+    latency_s: float
+
+    def to_dict(self):
+        """JSON-ready summary (angles in degrees, as ``lateralline track`` prints it).
+
+        Returns
+        -------
+        dict
+            ``t_s``, ``coefficients``, ``coefficients_mean``, ``alpha_deg``,
+            ``alpha_median_deg``, ``alpha_interval_deg``, ``speed_m_s``,
+            ``speed_median_m_s``, ``speed_interval_m_s``, ``credibility``,
+            ``health``, ``misfit``, ``dof``, ``latency_ms``.
+        """
+        return {
+            "t_s": self.time,
+            "coefficients": self.coefficients.tolist(),
+            "coefficients_mean": self.coefficients_mean.tolist(),
+            "alpha_deg": float(np.degrees(self.alpha)),
+            "alpha_median_deg": float(np.degrees(self.alpha_median)),
+            "alpha_interval_deg": np.degrees(self.alpha_interval).tolist(),
+            "speed_m_s": self.speed,
+            "speed_median_m_s": self.speed_median,
+            "speed_interval_m_s": self.speed_interval.tolist(),
+            "credibility": self.credibility,
+            "health": self.health,
+            "misfit": None if np.isnan(self.misfit) else self.misfit,
+            "dof": self.dof,
+            "latency_ms": self.latency_s * 1e3,
+        }
+
+
+class Estimator:
+    """Recursive flow estimation from one robot's trained model, sample by sample.
+
+    Parameters
+    ----------
+    model : TrainedModel
+        From :func:`~lateralline.model_file.load_model` or
+        :func:`~lateralline.model_file.build_model`.
+    source : str
+        Where the model comes from, for error messages.
+
+    Attributes
+    ----------
+    model : TrainedModel
+    filter : GridBayesFilter
+        The grid filter (uniform prior at the start).
+    parameters : ParameterPosterior
+        The (alpha, Q) summariser on the filter's nodes.
+    """
+
+    def __init__(self, model: TrainedModel, source="the model"):
+        self.model = model
+        self.source = source
+        self.filter = model.make_filter()
+        self.parameters = model.make_parameters(self.filter)
+        self._pairs = pair_indices(model.n_sensors)
+        self.reset()
+
+    @classmethod
+    def from_file(cls, path, expected: Scenario | None = None):
+        """Load and check a model file (see :func:`~lateralline.model_file.load_model`).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            Written by ``lateralline build``.
+        expected : Scenario, optional
+            Refuse the file unless it was built from this scenario.
+
+        Returns
+        -------
+        Estimator
+
+        Raises
+        ------
+        ModelFileError
+            If the file is unreadable, damaged, edited or from another scenario.
+        """
+        return cls(load_model(path, expected), source=f"model file {str(path)!r}")
+
+    @classmethod
+    def from_scenario(cls, sc: Scenario):
+        """Run the offline stage now (as ``lateralline build`` does) and estimate with the result.
+
+        Parameters
+        ----------
+        sc : Scenario
+            The robot's scenario.
+
+        Returns
+        -------
+        Estimator
+        """
+        return cls(build_model(sc), source=f"the model of scenario {sc.name!r}")
+
+    @property
+    def n_sensors(self):
+        """Number of pressures N expected per sample."""
+        return self.model.n_sensors
+
+    def reset(self):
+        """Forget all samples: uniform prior, no previous time."""
+        self.filter.reset()
+        self._t_prev = None
+
+    def differences(self, pressures):
+        """Pairwise differences of one sample's pressures, NaN where a sensor is missing.
+
+        Parameters
+        ----------
+        pressures : array_like, shape (N,)
+            Gauge pressures [Pa]; NaN (or another non-finite value) is a missing reading.
+
+        Returns
+        -------
+        numpy.ndarray, shape (K,)
+            ``p_i - p_j`` for the pairs of :func:`~lateralline.sensors.pair_indices` [Pa].
+
+        Raises
+        ------
+        ModelFileError
+            If the number of pressures is not the model's number of sensors.
+        """
+        p = np.asarray(pressures, dtype=float).ravel()
+        if p.size != self.n_sensors:
+            raise ModelFileError(
+                f"{self.source} (scenario {self.model.scenario.name!r}) has {self.n_sensors} sensors, "
+                f"got {p.size} pressures: is it the model of this robot?"
+            )
+        p = np.where(np.isfinite(p), p, np.nan)
+        return p[self._pairs[:, 0]] - p[self._pairs[:, 1]]
+
+    def update(self, t, pressures) -> Estimate:
+        """Assimilate one sample.
+
+        Parameters
+        ----------
+        t : float
+            Sample time [s], later than the previous sample's.
+        pressures : array_like, shape (N,)
+            Gauge pressures of the N sensors [Pa], in the model's sensor
+            order; NaN marks a missing reading (its pairs are dropped).
+
+        Returns
+        -------
+        Estimate
+
+        Raises
+        ------
+        StreamError
+            If ``t`` is not finite or not after the previous sample's time.
+        ModelFileError
+            If the number of pressures is not the model's number of sensors.
+        """
+        tic = time.perf_counter()
+        t = float(t)
+        if not np.isfinite(t):
+            raise StreamError(f"sample time must be a finite number of seconds, got {t!r}")
+        if self._t_prev is not None and not t > self._t_prev:
+            raise StreamError(f"sample time {t!r} s is not after the previous sample's {self._t_prev!r} s")
+        z = self.differences(pressures)
+        filt = self.filter
+        if self._t_prev is not None:
+            filt.predict(t - self._t_prev)
+        self._t_prev = t
+        loglik_before = filt.log_likelihood_
+        est = filt.update(z)
+        summary = self.parameters.summarise(filt.posterior_)
+        alpha, speed = self.model.mapping.predict(est.map)
+        missing = tuple(int(i) for i in np.flatnonzero(~np.isfinite(np.asarray(pressures, dtype=float).ravel())))
+        used = self.n_sensors - len(missing)
+        misfit, dof = float("nan"), 0
+        if used >= 2 and filt.log_likelihood_ is not None and filt.log_likelihood_ is not loglik_before:
+            misfit = float(-2.0 * filt.log_likelihood_.max())
+            dof = used - 1 if filt.correlated_noise else used * (used - 1) // 2
+        node = [int(np.argmin(np.abs(ax - c))) for ax, c in zip(filt.axes_, est.map_node)]
+        on_edge = any(i in (0, n - 1) for i, n in zip(node, filt.shape_))
+        if dof == 0:
+            health = "no-data"
+        elif on_edge or misfit > chi2.isf(MISFIT_PROBABILITY, dof):
+            health = "outside-envelope"
+        elif missing:
+            health = "missing:" + ",".join(str(i + 1) for i in missing)
+        else:
+            health = "ok"
+        return Estimate(
+            time=t, coefficients=est.map, coefficients_mean=est.mean, coefficients_cov=est.cov,
+            alpha=float(alpha), alpha_median=summary.alpha_median, alpha_interval=summary.alpha_interval,
+            speed=float(speed), speed_median=summary.speed_median, speed_interval=summary.speed_interval,
+            credibility=self.parameters.credibility, health=health, missing=missing, misfit=misfit, dof=dof,
+            on_edge=on_edge, latency_s=time.perf_counter() - tic,
+        )
