@@ -349,7 +349,8 @@ def _check_header(ds, where):
     if fmt != FORMAT_NAME:
         raise ModelFileError(f"{where} is not a lateralline model file (format attribute {fmt!r}, expected {FORMAT_NAME!r})")
     version = ds.attrs.get("format_version")
-    if not isinstance(version, (int, np.integer)) or int(version) != FORMAT_VERSION:
+    version = version.item() if isinstance(version, np.generic) else version
+    if not isinstance(version, int) or version != FORMAT_VERSION:
         raise ModelFileError(
             f"{where} has model format version {version!r}; this lateralline reads version {FORMAT_VERSION}: rebuild it with lateralline build"
         )
