@@ -391,7 +391,7 @@ def config_show(
 @app.command()
 @_friendly
 def init(
-    directory: Path = typer.Argument(..., help="Directory for scenario.toml (created if needed)."),
+    directory: Path = typer.Argument(..., metavar="DIR", help="Directory for scenario.toml (created if needed)."),
 ):
     """Write DIR/scenario.toml: every scenario key with its unit, meaning and default, to describe your robot."""
     from .scenario import scenario_template
@@ -410,7 +410,7 @@ def init(
 @_friendly
 def build(
     scenario: str = typer.Argument(..., help=SCENARIO_HELP),
-    out: Path = typer.Option(..., "--out", help="The model file to write (netCDF-4, e.g. model.nc)."),
+    out: Path = typer.Option(..., "--out", metavar="FILE", help="The model file to write (netCDF-4, e.g. model.nc)."),
     set_: List[str] = typer.Option([], "--set", help=SET_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
 ):
@@ -483,14 +483,15 @@ def _parse_sample(line, lineno, n_sensors):
 @_friendly
 def track(
     model_file: Path = typer.Argument(..., metavar="MODEL", help="A model file written by `lateralline build`."),
-    input_: str = typer.Option("-", "--input", help="CSV lines 't, p1, ..., pN' (time [s], gauge pressures [Pa]); '-' is stdin."),
-    output: Optional[Path] = typer.Option(None, "--output", help="Write the JSON lines to this file instead of stdout."),
-    scenario: Optional[str] = typer.Option(None, "--scenario", help="Refuse the model unless it was built from this scenario."),
+    input_: str = typer.Option("-", "--input", metavar="FILE", help="CSV lines 't, p1, ..., pN' (time in seconds, gauge pressures [Pa]); '-' is stdin."),
+    output: Optional[Path] = typer.Option(None, "--output", metavar="FILE", help="Write the JSON lines to this file instead of stdout."),
+    scenario: Optional[str] = typer.Option(None, "--scenario", metavar="SCENARIO", help="Refuse the model unless it was built from this scenario."),
 ):
     """Live estimation: one JSON line per pressure sample (time, POD coefficients, alpha and Q with credible intervals, health).
 
-    Empty fields and NaN are missing readings; blank lines, lines starting with '#' and a header line are skipped.
-    Per-sample latency (median, 95th percentile, max) is printed on stderr at the end of the stream.
+    Input: CSV lines 't, p1, ..., pN' with the time in seconds and the N sensors' gauge pressures [Pa] in the order of the scenario's sensors. Empty fields and NaN are missing readings (that sensor's pairs are left out); blank lines, lines starting with '#' and a header line before the first sample are skipped; a line with the wrong number of fields, a field that is not a number, or a time not after the previous one stops with an error naming the line.
+
+    Output, one JSON object per sample: t_s, coefficients (MAP), coefficients_mean, alpha_deg and speed_m_s (the mapping of the MAP), alpha_median_deg, alpha_interval_deg, speed_median_m_s, speed_interval_m_s (credible intervals at the scenario's mapping.credibility), credibility, health ("ok", "missing:<sensor numbers>", "outside-envelope": MAP on the edge of the filter grid or readings no flow of the model explains, "no-data": fewer than two readings), misfit (chi-square of the best grid node) and dof, latency_ms. At the end of the stream the per-sample latency (median, 95th percentile, max) is printed on stderr.
     """
     import time
 
