@@ -176,12 +176,6 @@ def test_model_file_round_trip(model_path, scenario, study):
     assert np.degrees(np.abs(a - m.library_alpha)).max() < 0.5 and np.abs(q - m.library_speed).max() < 0.01
 
 
-def _copy(model_path, tmp_path, name="edited.nc"):
-    path = tmp_path / name
-    path.write_bytes(model_path.read_bytes())
-    return path
-
-
 def test_truncated_model_file(model_path, tmp_path):
     path = tmp_path / "truncated.nc"
     path.write_bytes(model_path.read_bytes()[: model_path.stat().st_size // 2])
@@ -194,42 +188,40 @@ def test_truncated_model_file(model_path, tmp_path):
     assert res.stdout == ""
 
 
-def test_hand_edited_model_files(model_path, tmp_path):
-    path = _copy(model_path, tmp_path)
-    with h5py.File(path, "r+") as f:
-        f["noise_sigma"][0] = 1.0  # a hand edit of one value
-    with pytest.raises(ModelFileError, match="array 'noise_sigma' does not match its checksum"):
-        load_model(path)
-    path = _copy(model_path, tmp_path)
-    with h5py.File(path, "r+") as f:
-        f.attrs["scenario_toml"] = f.attrs["scenario_toml"].replace("chord_m = 0.192", "chord_m = 0.3")
-    with pytest.raises(ModelFileError, match="stored scenario does not match its checksum"):
-        load_model(path)
-    path = _copy(model_path, tmp_path)
-    with h5py.File(path, "r+") as f:
-        f.attrs["credibility"] = 0.5
-    with pytest.raises(ModelFileError, match="attributes do not match their checksum"):
-        load_model(path)
-    path = _copy(model_path, tmp_path)
-    with h5py.File(path, "r+") as f:
-        f.attrs["format"] = "something-else"
-    with pytest.raises(ModelFileError, match="not a lateralline model file \\(format attribute 'something-else'"):
-        load_model(path)
-    path = _copy(model_path, tmp_path)
-    with h5py.File(path, "r+") as f:
-        f.attrs["format_version"] = 99
-    with pytest.raises(ModelFileError, match="model format version 99; this lateralline reads version 1"):
-        load_model(path)
-    # an edit that also updates the checksum is still caught by the consistency checks
+def _rehash(f, name):
     from lateralline.model_file import _array_digest
 
-    path = _copy(model_path, tmp_path)
+    f[name].attrs["sha256"] = _array_digest(name, f[name][...])
+
+
+def _scale_mode(f):
+    f["sensor_modes"][0, 0, 1] *= 2.0
+    _rehash(f, "sensor_modes")  # an edit that also updates the checksum is still caught by the consistency checks
+
+
+HAND_EDITS = {
+    "one value": (lambda f: f["noise_sigma"].__setitem__(0, 1.0), "array 'noise_sigma' does not match its checksum"),
+    "scenario": (lambda f: f.attrs.__setitem__("scenario_toml", f.attrs["scenario_toml"].replace("chord_m = 0.192", "chord_m = 0.3")),
+                 "stored scenario does not match its checksum"),
+    "attribute": (lambda f: f.attrs.__setitem__("credibility", 0.5), "attributes do not match their checksum"),
+    "format": (lambda f: f.attrs.__setitem__("format", "something-else"), r"not a lateralline model file \(format attribute 'something-else'"),
+    "version": (lambda f: f.attrs.__setitem__("format_version", 99), "model format version 99; this lateralline reads version 1"),
+    "rehashed": (_scale_mode, "measurement forms differ from those of the stored sensor modes"),
+}
+
+
+@pytest.mark.parametrize("edit", HAND_EDITS)
+def test_hand_edited_model_files(model_path, tmp_path, edit):
+    change, pattern = HAND_EDITS[edit]
+    path = tmp_path / "edited.nc"
+    path.write_bytes(model_path.read_bytes())
     with h5py.File(path, "r+") as f:
-        f["sensor_modes"][0, 0, 1] *= 2.0
-        f["sensor_modes"].attrs["sha256"] = _array_digest("sensor_modes", f["sensor_modes"][...])
-    with pytest.raises(ModelFileError, match="measurement forms differ from those of the stored sensor modes"):
+        change(f)
+    with pytest.raises(ModelFileError, match=pattern):
         load_model(path)
-    # a file without one of the arrays
+
+
+def test_model_file_lacking_an_array(model_path, tmp_path):
     import xarray as xr
 
     with xr.open_dataset(model_path, engine="h5netcdf", decode_cf=False) as ds:

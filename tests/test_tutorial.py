@@ -8,8 +8,6 @@ import tomllib
 import warnings
 from pathlib import Path
 
-import pytest
-
 from lateralline.cli_docs import cli_reference
 from lateralline.scenario import _literal, load_scenario
 

@@ -29,7 +29,7 @@ from .estimation import DiffusionMotion, GridBayesFilter
 from .estimation.parameters import ParameterPosterior
 from .mapping import InterpolationMapping, MLPMapping
 from .scenario import Scenario, scenario_from_toml, scenario_to_toml
-from .sensors import MeasurementModel, NoiseModel, SensorLayout, pair_indices
+from .sensors import MeasurementModel, NoiseModel, SensorLayout
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "TrainedModel", "build_model", "save_model", "load_model"]
 
@@ -228,15 +228,10 @@ def build_model(sc: Scenario, progress=None) -> TrainedModel:
         If a setting is invalid (as for ``lateralline estimate``).
     """
     from . import __version__
-    from .pipeline import build_body, build_filter, build_layout, build_library, build_mapping, build_noise, build_pod, parameter_bins
+    from .pipeline import build_offline, parameter_bins
 
-    body = build_body(sc)
-    layout = build_layout(sc, body)
-    snaps = build_library(sc, body, layout)
-    pod = build_pod(sc, snaps)
-    noise = build_noise(sc, layout.n_sensors)
-    filt = build_filter(sc, pod, layout, noise)
-    mapping = build_mapping(sc, pod, snaps, progress=progress)
+    off = build_offline(sc, progress=progress)
+    layout, snaps, pod, noise, filt, mapping = off.layout, off.snapshots, off.pod, off.noise, off.filter, off.mapping
     a_edges, q_edges = parameter_bins(sc)
     o = sc.pod.n_modes
     return TrainedModel(

@@ -24,7 +24,7 @@ from .study import EstimationRun, SinusoidalMotion, simulate_estimation
 
 __all__ = [
     "build_body", "build_grid", "build_layout", "build_library", "build_pod", "build_noise",
-    "build_filter", "build_mapping", "build_parameter_posterior", "parameter_bins", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
+    "build_filter", "build_mapping", "build_parameter_posterior", "parameter_bins", "OfflineStage", "build_offline", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
 ]
 
 
@@ -478,19 +478,68 @@ def run_estimation_study(sc: Scenario, progress=None) -> EstimationStudy:
             f"the motion sweeps alpha over [{lo:g}, {hi:g}] deg, outside the library range "
             f"[{lib.alpha_min_deg:g}, {lib.alpha_max_deg:g}] deg: widen library.alpha_min_deg/alpha_max_deg"
         )
+    off = build_offline(sc)
+    params = build_parameter_posterior(sc, off.filter, off.mapping)
+    motion = SinusoidalMotion(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
+    run = simulate_estimation(
+        off.body, off.snapshots, off.pod, off.layout, off.noise, off.filter, motion, speed=m.speed_m_s, duration=m.duration_s,
+        sample_rate=m.sample_rate_hz, rng=np.random.default_rng(sc.run.seed),
+        circulation=sc.body.circulation_m2_s if not off.body.kutta else 0.0,
+        density=sc.fluid.density_kg_m3, progress=progress, mapping=off.mapping, parameters=params,
+    )
+    return EstimationStudy(scenario=sc, run=run, snapshots=off.snapshots, pod=off.pod, body=off.body, layout=off.layout, mapping=off.mapping)
+
+
+@dataclass(frozen=True, eq=False)
+class OfflineStage:
+    """The objects of the offline stage of one scenario, before any sample.
+
+    Parameters
+    ----------
+    body : ConformalBody
+        The robot body (or a panel body).
+    layout : SensorLayout
+        The N sensors.
+    snapshots : SnapshotSet
+        The training library.
+    pod : POD
+        The fitted model.
+    noise : NoiseModel
+        Sensor noise assumed by the filter [Pa].
+    filter : GridBayesFilter
+        The grid filter over the first ``pod.n_modes`` coefficients.
+    mapping : object
+        Coefficients -> (alpha, Q).
+    """
+
+    body: ConformalBody
+    layout: SensorLayout
+    snapshots: SnapshotSet
+    pod: POD
+    noise: NoiseModel
+    filter: GridBayesFilter
+    mapping: object
+
+
+def build_offline(sc: Scenario, progress=None) -> OfflineStage:
+    """Body, sensors, library, POD, noise, filter and mapping of a scenario, in that order.
+
+    Parameters
+    ----------
+    sc : Scenario
+        All settings.
+    progress : callable, optional
+        ``progress(r, restarts)`` after each mapping training restart.
+
+    Returns
+    -------
+    OfflineStage
+    """
     body = build_body(sc)
     layout = build_layout(sc, body)
     snaps = build_library(sc, body, layout)
     pod = build_pod(sc, snaps)
     noise = build_noise(sc, layout.n_sensors)
     filt = build_filter(sc, pod, layout, noise)
-    mapping = build_mapping(sc, pod, snaps)
-    params = build_parameter_posterior(sc, filt, mapping)
-    motion = SinusoidalMotion(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
-    run = simulate_estimation(
-        body, snaps, pod, layout, noise, filt, motion, speed=m.speed_m_s, duration=m.duration_s,
-        sample_rate=m.sample_rate_hz, rng=np.random.default_rng(sc.run.seed),
-        circulation=sc.body.circulation_m2_s if not body.kutta else 0.0,
-        density=sc.fluid.density_kg_m3, progress=progress, mapping=mapping, parameters=params,
-    )
-    return EstimationStudy(scenario=sc, run=run, snapshots=snaps, pod=pod, body=body, layout=layout, mapping=mapping)
+    mapping = build_mapping(sc, pod, snaps, progress=progress)
+    return OfflineStage(body=body, layout=layout, snapshots=snaps, pod=pod, noise=noise, filter=filt, mapping=mapping)

@@ -16,8 +16,8 @@ from .control import PIDController, RotationDynamics, check_stability
 from .errors import ConfigError
 from .mapping import rmse_report
 from .pipeline import (
-    build_body, build_filter, build_layout, build_library, build_mapping, build_noise,
-    build_parameter_posterior, build_pod, build_grid,
+    build_body, build_layout, build_library, build_mapping, build_offline, build_parameter_posterior, build_pod,
+    build_grid,
 )
 from .scenario import Scenario
 from .snapshots import generate_library
@@ -232,21 +232,15 @@ def run_control_study(sc: Scenario, progress=None) -> ControlStudy:
     if not lib.speed_min_m_s - 1e-12 <= q <= lib.speed_max_m_s + 1e-12:
         raise ConfigError(f"motion.speed_m_s = {q} m/s is outside the library range [{lib.speed_min_m_s}, {lib.speed_max_m_s}] m/s")
     dynamics, controller, radius = build_control(sc)
-    body = build_body(sc)
-    layout = build_layout(sc, body)
-    snaps = build_library(sc, body, layout)
-    pod = build_pod(sc, snaps)
-    noise = build_noise(sc, layout.n_sensors)
-    filt = build_filter(sc, pod, layout, noise)
-    mapping = build_mapping(sc, pod, snaps)
-    params = build_parameter_posterior(sc, filt, mapping)
+    off = build_offline(sc)
+    params = build_parameter_posterior(sc, off.filter, off.mapping)
     run = simulate_closed_loop(
-        body, layout, noise, filt, mapping, params, dynamics, controller, speed=q,
+        off.body, off.layout, off.noise, off.filter, off.mapping, params, dynamics, controller, speed=q,
         alpha0=np.radians(c.alpha0_deg), alpha_desired=np.radians(c.alpha_desired_deg), duration=c.duration_s,
-        rng=np.random.default_rng(sc.run.seed), circulation=sc.body.circulation_m2_s if not body.kutta else 0.0,
+        rng=np.random.default_rng(sc.run.seed), circulation=sc.body.circulation_m2_s if not off.body.kutta else 0.0,
         density=sc.fluid.density_kg_m3, progress=progress,
     )
     return ControlStudy(
-        scenario=sc, run=run, dynamics=dynamics, controller=controller, pole_radius=radius, pod=pod, body=body,
-        layout=layout, mapping=mapping,
+        scenario=sc, run=run, dynamics=dynamics, controller=controller, pole_radius=radius, pod=off.pod, body=off.body,
+        layout=off.layout, mapping=off.mapping,
     )
