@@ -75,7 +75,8 @@ def test_track_reproduces_the_batch_study_sample_for_sample(study, model_path, t
     lo, hi = np.array([r["alpha_interval_deg"] for r in rows]).T
     a = np.degrees(run.alpha_true)
     assert np.mean((a >= lo) & (a <= hi)) > 0.7
-    assert re.search(r"61 samples; per-sample latency .* median [\d.]+ ms, 95th percentile [\d.]+ ms, max [\d.]+ ms", res.stderr)
+    m = re.search(r"61 samples; per-sample latency .* median ([\d.]+) ms, 95th percentile [\d.]+ ms, max [\d.]+ ms", res.stderr)
+    assert m and float(m[1]) < 50.0  # keeps up with the 20 Hz sample rate (README: about 4 ms)
     # --input FILE and --output FILE give the same lines
     src, dst = tmp_path / "p.csv", tmp_path / "e.jsonl"
     src.write_text(_csv(run.times, run.pressures))

@@ -32,7 +32,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import chi2
+from scipy.special import chdtri
 
 from .errors import ModelFileError, StreamError
 from .model_file import TrainedModel, build_model, load_model
@@ -287,7 +287,7 @@ class Estimator:
         on_edge = any(i in (0, n - 1) for i, n in zip(node, filt.shape_))
         if dof == 0:
             health = "no-data"
-        elif on_edge or misfit > chi2.isf(MISFIT_PROBABILITY, dof):
+        elif on_edge or misfit > chdtri(dof, MISFIT_PROBABILITY):
             health = "outside-envelope"
         elif missing:
             health = "missing:" + ",".join(str(i + 1) for i in missing)
