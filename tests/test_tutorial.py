@@ -80,6 +80,14 @@ def test_tutorial_runs_as_written(tmp_path, monkeypatch):
     assert len(ran) == len(blocks) - sum(lang == "text" for _, lang, _ in blocks) - (0 if placement else 2)
 
 
+def test_readme_cli_synopsis_is_up_to_date():
+    from lateralline.cli_docs import cli_synopsis, update_readme
+
+    readme = (DOCS.parent / "README.md").read_text()
+    assert readme == update_readme(readme), "README command synopsis is out of date: run python -m lateralline.cli_docs docs/cli.md"
+    assert "lateralline place-sensors SCENARIO" in cli_synopsis()
+
+
 def test_cli_reference_is_up_to_date():
     committed = (DOCS / "cli.md").read_text()
     assert committed == cli_reference(), "docs/cli.md is out of date: run python -m lateralline.cli_docs docs/cli.md"

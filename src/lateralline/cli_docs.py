@@ -10,7 +10,9 @@ import sys
 import typing
 from pathlib import Path
 
-__all__ = ["cli_reference", "main"]
+__all__ = ["cli_reference", "cli_synopsis", "update_readme", "main"]
+
+START, END = "<!-- cli-synopsis:start -->", "<!-- cli-synopsis:end -->"
 
 _TYPES = {str: "TEXT", int: "INTEGER", float: "FLOAT", Path: "PATH", bool: ""}
 
@@ -114,8 +116,45 @@ def cli_reference():
     return "\n".join(lines).rstrip() + "\n"
 
 
+def _root():
+    import typer
+
+    from .cli import app
+
+    return typer.main.get_command(app)
+
+
+def cli_synopsis():
+    """One usage line per command, for the README (generated, like :func:`cli_reference`).
+
+    Returns
+    -------
+    str
+        A fenced text block.
+    """
+    lines = [_usage(path, command) for path, command in _walk("lateralline", _root())]
+    return "```text\n" + "\n".join(lines) + "\n```"
+
+
+def update_readme(text):
+    """Replace the block between the synopsis markers of a README with :func:`cli_synopsis`.
+
+    Parameters
+    ----------
+    text : str
+        README contents holding both markers.
+
+    Returns
+    -------
+    str
+    """
+    head, rest = text.split(START, 1)
+    _, tail = rest.split(END, 1)
+    return f"{head}{START}\n{cli_synopsis()}\n{END}{tail}"
+
+
 def main(argv=None):
-    """Write the reference to the file named in ``argv`` (default ``docs/cli.md``).
+    """Write the reference to the file named in ``argv`` (default ``docs/cli.md``) and the README's synopsis.
 
     Parameters
     ----------
@@ -127,6 +166,11 @@ def main(argv=None):
     tmp = path.with_name(path.name + ".part")
     tmp.write_text(cli_reference(), encoding="utf-8")
     tmp.replace(path)
+    readme = path.resolve().parent.parent / "README.md"
+    if readme.is_file() and START in readme.read_text(encoding="utf-8"):
+        tmp = readme.with_name("README.md.part")
+        tmp.write_text(update_readme(readme.read_text(encoding="utf-8")), encoding="utf-8")
+        tmp.replace(readme)
 
 
 if __name__ == "__main__":
