@@ -243,3 +243,189 @@ def test_bad_mapping_files(tmp_path, foil_pods):
     xr.Dataset({"x": ("n", np.arange(3.0))}).to_netcdf(tmp_path / "other.nc", engine="h5netcdf")
     with pytest.raises(ModelFileError, match="not a lateralline mapping"):
         load_mapping(tmp_path / "other.nc")
+
+
+# ---------------------------------------------------- added by the mutation review
+def test_mlp_weights_act_on_minmax_scaled_data(mlp10, library_params, off_grid):
+    # documented: weights_ act on data scaled column-wise from [min, max] to [-1, 1] (MATLAB's mapminmax)
+    q, a = library_params
+    c = linear_coefficients(q, a)
+    np.testing.assert_allclose(mlp10.input_range_, [c.min(axis=0), c.max(axis=0)], rtol=1e-15)
+    np.testing.assert_allclose(mlp10.output_range_, [[a.min(), q.min()], [a.max(), q.max()]], rtol=1e-15)
+    qo, ao = off_grid
+    co = linear_coefficients(qo, ao)
+    lo, hi = mlp10.input_range_
+    w = mlp10.weights_
+    ys = np.tanh((2.0 * (co - lo) / (hi - lo) - 1.0) @ w["W1"].T + w["b1"]) @ w["W2"].T + w["b2"]
+    olo, ohi = mlp10.output_range_
+    y = (ys + 1.0) / 2.0 * (ohi - olo) + olo
+    a_hat, q_hat = mlp10.predict(co)
+    np.testing.assert_allclose(a_hat, y[:, 0], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(q_hat, y[:, 1], rtol=1e-12, atol=1e-14)
+
+
+def test_early_stopping_keeps_the_epoch_of_lowest_validation_error(monkeypatch):
+    # noisy targets and a large network overfit: the validation error rises after a few epochs.  Each
+    # epoch is one scipy least_squares(method="lm") call (module docstring); record them all.
+    import lateralline.mapping as lm
+
+    calls = []
+    real = lm.least_squares
+
+    def spy(fun, x0, **kw):
+        res = real(fun, x0, **kw)
+        calls.append((fun, res.x.copy()))
+        return res
+
+    monkeypatch.setattr(lm, "least_squares", spy)
+    rng = np.random.default_rng(1)
+    n = 150
+    q = rng.uniform(0.2, 0.4, n)
+    a = np.radians(rng.uniform(-20, 20, n))
+    c = linear_coefficients(q, a)
+    a_noisy = a + np.radians(2.0) * rng.standard_normal(n)
+    q_noisy = q + 0.01 * rng.standard_normal(n)
+    patience = 4
+    m = MLPMapping(20, restarts=1, patience=patience, max_epochs=200, seed=3).fit(c, a_noisy, q_noisy)
+    # scaled data by hand (mapminmax over all samples) and the network outputs of every epoch
+    y = np.stack([a_noisy, q_noisy], axis=1)
+    ylo, yhi = y.min(axis=0), y.max(axis=0)
+    xs = 2.0 * (c - c.min(axis=0)) / (c.max(axis=0) - c.min(axis=0)) - 1.0
+    ys = 2.0 * (y - ylo) / (yhi - ylo) - 1.0
+    outs = [fun(theta, xs, np.zeros_like(ys)).reshape(n, 2) for fun, theta in calls]
+    val, train = m.split_["validation"], m.split_["train"]
+    val_mse = np.array([np.mean((o[val] - ys[val]) ** 2) for o in outs])
+    train_mse = np.array([np.mean((o[train] - ys[train]) ** 2) for o in outs])
+    best = int(np.argmin(val_mse))
+    # the test is only meaningful if overfitting happened and training alone would pick another epoch
+    assert val_mse[-1] > val_mse[best] * 1.01 and np.argmin(train_mse) != best
+    assert m.epochs_ == best + 1
+    assert len(calls) == m.epochs_ + patience  # stopped after `patience` epochs without improvement
+    a_hat, q_hat = m.predict(c)
+    kept = (outs[best] + 1.0) / 2.0 * (yhi - ylo) + ylo
+    np.testing.assert_allclose(a_hat, kept[:, 0], rtol=1e-10, atol=1e-13)
+    np.testing.assert_allclose(q_hat, kept[:, 1], rtol=1e-10, atol=1e-13)
+
+
+def test_interpolation_gauss_newton_converges_quadratically(library_params, off_grid):
+    # from the nearest node (<= 1 deg, 0.01 m/s away) Newton on the smooth bicubic surface reaches the
+    # spline's own accuracy (~1e-7 deg) in three steps: errors ~4e-2 deg, ~1e-5 deg, ~1e-7 deg
+    q, a = library_params
+    qo, ao = off_grid
+    m = InterpolationMapping(iterations=3).fit(linear_coefficients(q, a), a, q)
+    a_hat, q_hat = m.predict(linear_coefficients(qo, ao))
+    assert np.abs(np.degrees(a_hat - ao)).max() < 1e-6
+    assert np.abs(q_hat - qo).max() < 1e-7
+
+
+@pytest.mark.xfail(strict=True, reason="BUG: each LM epoch restarts MINPACK (fresh damping) with 5 evaluations; once an epoch "
+                   "accepts no step every later epoch returns the same weights, and early stopping ends training "
+                   "(seed 0: weights frozen from epoch 8, validation 0.24 deg; converged LM gives ~0.003 deg)")
+def test_one_restart_trains_the_network_on_noiseless_data(library_params):
+    # with 20 evaluations per epoch (m.epoch_evaluations = 20) seeds 0, 1, 2 reach 0.003, 0.006, 0.003 deg;
+    # as shipped seeds 0 and 2 freeze at 0.24 and 0.08 deg
+    q, a = library_params
+    for seed in (0, 1, 2):
+        m = MLPMapping(10, restarts=1, seed=seed).fit(linear_coefficients(q, a), a, q)
+        assert m.errors_["validation"]["alpha_deg"] < 0.02, seed
+
+
+@pytest.mark.xfail(strict=True, raises=ValueError, reason="BUG: scipy's 'lm' ValueError (residuals < weights) escapes as a "
+                   "traceback instead of a ConfigError, e.g. `lateralline mapping` with a 5 x 6 library")
+def test_network_with_more_weights_than_training_residuals_is_a_config_error():
+    q, a = np.meshgrid(np.linspace(0.2, 0.4, 5), np.radians(np.linspace(-20, 20, 6)), indexing="ij")
+    q, a = q.ravel(), a.ravel()
+    # 30 samples, 4 validation, 4 test: 22 x 2 = 44 residuals for 10 (2 + 3) + 2 = 52 weights
+    with pytest.raises(ConfigError):
+        MLPMapping(10).fit(linear_coefficients(q, a), a, q)
+
+
+def test_speed_density_spreads_over_the_speed_image_of_each_cell():
+    # a linear mapping alpha = c1 - 0.4 c0, Q = 0.3 + 0.5 c0 + 0.1 c1 and spacing h = (0.02, 0.1):
+    # half-widths sum_j |d/dc_j| h_j / 2: alpha (0.4 * 0.02 + 0.1) / 2 = 0.054, Q (0.5 * 0.02 + 0.1 * 0.1) / 2 = 0.01.
+    # Two nodes one cell apart along c0, weight 1/2 each: Q boxes [0.29, 0.31] and [0.30, 0.32], so the
+    # density is 25, 50, 25 per m/s on the three 0.01 m/s pieces; alpha boxes centred on 0 and -0.008.
+    class Linear:
+        def predict(self, c):
+            c = np.asarray(c)
+            return c[..., 1] - 0.4 * c[..., 0], 0.3 + 0.5 * c[..., 0] + 0.1 * c[..., 1]
+
+    nodes = np.array([[0.0, 0.0], [0.02, 0.0]])
+    q_edges = np.linspace(0.28, 0.33, 11)
+    s = ParameterPosterior(nodes, Linear(), np.linspace(-0.1, 0.1, 41), q_edges, credibility=0.6, spacing=[0.02, 0.1]).summarise([0.5, 0.5])
+    np.testing.assert_allclose(s.speed_density, [0, 0, 25, 25, 50, 50, 25, 25, 0, 0], rtol=1e-9, atol=1e-9)
+    assert s.speed_median == pytest.approx(0.305, abs=1e-12)
+    # 20 % below 0.29 + 0.2 / 25 = 0.298, 20 % above 0.32 - 0.2 / 25 = 0.312
+    np.testing.assert_allclose(s.speed_interval, [0.298, 0.312], atol=1e-12)
+    # alpha: density 1 / 0.216 on [-0.062, -0.054] and [0.046, 0.054], 2 / 0.216 between; symmetric about -0.004
+    assert s.alpha_median == pytest.approx(-0.004, abs=1e-12)
+    np.testing.assert_allclose(s.alpha_interval, [-0.004 - 0.3 * 0.108, -0.004 + 0.3 * 0.108], atol=1e-12)
+
+
+def test_mapping_file_refuses_a_flipped_or_rescaled_mode(tmp_path, foil_pods):
+    import copy
+
+    lib, comp, _ = foil_pods
+    m = InterpolationMapping().fit(comp.coefficients_[:, :2], lib.alpha, lib.speed)
+    path = tmp_path / "m.nc"
+    m.save(path, pod=comp)
+    # POD modes are defined up to sign; with mode 2 flipped the same flows get c2 -> -c2 and the mapping
+    # would report about -alpha for a symmetric foil
+    sign = np.ones(comp.n_available)
+    sign[1] = -1.0
+    flipped = copy.copy(comp)
+    flipped.modes_, flipped.probe_modes_, flipped.coefficients_ = comp.modes_ * sign, comp.probe_modes_ * sign, comp.coefficients_ * sign
+    a_flip, _ = m.predict(flipped.coefficients_[:, :2])
+    assert np.abs(np.degrees(a_flip + lib.alpha)).max() < 0.5
+    with pytest.raises(ModelFileError, match="different POD"):
+        load_mapping(path, pod=flipped)
+    # 2 % larger singular values (the same flows on a grid with 4 % more points): another model
+    scaled = copy.copy(comp)
+    scaled.singular_values_ = comp.singular_values_ * 1.02
+    with pytest.raises(ModelFileError, match="different POD"):
+        load_mapping(path, pod=scaled)
+    same = copy.copy(comp)
+    same.singular_values_ = comp.singular_values_ * (1 + 1e-9)  # round-off is the same model
+    assert isinstance(load_mapping(path, pod=same), InterpolationMapping)
+
+
+# ------------------------------------------------- the mapping study (lateralline.studies)
+@pytest.fixture(scope="module")
+def small_joukowski():
+    from lateralline.scenario import load_scenario
+
+    return load_scenario("joukowski", ["field.nx=25", "field.ny=13", "library.probe_step_deg=10", "mapping.compare_hidden=[2]",
+                                       "mapping.hidden=2", "mapping.restarts=1", "mapping.test_points=50"])
+
+
+def test_off_library_conditions_fill_the_library_box(small_joukowski):
+    # the (u, v) POD coefficients of potential flow are linear in (Q cos a, Q sin a): fit that map on the
+    # library, then the off-library coefficients must obey it at their own (Q, alpha)
+    from lateralline.pipeline import build_body, build_layout, build_library, build_pod
+    from lateralline.studies import off_library_set
+
+    sc = small_joukowski
+    body = build_body(sc)
+    layout = build_layout(sc, body)
+    snaps = build_library(sc, body, layout)
+    pod = build_pod(sc, snaps)
+    c, a, q = off_library_set(sc, pod, body, layout, 200, np.random.default_rng(1))
+    assert c.shape == (200, 2)
+    assert 0.2 <= q.min() < 0.21 and 0.39 < q.max() <= 0.4
+    assert np.radians(-20) <= a.min() < np.radians(-18) and np.radians(18) < a.max() <= np.radians(20)
+    lib_x = np.stack([snaps.speed * np.cos(snaps.alpha), snaps.speed * np.sin(snaps.alpha)], axis=1)
+    rot, *_ = np.linalg.lstsq(lib_x, pod.coefficients_[:, :2], rcond=None)
+    np.testing.assert_allclose(np.stack([q * np.cos(a), q * np.sin(a)], axis=1) @ rot, c, rtol=0, atol=1e-9 * np.abs(c).max())
+
+
+def test_mapping_study_interpolation_reproduces_the_library_samples(small_joukowski):
+    from lateralline.studies import run_mapping_study
+
+    r = run_mapping_study(small_joukowski)
+    assert set(r.errors) == {"mlp-2", "interpolation"}
+    # the spline passes through every library node: zero error on each held-out split
+    for split in ("train", "validation", "test"):
+        assert r.errors["interpolation"][split]["alpha_deg"] < 1e-8
+        assert r.errors["interpolation"][split]["speed_m_s"] < 1e-12
+    assert r.errors["interpolation"]["off_library"]["alpha_deg"] < 1e-4
+    assert r.mapping.kind == "mlp" and r.mapping.hidden == 2
