@@ -265,17 +265,20 @@ def test_mlp_weights_act_on_minmax_scaled_data(mlp10, library_params, off_grid):
 
 
 def test_early_stopping_keeps_the_epoch_of_lowest_validation_error(monkeypatch):
-    # noisy targets and a large network overfit: the validation error rises after a few epochs.  Each
-    # epoch is one scipy least_squares(method="lm") call (module docstring); record them all.
+    # noisy targets and a large network overfit: the validation error rises after a few epochs.  One
+    # uninterrupted least_squares(method="lm") run per restart; an epoch is an evaluation that lowers the
+    # training cost below its best so far (an accepted LM step).  Record every evaluated weight vector.
     import lateralline.mapping as lm
 
-    calls = []
+    evaluated = []
     real = lm.least_squares
 
     def spy(fun, x0, **kw):
-        res = real(fun, x0, **kw)
-        calls.append((fun, res.x.copy()))
-        return res
+        def recording(th, *args):
+            evaluated.append(np.array(th, copy=True))
+            return fun(th, *args)
+
+        return real(recording, x0, **kw)
 
     monkeypatch.setattr(lm, "least_squares", spy)
     rng = np.random.default_rng(1)
@@ -287,22 +290,24 @@ def test_early_stopping_keeps_the_epoch_of_lowest_validation_error(monkeypatch):
     q_noisy = q + 0.01 * rng.standard_normal(n)
     patience = 4
     m = MLPMapping(20, restarts=1, patience=patience, max_epochs=200, seed=3).fit(c, a_noisy, q_noisy)
-    # scaled data by hand (mapminmax over all samples) and the network outputs of every epoch
+    # scaled data by hand (mapminmax over all samples) and the network output of every evaluation
     y = np.stack([a_noisy, q_noisy], axis=1)
     ylo, yhi = y.min(axis=0), y.max(axis=0)
     xs = 2.0 * (c - c.min(axis=0)) / (c.max(axis=0) - c.min(axis=0)) - 1.0
     ys = 2.0 * (y - ylo) / (yhi - ylo) - 1.0
-    outs = [fun(theta, xs, np.zeros_like(ys)).reshape(n, 2) for fun, theta in calls]
+    outs = [m._forward(theta, xs)[0] for theta in evaluated]
     val, train = m.split_["validation"], m.split_["train"]
-    val_mse = np.array([np.mean((o[val] - ys[val]) ** 2) for o in outs])
-    train_mse = np.array([np.mean((o[train] - ys[train]) ** 2) for o in outs])
+    train_cost = np.array([np.sum((o[train] - ys[train]) ** 2) for o in outs])
+    accepted = [k for k in range(len(outs)) if train_cost[k] < np.min(train_cost[:k], initial=np.inf) * (1 - 1e-12)]
+    val_mse = np.array([np.mean((outs[k][val] - ys[val]) ** 2) for k in accepted])
+    train_mse = train_cost[accepted] / (2 * train.size)
     best = int(np.argmin(val_mse))
     # the test is only meaningful if overfitting happened and training alone would pick another epoch
     assert val_mse[-1] > val_mse[best] * 1.01 and np.argmin(train_mse) != best
     assert m.epochs_ == best + 1
-    assert len(calls) == m.epochs_ + patience  # stopped after `patience` epochs without improvement
+    assert len(accepted) == m.epochs_ + patience  # stopped after `patience` epochs without improvement
     a_hat, q_hat = m.predict(c)
-    kept = (outs[best] + 1.0) / 2.0 * (yhi - ylo) + ylo
+    kept = (outs[accepted[best]] + 1.0) / 2.0 * (yhi - ylo) + ylo
     np.testing.assert_allclose(a_hat, kept[:, 0], rtol=1e-10, atol=1e-13)
     np.testing.assert_allclose(q_hat, kept[:, 1], rtol=1e-10, atol=1e-13)
 
@@ -318,20 +323,14 @@ def test_interpolation_gauss_newton_converges_quadratically(library_params, off_
     assert np.abs(q_hat - qo).max() < 1e-7
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: each LM epoch restarts MINPACK (fresh damping) with 5 evaluations; once an epoch "
-                   "accepts no step every later epoch returns the same weights, and early stopping ends training "
-                   "(seed 0: weights frozen from epoch 8, validation 0.24 deg; converged LM gives ~0.003 deg)")
 def test_one_restart_trains_the_network_on_noiseless_data(library_params):
-    # with 20 evaluations per epoch (m.epoch_evaluations = 20) seeds 0, 1, 2 reach 0.003, 0.006, 0.003 deg;
-    # as shipped seeds 0 and 2 freeze at 0.24 and 0.08 deg
+    # regression: when each epoch restarted MINPACK with 5 evaluations, seeds 0 and 2 froze at 0.24 and 0.08 deg
     q, a = library_params
     for seed in (0, 1, 2):
         m = MLPMapping(10, restarts=1, seed=seed).fit(linear_coefficients(q, a), a, q)
         assert m.errors_["validation"]["alpha_deg"] < 0.02, seed
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError, reason="BUG: scipy's 'lm' ValueError (residuals < weights) escapes as a "
-                   "traceback instead of a ConfigError, e.g. `lateralline mapping` with a 5 x 6 library")
 def test_network_with_more_weights_than_training_residuals_is_a_config_error():
     q, a = np.meshgrid(np.linspace(0.2, 0.4, 5), np.radians(np.linspace(-20, 20, 6)), indexing="ij")
     q, a = q.ravel(), a.ravel()

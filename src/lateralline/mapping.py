@@ -93,6 +93,10 @@ def pod_fingerprint(pod, n_modes):
     return np.concatenate([pod.singular_values_[:n], probe_sum])
 
 
+class _StopTraining(Exception):
+    """Raised inside the residual function to end a Levenberg-Marquardt run early."""
+
+
 class _Scaler:
     """Affine map of each column from [lo, hi] to [-1, 1] (MATLAB's mapminmax)."""
 
@@ -179,7 +183,6 @@ class MLPMapping(_Saveable):
         self.max_epochs = int(max_epochs)
         self.patience = int(patience)
         self.seed = int(seed)
-        self.epoch_evaluations = 5
 
     # -- the network -------------------------------------------------------
     def _unpack(self, theta, o):
@@ -221,22 +224,39 @@ class MLPMapping(_Saveable):
         return np.concatenate([w1.ravel(), b1, w2.ravel(), np.zeros(2)])
 
     def _train_once(self, theta, xs, ys, train, val):
-        best, best_err, best_epoch, stall, epoch = theta.copy(), np.inf, 0, 0, 0
-        x_t, y_t = xs[train], ys[train]
-        while epoch < self.max_epochs:
-            res = least_squares(
-                self._residuals, theta, jac=self._jacobian, method="lm", args=(x_t, y_t), max_nfev=self.epoch_evaluations
-            )
-            theta = res.x
-            epoch += 1
-            err = float(np.mean((self._forward(theta, xs[val])[0] - ys[val]) ** 2))
-            if err < best_err * (1.0 - 1e-9):
-                best, best_err, best_epoch, stall = theta.copy(), err, epoch, 0
-            else:
-                stall += 1
-            if stall >= self.patience or res.status > 0:
-                break
-        return best, best_err, best_epoch
+        """One uninterrupted Levenberg-Marquardt run with early stopping on the validation error.
+
+        MINPACK keeps its damping across iterations; every evaluation that
+        lowers the training cost below its best so far is an accepted
+        iterate (an *epoch*), at which the validation error is checked.
+        After ``patience`` epochs without a lower validation error, or
+        ``max_epochs`` epochs, the run is stopped from inside the residual
+        function; the weights of the lowest validation error are kept.
+        """
+        x_t, y_t, x_v, y_v = xs[train], ys[train], xs[val], ys[val]
+        st = {"train": np.inf, "val": np.inf, "best": theta.copy(), "epoch": 0, "best_epoch": 0, "stall": 0}
+
+        def residuals(th):
+            r = self._residuals(th, x_t, y_t)
+            cost = float(r @ r)
+            if cost < st["train"] * (1.0 - 1e-12):
+                st["train"] = cost
+                st["epoch"] += 1
+                err = float(np.mean((self._forward(th, x_v)[0] - y_v) ** 2))
+                if err < st["val"] * (1.0 - 1e-9):
+                    st.update(val=err, best=th.copy(), best_epoch=st["epoch"], stall=0)
+                else:
+                    st["stall"] += 1
+                if st["stall"] >= self.patience or st["epoch"] >= self.max_epochs:
+                    raise _StopTraining
+            return r
+
+        try:
+            least_squares(residuals, theta, jac=lambda th: self._jacobian(th, x_t, y_t), method="lm",
+                          max_nfev=50 * self.max_epochs)
+        except _StopTraining:
+            pass
+        return st["best"], st["val"], st["best_epoch"]
 
     def fit(self, coefficients, alpha, speed, progress=None):
         """Train on library coefficients and their flow parameters.
@@ -263,6 +283,14 @@ class MLPMapping(_Saveable):
         n_test = int(round(self.test_fraction * m))
         if m - n_val - n_test < 2:
             raise ConfigError(f"{m} training samples are too few for a train / validation / test split")
+        n_weights = self.hidden * (o + 3) + 2
+        n_train = m - n_val - n_test
+        if 2 * n_train < n_weights:
+            raise ConfigError(
+                f"a network of {self.hidden} hidden units has {n_weights} weights but the {n_train} training samples give only "
+                f"{2 * n_train} residuals (Levenberg-Marquardt needs at least as many): use fewer hidden units "
+                f"(at most {max(1, (2 * n_train - 2) // (o + 3))}) or a finer library"
+            )
         rng = np.random.default_rng(self.seed)
         perm = rng.permutation(m)
         split = {"validation": np.sort(perm[:n_val]), "test": np.sort(perm[n_val : n_val + n_test]), "train": np.sort(perm[n_val + n_test :])}
