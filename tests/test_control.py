@@ -104,7 +104,7 @@ def test_sampled_loop_matches_zoh_discretisation():
     m = discrete_loop(j, 1.0, 1.0, q, gains, dt)
     np.testing.assert_allclose(np.sort_complex(closed_loop_poles(dyn, pid, q)), np.sort_complex(np.linalg.eigvals(m)), atol=1e-10)
     # simulate with the ODE solver and perfect feedback; compare with iterating the map
-    state, pid_state = np.array([np.radians(5.0), 0.0]), None
+    state = np.array([np.radians(5.0), 0.0])
     x = np.array([np.radians(5.0), 0.0, 0.0, -np.radians(5.0)])  # e_{-1} = e_0: no derivative kick
     pid.reset()
     for _ in range(60):
@@ -112,7 +112,6 @@ def test_sampled_loop_matches_zoh_discretisation():
         state = dyn.advance(state, torque, q, dt)
         x = m @ x
         assert state[0] == pytest.approx(x[0], abs=1e-9)
-    del pid_state
 
 
 def test_stability_boundary_of_sampled_proportional_loop():
