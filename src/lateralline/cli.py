@@ -139,7 +139,9 @@ def pod(
         _save_fig(plotting.plot_pod_convergence([study, other]), out / "pod_convergence.png")
     lines = [f"POD of {study.snapshots.n_snapshots} snapshots, {study.snapshots.n_points} fluid points ({sc.name})"]
     lines.append(f"{'modes':>5} | {study.formulation + ' Ē [%]':>16} | {other.formulation + ' Ē [%]':>16} | thesis [%]")
-    thesis = {1: "2.57", 2: "0.18", 3: "0.16", 4: "0.07"}
+    from .reproduce import THESIS
+
+    thesis = {k: f"{v:.2f}" for k, v in THESIS["table_3_1"].items()}
     def cell(values, i):
         return f"{values[i]:>16.4g}" if i < len(values) else f"{'(no energy)':>16}"
 

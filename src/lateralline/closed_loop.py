@@ -56,6 +56,8 @@ class ClosedLoopRun:
         Set point [rad].
     speed : float
         True flow speed [m/s].
+    speed_interval : numpy.ndarray, shape (T, 2) or None
+        Credible interval of the flow speed [m/s].
     """
 
     times: np.ndarray
@@ -71,6 +73,7 @@ class ClosedLoopRun:
     update_seconds: np.ndarray
     alpha_desired: float
     speed: float
+    speed_interval: np.ndarray | None = None
 
     def max_abs_error_after(self, t_min):
         """Largest ``|alpha_true - alpha_desired|`` [rad] over samples with ``t >= t_min`` (None if none)."""
@@ -163,7 +166,7 @@ def simulate_closed_loop(
     o = estimator.model.n_modes
     out = {
         "alpha_true": np.empty(t_n), "omega": np.empty(t_n), "alpha_est": np.empty(t_n), "speed_est": np.empty(t_n),
-        "alpha_interval": np.empty((t_n, 2)), "alpha_density": np.empty((t_n, parameters.alpha_edges.size - 1)),
+        "alpha_interval": np.empty((t_n, 2)), "speed_interval": np.empty((t_n, 2)), "alpha_density": np.empty((t_n, parameters.alpha_edges.size - 1)),
         "torque": np.empty(t_n), "coeff_map": np.empty((t_n, o)), "update_seconds": np.empty(t_n),
     }
     estimator.reset()
@@ -182,6 +185,7 @@ def simulate_closed_loop(
         out["alpha_true"][k], out["omega"][k] = state
         out["alpha_est"][k], out["speed_est"][k] = float(a_est), float(q_est)
         out["alpha_interval"][k] = summary.alpha_interval
+        out["speed_interval"][k] = summary.speed_interval
         out["alpha_density"][k] = summary.alpha_density
         out["torque"][k] = torque
         out["coeff_map"][k] = est.map

@@ -24,7 +24,7 @@ from .study import EstimationRun, SinusoidalMotion, simulate_estimation
 
 __all__ = [
     "build_body", "build_grid", "build_layout", "build_library", "build_pod", "build_noise",
-    "build_filter", "build_mapping", "build_parameter_posterior", "parameter_bins", "OfflineStage", "build_offline", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
+    "build_filter", "build_mapping", "build_parameter_posterior", "parameter_bins", "build_reduced_model", "OfflineStage", "build_offline", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
 ]
 
 
@@ -382,10 +382,7 @@ def run_pod_study(sc: Scenario, formulation=None) -> PodStudy:
         1 to ``min(pod.max_modes_report, modes available)`` modes, with the
         objects used.
     """
-    body = build_body(sc)
-    layout = build_layout(sc, body)
-    snaps = build_library(sc, body, layout)
-    pod = build_pod(sc, snaps, formulation)
+    body, layout, snaps, pod = build_reduced_model(sc, formulation)
     top = min(sc.pod.max_modes_report, pod.n_available)
     counts = np.arange(1, top + 1)
     errs = [pod.library_error(snaps, k) for k in counts]
@@ -521,6 +518,29 @@ class OfflineStage:
     mapping: object
 
 
+def build_reduced_model(sc: Scenario, formulation=None):
+    """Body, sensors, snapshot library and fitted POD of a scenario.
+
+    Parameters
+    ----------
+    sc : Scenario
+        All settings.
+    formulation : {"components", "speed"}, optional
+        Replaces ``sc.pod.formulation`` when given.
+
+    Returns
+    -------
+    body : ConformalBody or PanelBody
+    layout : SensorLayout
+    snapshots : SnapshotSet
+    pod : POD
+    """
+    body = build_body(sc)
+    layout = build_layout(sc, body)
+    snaps = build_library(sc, body, layout)
+    return body, layout, snaps, build_pod(sc, snaps, formulation)
+
+
 def build_offline(sc: Scenario, progress=None) -> OfflineStage:
     """Body, sensors, library, POD, noise, filter and mapping of a scenario, in that order.
 
@@ -535,10 +555,7 @@ def build_offline(sc: Scenario, progress=None) -> OfflineStage:
     -------
     OfflineStage
     """
-    body = build_body(sc)
-    layout = build_layout(sc, body)
-    snaps = build_library(sc, body, layout)
-    pod = build_pod(sc, snaps)
+    body, layout, snaps, pod = build_reduced_model(sc)
     noise = build_noise(sc, layout.n_sensors)
     filt = build_filter(sc, pod, layout, noise)
     mapping = build_mapping(sc, pod, snaps, progress=progress)

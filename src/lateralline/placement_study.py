@@ -20,9 +20,7 @@ from .errors import ConfigError
 from .geometry import ConformalBody
 from .placement import COSTS, placement_costs, surface_sensitivity, sweep_symmetric
 from .placement_search import optimise_placement
-from .pipeline import (
-    build_body, build_filter, build_layout, build_library, build_mapping, build_noise, build_pod, run_estimation_study,
-)
+from .pipeline import build_filter, build_mapping, build_noise, build_reduced_model, run_estimation_study
 from .pod import POD
 from .scenario import Scenario
 from .sensors import SensorLayout
@@ -372,10 +370,7 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
         first = run_estimation_study(sc)
         body, snaps, pod, layout, first_run, mapping = first.body, first.snapshots, first.pod, first.layout, first.run, first.mapping
     else:
-        body = build_body(sc)
-        layout = build_layout(sc, body)
-        snaps = build_library(sc, body, layout)
-        pod = build_pod(sc, snaps)
+        body, layout, snaps, pod = build_reduced_model(sc)
     coeffs = nominal_coefficients(sc, body, snaps, pod)
     gamma = _grid(p.gamma_min_deg, p.gamma_max_deg, p.angle_step_deg)
     arc = _grid(p.arc_min_deg, p.arc_max_deg, p.angle_step_deg)

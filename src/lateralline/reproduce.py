@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import plotting
+from .placement import THESIS_OPTIMA_DEG
 from .report import Figure, Report, Section, Table, figure_png
 from .scenario import load_scenario, scenario_to_toml
 
@@ -27,7 +28,7 @@ THESIS = {
     "table_3_1": {1: 2.57, 2: 0.18, 3: 0.16, 4: 0.07},
     "table_4_1": {0.0: 3.53, 1.25: 0.90, 2.5: 1.02, 3.75: 1.03, 5.0: 1.02},
     "table_4_2": {0.0: 26.9, 0.5: 1.0, 1.0: 0.94, 1.5: 0.94, 2.0: 1.15, 2.5: 1.15, 3.0: 3.44, 3.5: 2.86, 4.0: 0.87, 4.5: 0.98, 5.0: 1.02},
-    "fig_3_4": {"I1": (160.21, 159.39), "I2": (168.15, 153.42), "I3": (169.04, 168.15)},
+    "fig_3_4": THESIS_OPTIMA_DEG,
 }
 
 SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.grid_points=31", "filter.diffusion=[0.002, 0.04, 0.04, 0.04]"]

@@ -44,7 +44,7 @@ def _alpha_variables(run):
     if run.alpha_density is not None:
         out["alpha_interval"] = (("time", "bound"), run.alpha_interval, {"units": "rad", "long_name": "credible interval"})
         out["alpha_density"] = (("time", "alpha_bin"), run.alpha_density, {"units": "1/rad", "long_name": "posterior density of alpha"})
-    if getattr(run, "speed_interval", None) is not None:
+    if run.speed_interval is not None:
         out["speed_interval"] = (("time", "bound"), run.speed_interval, {"units": "m/s"})
     return out
 

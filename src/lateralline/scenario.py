@@ -505,8 +505,12 @@ def _resolve(scenario: Scenario):
     from .snapshots import default_field_grid
 
     f = scenario.field
-    if any(v != v for v in (f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m)):  # NaN: derive
-        g = default_field_grid(build_body(scenario), f.nx, f.ny)
+    c = scenario.control
+    derive_field = any(v != v for v in (f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m))  # NaN: derive
+    derive_inertia = c.inertia_kg_m2 != c.inertia_kg_m2
+    body = build_body(scenario) if derive_field or derive_inertia else None
+    if derive_field:
+        g = default_field_grid(body, f.nx, f.ny)
         f = replace(
             f,
             x_min_m=g.x_min if f.x_min_m != f.x_min_m else f.x_min_m,
@@ -515,11 +519,10 @@ def _resolve(scenario: Scenario):
             y_max_m=g.y_max if f.y_max_m != f.y_max_m else f.y_max_m,
         )
         scenario = replace(scenario, field=f)
-    c = scenario.control
-    if c.inertia_kg_m2 != c.inertia_kg_m2:  # NaN: derive from the body
+    if derive_inertia:
         from .control import foil_inertia
 
-        body_j, added_j = foil_inertia(build_body(scenario).outline(2000), c.span_m, fluid_density=scenario.fluid.density_kg_m3,
+        body_j, added_j = foil_inertia(body.outline(2000), c.span_m, fluid_density=scenario.fluid.density_kg_m3,
                                        body_density=scenario.fluid.density_kg_m3)
         scenario = replace(scenario, control=replace(c, inertia_kg_m2=round(body_j + added_j, 12)))
     return scenario

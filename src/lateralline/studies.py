@@ -15,10 +15,7 @@ from .closed_loop import ClosedLoopRun, simulate_closed_loop
 from .control import PIDController, RotationDynamics, check_stability
 from .errors import ConfigError
 from .mapping import rmse_report
-from .pipeline import (
-    build_body, build_layout, build_library, build_mapping, build_offline, build_parameter_posterior, build_pod,
-    build_grid,
-)
+from .pipeline import build_grid, build_mapping, build_offline, build_parameter_posterior, build_reduced_model
 from .scenario import Scenario
 from .snapshots import generate_library
 
@@ -107,10 +104,7 @@ def run_mapping_study(sc: Scenario, progress=None) -> MappingComparison:
     -------
     MappingComparison
     """
-    body = build_body(sc)
-    layout = build_layout(sc, body)
-    snaps = build_library(sc, body, layout)
-    pod = build_pod(sc, snaps)
+    body, layout, snaps, pod = build_reduced_model(sc)
     c_off, a_off, q_off = off_library_set(sc, pod, body, layout, sc.mapping.test_points, np.random.default_rng(sc.mapping.seed + 1))
     errors, epochs, trained = {}, {}, {}
     sizes = list(sc.mapping.compare_hidden)
