@@ -10,8 +10,8 @@ from numpydoc.docscrape import FunctionDoc, ClassDoc
 import lateralline
 
 # every module of the package, found by walking it (so a new module cannot be forgotten)
-MODULES = sorted(m.name for m in pkgutil.walk_packages(lateralline.__path__, "lateralline.") if m.name != "lateralline.cli")
-assert {"lateralline.mapping", "lateralline.control", "lateralline.estimation.grid"} <= set(MODULES)
+MODULES = sorted(m.name for m in pkgutil.walk_packages(lateralline.__path__, "lateralline.") if not m.name.startswith("lateralline.cli"))
+assert {"lateralline.estimation.mapping", "lateralline.control.pid", "lateralline.estimation.grid"} <= set(MODULES)
 
 
 def _public_callables():
@@ -35,8 +35,8 @@ CALLABLES = list(_public_callables())
 def test_numpydoc(qualname, obj):
     assert inspect.getdoc(obj), f"{qualname} has no docstring"
     if inspect.isclass(obj):
-        if obj.__init__ is object.__init__ or issubclass(obj, BaseException):
-            return
+        if obj.__init__ is object.__init__ or issubclass(obj, BaseException) or getattr(obj, "_is_protocol", False):
+            return  # nothing to construct (protocols are documented by their methods)
         doc = ClassDoc(obj)
         sig = inspect.signature(obj)
     else:

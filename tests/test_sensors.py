@@ -11,10 +11,10 @@ import pytest
 from scipy import stats
 
 from lateralline.errors import ConfigError, GeometryError
-from lateralline.geometry import circle, joukowski_foil
+from lateralline.bodies import circle, joukowski_foil
 from lateralline.pod import POD
 from lateralline.sensors import MeasurementModel, NoiseModel, SensorLayout, difference_matrix, pair_indices
-from lateralline.snapshots import FieldGrid, generate_library, parameter_grid
+from lateralline.flow import FieldGrid, generate_library, parameter_grid
 
 RHO = 1000.0
 SENSORS_DEG = [160.0, 170.0, 190.0, 200.0]

@@ -1,30 +1,52 @@
 """lateralline: flow sensing for underwater robots from body pressure sensors.
 
-POD reduced-order flow models, a pairwise pressure-difference measurement
-model and a recursive Bayesian filter, after Dang (2018).  The stages, each
-its own module: :mod:`geometry`, :mod:`potential`, :mod:`snapshots`,
-:mod:`pod`, :mod:`sensors`, :mod:`estimation`, :mod:`study`; scenarios in
-:mod:`scenario`, the chain in :mod:`pipeline`, figures in :mod:`plotting`; a
-robot's trained model file in :mod:`model_file`, live estimation from it in
-:mod:`estimator`.
+POD reduced-order flow models, pressure-sensor measurement models and
+recursive Bayesian filters, after Dang (2018).  The package's folders are
+its stages, in the order the data flows (each imports only earlier ones):
+``scenario`` (settings) -> ``bodies`` -> ``flow`` -> ``pod`` -> ``sensors`` ->
+``estimation`` -> ``placement`` / ``control`` -> ``io`` -> ``offline`` ->
+``studies`` -> ``viz`` -> ``cli``.
+
+This module is the workflow API; its names are imported on first use, so
+``import lateralline`` is instant and loads no file-format, plotting or
+command-line library::
+
+    import lateralline as ll
+    sc = ll.load_scenario("joukowski", ["motion.duration_s=2"])
+    study = ll.run_estimation_study(sc)          # the chapter-4 study
+    model = ll.build_model(sc)                   # the offline stage, once
+    ll.save_model(model, "model.nc")
+    est = ll.Estimator(ll.load_model("model.nc"))
+    estimate = est.update(0.0, [12.1, 13.0, 12.7, 11.9])   # time [s], pressures [Pa]
 """
 
+from importlib import import_module
+
 from .errors import ConfigError, GeometryError, LateralLineError, ModelFileError, StreamError
-from .estimator import Estimator
-from .geometry import ConformalBody, circle, joukowski_foil
-from .pod import POD, percent_error, select_n_modes
-from .scenario import Scenario, load_scenario
-from .sensors import MeasurementModel, NoiseModel, SensorLayout
-from .snapshots import FieldGrid, SnapshotSet, generate_library, parameter_grid
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "ConfigError", "GeometryError", "LateralLineError", "ModelFileError", "StreamError",
-    "Estimator",
-    "ConformalBody", "circle", "joukowski_foil",
-    "POD", "percent_error", "select_n_modes",
-    "Scenario", "load_scenario",
-    "MeasurementModel", "NoiseModel", "SensorLayout",
-    "FieldGrid", "SnapshotSet", "generate_library", "parameter_grid",
-]
+#: public name -> module that defines it (imported on first access)
+_API = {
+    "load_scenario": "offline", "resolve_scenario": "offline", "build_model": "offline", "OfflineModel": "estimation",
+    "save_model": "io", "load_model": "io", "save_snapshots": "io", "load_snapshots": "io",
+    "Estimator": "estimation", "Estimate": "estimation",
+    "run_pod_study": "studies", "run_estimation_study": "studies", "run_mapping_study": "studies",
+    "run_control_study": "studies", "run_placement_study": "studies",
+    "Scenario": "scenario", "make_body": "bodies", "POD": "pod", "SensorLayout": "sensors",
+    "FieldGrid": "flow", "SnapshotSet": "flow", "generate_library": "flow",
+}
+
+__all__ = ["ConfigError", "GeometryError", "LateralLineError", "ModelFileError", "StreamError", "__version__", *_API]
+
+
+def __getattr__(name):
+    if name in _API:
+        value = getattr(import_module(f".{_API[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'lateralline' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_API))

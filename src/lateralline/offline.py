@@ -1,47 +1,118 @@
-"""From a :class:`~lateralline.scenario.Scenario` to the objects of each stage, and the studies.
+"""The offline stage, built once per scenario: body -> sensors -> snapshot library -> POD -> filter -> mapping.
 
-Each ``build_*`` function does one stage; :func:`run_pod_study` and
-:func:`run_estimation_study` chain them and return result objects that the
-CLI writes and :mod:`lateralline.plotting` draws.
+:func:`build_model` runs it and returns one
+:class:`~lateralline.estimation.OfflineModel` (the type every study, the
+live :class:`~lateralline.estimation.Estimator` and the model file use);
+each ``build_*`` function is one step of it.  :func:`load_scenario` reads a
+scenario and resolves the settings that derive from the body
+(:func:`resolve_scenario`), which the settings package cannot do itself
+since it imports no later stage.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import replace
+from datetime import datetime, timezone
 
 import numpy as np
 
+from .bodies import Body, make_body, prism_inertia
 from .errors import ConfigError, ModelFileError
-from .estimation import DiffusionMotion, GridBayesFilter
-from .estimation.parameters import ParameterPosterior
-from .geometry import ConformalBody, circle, joukowski_foil
-from .mapping import InterpolationMapping, MLPMapping, load_mapping
+from .estimation import MAPPINGS, OfflineModel
+from .flow.snapshots import FieldGrid, SnapshotSet, default_field_grid, generate_library, parameter_grid
+from .io.netcdf import load_mapping
 from .pod import POD
-from .scenario import Scenario
+from .scenario import Scenario, read_scenario
 from .sensors import MeasurementModel, NoiseModel, SensorLayout
-from .snapshots import FieldGrid, SnapshotSet, generate_library, parameter_grid
-from .study import EstimationRun, SinusoidalMotion, simulate_estimation
 
 __all__ = [
-    "build_body", "build_grid", "build_layout", "build_library", "build_pod", "build_noise",
-    "build_filter", "build_mapping", "build_parameter_posterior", "parameter_bins", "build_reduced_model", "OfflineStage", "build_offline", "PodStudy", "EstimationStudy", "run_pod_study", "run_estimation_study",
+    "OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout",
+    "circulation_of", "build_grid", "build_layout", "build_library", "build_pod", "build_noise", "filter_grid",
+    "build_mapping", "parameter_bins",
 ]
 
 
-def build_body(sc: Scenario) -> ConformalBody:
-    """The body of the scenario: a :class:`ConformalBody`, or a :class:`~lateralline.panel.PanelBody` for ``kind = "contour"``."""
-    b = sc.body
-    if b.kind == "joukowski":
-        return joukowski_foil(b.chord_m, b.thickness_m)
-    if b.kind == "circle":
-        return circle(b.diameter_m)
-    if b.kind == "contour":
-        from .panel import panel_body
+def load_scenario(source="joukowski", overrides=()):
+    """Read a scenario and resolve the settings derived from its body.
 
-        if not b.contour:
-            raise ConfigError("body.kind = 'contour' needs body.contour (a coordinate file, a NACA code such as NACA0012, or circle, joukowski, fish)")
-        return panel_body(b.contour, b.n_panels, chord=b.chord_m)
-    raise ConfigError(f"body.kind must be 'circle', 'joukowski' or 'contour', got {b.kind!r}")
+    Parameters
+    ----------
+    source : str or pathlib.Path
+        A built-in scenario (``circle``, ``joukowski``, ``naca0012``,
+        ``fish``) or a TOML file.
+    overrides : sequence of str
+        ``section.key=value`` strings, applied in order.
+
+    Returns
+    -------
+    Scenario
+        With every derived default (the field grid, the inertia) filled in.
+
+    Raises
+    ------
+    ConfigError
+        If the source or a setting is invalid.
+    """
+    return resolve_scenario(read_scenario(source, overrides))
+
+
+def resolve_scenario(sc: Scenario) -> Scenario:
+    """Fill in the settings left NaN to derive them from the body.
+
+    The field grid's extent defaults to ``[-L, L] x [-L/2, L/2]`` around a
+    foil and ``[-2D, 2D] x [-D, D]`` around a blunt body
+    (:func:`~lateralline.flow.default_field_grid`); the inertia to that of a
+    neutrally buoyant prism of ``control.span_m`` plus its added inertia
+    (:func:`~lateralline.bodies.prism_inertia`).
+
+    Parameters
+    ----------
+    sc : Scenario
+        A scenario from :func:`~lateralline.scenario.read_scenario`.
+
+    Returns
+    -------
+    Scenario
+        ``sc`` itself if nothing is left to derive.
+    """
+    f, c = sc.field, sc.control
+    derive_field = any(v != v for v in (f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m))  # NaN: derive
+    derive_inertia = c.inertia_kg_m2 != c.inertia_kg_m2
+    if not (derive_field or derive_inertia):
+        return sc
+    body = make_body(sc.body)
+    if derive_field:
+        g = default_field_grid(body, f.nx, f.ny)
+        f = replace(
+            f,
+            x_min_m=g.x_min if f.x_min_m != f.x_min_m else f.x_min_m,
+            x_max_m=g.x_max if f.x_max_m != f.x_max_m else f.x_max_m,
+            y_min_m=g.y_min if f.y_min_m != f.y_min_m else f.y_min_m,
+            y_max_m=g.y_max if f.y_max_m != f.y_max_m else f.y_max_m,
+        )
+        sc = replace(sc, field=f)
+    if derive_inertia:
+        rho = sc.fluid.density_kg_m3
+        body_j, added_j = prism_inertia(body.outline(2000), c.span_m, fluid_density=rho, body_density=rho)
+        sc = replace(sc, control=replace(c, inertia_kg_m2=round(body_j + added_j, 12)))
+    return sc
+
+
+def circulation_of(sc: Scenario, body: Body):
+    """The circulation of the scenario's flow: ``body.circulation_m2_s``, or 0 for a Kutta body [m^2/s].
+
+    Parameters
+    ----------
+    sc : Scenario
+        Supplies ``body.circulation_m2_s``.
+    body : Body
+        Its Kutta condition, if it has a trailing edge, sets the circulation instead.
+
+    Returns
+    -------
+    float
+    """
+    return 0.0 if body.kutta else float(sc.body.circulation_m2_s)
 
 
 def build_grid(sc: Scenario) -> FieldGrid:
@@ -50,7 +121,7 @@ def build_grid(sc: Scenario) -> FieldGrid:
     return FieldGrid(f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m, f.nx, f.ny)
 
 
-def build_layout(sc: Scenario, body: ConformalBody) -> SensorLayout:
+def build_layout(sc: Scenario, body: Body) -> SensorLayout:
     """Sensors by coordinates if given, else by polar angle.
 
     Parameters
@@ -60,7 +131,7 @@ def build_layout(sc: Scenario, body: ConformalBody) -> SensorLayout:
         if non-empty, else ``sensors.arc_fractions`` if non-empty, else
         ``sensors.angles_deg`` (surface parameter [deg]: circle-plane polar
         angle, or 360 x arc-length fraction on a panel body).
-    body : ConformalBody
+    body : Body
         The body the sensors sit on.
 
     Returns
@@ -81,7 +152,7 @@ def build_layout(sc: Scenario, body: ConformalBody) -> SensorLayout:
     return SensorLayout.from_angles(body, sc.sensors.angles_deg)
 
 
-def build_library(sc: Scenario, body: ConformalBody, layout: SensorLayout) -> SnapshotSet:
+def build_library(sc: Scenario, body: Body, layout: SensorLayout) -> SnapshotSet:
     """Potential-flow snapshot library with probes at the sensors and on a ring.
 
     Parameters
@@ -90,7 +161,8 @@ def build_library(sc: Scenario, body: ConformalBody, layout: SensorLayout) -> Sn
         Uses the ``library`` section (flow conditions, probe-ring spacing
         [deg]), the ``field`` section (field grid [m]) and, for a body without
         a trailing edge, ``body.circulation_m2_s`` [m^2/s].
-    body : ConformalBody
+    body : Body
+        The robot body.
     layout : SensorLayout
         Its sensor angles are the first probes, so the POD modes are exact at
         the sensors.
@@ -115,8 +187,7 @@ def build_library(sc: Scenario, body: ConformalBody, layout: SensorLayout) -> Sn
         raise ConfigError(f"library.probe_step_deg must be positive, got {lib.probe_step_deg!r}")
     ring = np.radians(np.arange(0.0, 360.0 - 1e-9, lib.probe_step_deg))
     probes = np.concatenate([layout.theta, ring])
-    circ = sc.body.circulation_m2_s if not body.kutta else 0.0
-    return generate_library(body, build_grid(sc), speed, alpha, probes, circulation=circ)
+    return generate_library(body, build_grid(sc), speed, alpha, probes, circulation=circulation_of(sc, body))
 
 
 def build_pod(sc: Scenario, snapshots: SnapshotSet, formulation=None) -> POD:
@@ -171,17 +242,16 @@ def build_noise(sc: Scenario, n_sensors) -> NoiseModel:
     Raises
     ------
     ConfigError
-        If ``noise_pa`` is negative, or the fraction or speed is not positive.
+        If the fraction or the speed is not positive (a negative ``noise_pa``
+        is refused when the scenario is read).
     """
     if sc.sensors.noise_pa > 0:
         return NoiseModel.absolute(sc.sensors.noise_pa, n_sensors)
-    if sc.sensors.noise_pa < 0:
-        raise ConfigError(f"sensors.noise_pa must be non-negative, got {sc.sensors.noise_pa!r}")
     return NoiseModel.from_fraction(sc.sensors.noise_fraction, sc.motion.speed_m_s, n_sensors, sc.fluid.density_kg_m3)
 
 
-def build_filter(sc: Scenario, pod: POD, layout: SensorLayout, noise: NoiseModel) -> GridBayesFilter:
-    """Grid filter over the first ``pod.n_modes`` coefficients, bounds from the library.
+def filter_grid(sc: Scenario, pod: POD):
+    """The grid filter's domain and random walk over the first ``pod.n_modes`` coefficients, bounds from the library.
 
     The grid spans the range of the training coefficients, widened on each
     side by ``filter.margin`` times that range.
@@ -193,17 +263,14 @@ def build_filter(sc: Scenario, pod: POD, layout: SensorLayout, noise: NoiseModel
         diffusion, likelihood) and ``fluid.density_kg_m3`` [kg/m^3].
     pod : POD
         Fitted model; its training coefficients set the grid bounds.
-    layout : SensorLayout
-        Sensors of the measurement model.
-    noise : NoiseModel
-        Sensor noise assumed by the likelihood [Pa].
 
     Returns
     -------
-    GridBayesFilter
-        With a :class:`~lateralline.estimation.DiffusionMotion` whose standard
-        deviation per sqrt(s) is ``filter.diffusion`` times each
-        coefficient's grid range.
+    dict
+        ``filter_lower``, ``filter_upper`` (O,), ``filter_points`` (O,) of
+        int, ``filter_diffusion`` (O,): the standard deviation per sqrt(s) of
+        the :class:`~lateralline.estimation.RandomWalk`, ``filter.diffusion``
+        times each coefficient's grid range; ``correlated``: the likelihood.
 
     Raises
     ------
@@ -212,8 +279,6 @@ def build_filter(sc: Scenario, pod: POD, layout: SensorLayout, noise: NoiseModel
     """
     o = sc.pod.n_modes
     fs = sc.filter
-    if fs.likelihood not in ("correlated", "independent"):
-        raise ConfigError(f"filter.likelihood must be 'correlated' or 'independent', got {fs.likelihood!r}")
     if not fs.margin >= 0:
         raise ConfigError(f"filter.margin must be non-negative, got {fs.margin!r}")
     if not fs.diffusion:
@@ -232,11 +297,10 @@ def build_filter(sc: Scenario, pod: POD, layout: SensorLayout, noise: NoiseModel
     span = np.maximum(hi - lo, 1e-12 * max(1.0, np.abs(c).max()))
     lo, hi = lo - fs.margin * span, hi + fs.margin * span
     diff = np.array([fs.diffusion[min(i, len(fs.diffusion) - 1)] for i in range(o)], dtype=float)
-    model = MeasurementModel(pod, layout, o, sc.fluid.density_kg_m3)
-    return GridBayesFilter(
-        model, noise, lo, hi, fs.grid_points, DiffusionMotion(diff * (hi - lo)),
-        correlated_noise=fs.likelihood == "correlated",
-    )
+    return {
+        "filter_lower": lo, "filter_upper": hi, "filter_points": np.full(o, int(fs.grid_points)),
+        "filter_diffusion": diff * (hi - lo), "correlated": fs.likelihood == "correlated",
+    }
 
 
 def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, kind=None, progress=None):
@@ -252,8 +316,8 @@ def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, k
         The library; its flow conditions are the targets.
     hidden : int, optional
         Replaces ``mapping.hidden``.
-    kind : {"mlp", "interpolation"}, optional
-        Replaces ``mapping.kind``.
+    kind : str, optional
+        Replaces ``mapping.kind`` (a key of :data:`~lateralline.estimation.MAPPINGS`).
     progress : callable, optional
         ``progress(r, restarts)`` after each training restart.
 
@@ -275,41 +339,8 @@ def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, k
         if mapping.n_inputs_ != sc.pod.n_modes:
             raise ModelFileError(f"mapping file {mp.file!r} maps {mapping.n_inputs_} coefficients, pod.n_modes is {sc.pod.n_modes}")
         return mapping
-    kind = kind or mp.kind
-    if kind == "interpolation":
-        mapping = InterpolationMapping()
-    elif kind == "mlp":
-        mapping = MLPMapping(
-            hidden or mp.hidden, restarts=mp.restarts, validation_fraction=mp.validation_fraction,
-            test_fraction=mp.test_fraction, max_epochs=mp.max_epochs, patience=mp.patience, seed=mp.seed,
-        )
-    else:
-        raise ConfigError(f"mapping.kind must be 'mlp' or 'interpolation', got {kind!r}")
+    mapping = MAPPINGS[kind or mp.kind].from_settings(mp, hidden=hidden)
     return mapping.fit(pod.coefficients_[:, : sc.pod.n_modes], snapshots.alpha, snapshots.speed, progress=progress)
-
-
-def build_parameter_posterior(sc: Scenario, filt: GridBayesFilter, mapping) -> ParameterPosterior:
-    """The mapping evaluated on the filter's nodes, with bins over the library range.
-
-    Parameters
-    ----------
-    sc : Scenario
-        Uses the library's (Q, alpha) range, ``mapping.alpha_bin_deg`` and
-        ``mapping.credibility``.
-    filt : GridBayesFilter
-        The filter whose posterior will be summarised.
-    mapping : object
-        ``predict(coefficients) -> (alpha, speed)``.
-
-    Returns
-    -------
-    ParameterPosterior
-        Alpha bins of ``mapping.alpha_bin_deg`` over the library's range
-        widened by 5 deg each side; 100 speed bins over the library's speed
-        range widened by 10 % each side.
-    """
-    a_edges, q_edges = parameter_bins(sc)
-    return ParameterPosterior(filt.nodes, mapping, a_edges, q_edges, sc.mapping.credibility, spacing=filt.spacing_)
 
 
 def parameter_bins(sc: Scenario):
@@ -336,227 +367,92 @@ def parameter_bins(sc: Scenario):
     return a_edges, q_edges
 
 
-@dataclass(frozen=True, eq=False)
-class PodStudy:
-    """Mode-selection results of one formulation (Table 3.1, Fig. 3.1).
-
-    Parameters
-    ----------
-    formulation : str
-    n_modes : numpy.ndarray of int, shape (R,)
-    ebar_mean, ebar_max : numpy.ndarray, shape (R,)
-        Ē over the library snapshots [%].
-    energy_fraction : numpy.ndarray, shape (R,)
-        Energy fraction of each mode.
-    snapshots : SnapshotSet
-    pod : POD
-    body : ConformalBody
-    layout : SensorLayout
-    """
-
-    formulation: str
-    n_modes: np.ndarray
-    ebar_mean: np.ndarray
-    ebar_max: np.ndarray
-    energy_fraction: np.ndarray
-    snapshots: SnapshotSet
-    pod: POD
-    body: ConformalBody
-    layout: SensorLayout
-
-
-def run_pod_study(sc: Scenario, formulation=None) -> PodStudy:
-    """Build the library, fit the POD and tabulate Ē against the mode count.
-
-    Parameters
-    ----------
-    sc : Scenario
-        All settings; ``pod.max_modes_report`` caps the mode counts tabulated.
-    formulation : {"components", "speed"}, optional
-        Replaces ``sc.pod.formulation`` when given.
-
-    Returns
-    -------
-    PodStudy
-        Mean and maximum Ē [%] over the library and the energy fraction for
-        1 to ``min(pod.max_modes_report, modes available)`` modes, with the
-        objects used.
-    """
-    body, layout, snaps, pod = build_reduced_model(sc, formulation)
-    top = min(sc.pod.max_modes_report, pod.n_available)
-    counts = np.arange(1, top + 1)
-    errs = [pod.library_error(snaps, k) for k in counts]
-    return PodStudy(
-        formulation=pod.formulation, n_modes=counts, ebar_mean=np.array([e.mean() for e in errs]),
-        ebar_max=np.array([e.max() for e in errs]), energy_fraction=pod.energy_fraction_[:top],
-        snapshots=snaps, pod=pod, body=body, layout=layout,
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class EstimationStudy:
-    """The chapter-4 estimation study and the objects it used.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The settings of the study.
-    run : EstimationRun
-        Time series of the simulated rotation (true and estimated
-        coefficients, Ē, pressures).
-    snapshots : SnapshotSet
-        The training library; Ē is evaluated on its fluid points.
-    pod : POD
-        The fitted model whose coefficients are estimated.
-    body : ConformalBody
-        The robot body.
-    layout : SensorLayout
-        The pressure sensors on the body.
-    mapping : object
-        The coefficient -> (alpha, Q) mapping used for ``run.alpha_est``.
-    """
-
-    scenario: Scenario
-    run: EstimationRun
-    snapshots: SnapshotSet
-    pod: POD
-    body: ConformalBody
-    layout: SensorLayout
-    mapping: object = None
-
-    @property
-    def alpha_est(self):
-        """Estimated angle of attack per sample [rad], shape (T,)."""
-        return self.run.alpha_est
-
-    @property
-    def speed_est(self):
-        """Estimated flow speed per sample [m/s], shape (T,)."""
-        return self.run.speed_est
-
-
-def run_estimation_study(sc: Scenario, progress=None) -> EstimationStudy:
-    """Offline stage, then the simulated rotation with the filter in the loop.
-
-    Parameters
-    ----------
-    sc : Scenario
-        All settings; the ``motion`` section gives the speed [m/s],
-        amplitude and offset [deg], frequency [Hz], duration [s] and sample
-        rate [Hz], and ``run.seed`` seeds the sensor noise.
-    progress : callable, optional
-        Called as ``progress(k, n)`` after each of the n samples.
-
-    Returns
-    -------
-    EstimationStudy
-
-    Raises
-    ------
-    ConfigError
-        If the motion speed or sample rate is not positive, the duration is
-        negative, or another setting is invalid.
-    """
-    m = sc.motion
-    for name, value in (("speed_m_s", m.speed_m_s), ("sample_rate_hz", m.sample_rate_hz)):
-        if not value > 0:
-            raise ConfigError(f"motion.{name} must be positive, got {value!r}")
-    if not m.duration_s >= 0:
-        raise ConfigError(f"motion.duration_s must be non-negative, got {m.duration_s!r}")
-    lib = sc.library
-    if not lib.speed_min_m_s - 1e-12 <= m.speed_m_s <= lib.speed_max_m_s + 1e-12:
-        raise ConfigError(
-            f"motion.speed_m_s = {m.speed_m_s} m/s is outside the library range "
-            f"[{lib.speed_min_m_s}, {lib.speed_max_m_s}] m/s: widen library.speed_min_m_s/speed_max_m_s"
-        )
-    lo, hi = m.offset_deg - abs(m.amplitude_deg), m.offset_deg + abs(m.amplitude_deg)
-    if lo < lib.alpha_min_deg - 1e-9 or hi > lib.alpha_max_deg + 1e-9:
-        raise ConfigError(
-            f"the motion sweeps alpha over [{lo:g}, {hi:g}] deg, outside the library range "
-            f"[{lib.alpha_min_deg:g}, {lib.alpha_max_deg:g}] deg: widen library.alpha_min_deg/alpha_max_deg"
-        )
-    off = build_offline(sc)
-    params = build_parameter_posterior(sc, off.filter, off.mapping)
-    motion = SinusoidalMotion(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
-    run = simulate_estimation(
-        off.body, off.snapshots, off.pod, off.layout, off.noise, off.filter, motion, speed=m.speed_m_s, duration=m.duration_s,
-        sample_rate=m.sample_rate_hz, rng=np.random.default_rng(sc.run.seed),
-        circulation=sc.body.circulation_m2_s if not off.body.kutta else 0.0,
-        density=sc.fluid.density_kg_m3, progress=progress, mapping=off.mapping, parameters=params,
-    )
-    return EstimationStudy(scenario=sc, run=run, snapshots=off.snapshots, pod=off.pod, body=off.body, layout=off.layout, mapping=off.mapping)
-
-
-@dataclass(frozen=True, eq=False)
-class OfflineStage:
-    """The objects of the offline stage of one scenario, before any sample.
-
-    Parameters
-    ----------
-    body : ConformalBody
-        The robot body (or a panel body).
-    layout : SensorLayout
-        The N sensors.
-    snapshots : SnapshotSet
-        The training library.
-    pod : POD
-        The fitted model.
-    noise : NoiseModel
-        Sensor noise assumed by the filter [Pa].
-    filter : GridBayesFilter
-        The grid filter over the first ``pod.n_modes`` coefficients.
-    mapping : object
-        Coefficients -> (alpha, Q).
-    """
-
-    body: ConformalBody
-    layout: SensorLayout
-    snapshots: SnapshotSet
-    pod: POD
-    noise: NoiseModel
-    filter: GridBayesFilter
-    mapping: object
-
-
 def build_reduced_model(sc: Scenario, formulation=None):
-    """Body, sensors, snapshot library and fitted POD of a scenario.
+    """Body, sensors, snapshot library and fitted POD of a scenario (the part of the offline stage the POD study needs).
 
     Parameters
     ----------
     sc : Scenario
-        All settings.
+        All settings (resolved if it is not yet).
     formulation : {"components", "speed"}, optional
         Replaces ``sc.pod.formulation`` when given.
 
     Returns
     -------
-    body : ConformalBody or PanelBody
+    body : Body
     layout : SensorLayout
     snapshots : SnapshotSet
     pod : POD
     """
-    body = build_body(sc)
+    sc = resolve_scenario(sc)
+    body = make_body(sc.body)
     layout = build_layout(sc, body)
     snaps = build_library(sc, body, layout)
     return body, layout, snaps, build_pod(sc, snaps, formulation)
 
 
-def build_offline(sc: Scenario, progress=None) -> OfflineStage:
-    """Body, sensors, library, POD, noise, filter and mapping of a scenario, in that order.
+def with_layout(model: OfflineModel, layout: SensorLayout, scenario: Scenario | None = None) -> OfflineModel:
+    """The same offline model with other sensors: new measurement model, noise and filter grid; the rest shared.
+
+    The library and POD do not depend on the sensors beyond their probes
+    (modes at other angles are interpolated along the probe ring), so a
+    placement study can try many layouts on one offline stage.
+
+    Parameters
+    ----------
+    model : OfflineModel
+        Built by :func:`build_model` (with its POD).
+    layout : SensorLayout
+        The new sensors.
+    scenario : Scenario, optional
+        Settings for the noise and filter (default: the model's).
+
+    Returns
+    -------
+    OfflineModel
+    """
+    sc = scenario or model.scenario
+    o = sc.pod.n_modes
+    return replace(
+        model, scenario=sc, layout=layout, noise=build_noise(sc, layout.n_sensors),
+        measurement=MeasurementModel(model.pod, layout, o, sc.fluid.density_kg_m3), **filter_grid(sc, model.pod),
+    )
+
+
+def build_model(sc: Scenario, progress=None) -> OfflineModel:
+    """Run the offline stage of a scenario: body, sensors, library, POD, noise, filter grid and mapping, in that order.
 
     Parameters
     ----------
     sc : Scenario
-        All settings.
+        All settings (resolved if it is not yet).
     progress : callable, optional
         ``progress(r, restarts)`` after each mapping training restart.
 
     Returns
     -------
-    OfflineStage
+    OfflineModel
+        With its body, snapshot library and POD (which a model file does not keep).
+
+    Raises
+    ------
+    ConfigError
+        If a setting is invalid.
     """
+    from . import __version__
+
+    sc = resolve_scenario(sc)
     body, layout, snaps, pod = build_reduced_model(sc)
-    noise = build_noise(sc, layout.n_sensors)
-    filt = build_filter(sc, pod, layout, noise)
+    o = sc.pod.n_modes
     mapping = build_mapping(sc, pod, snaps, progress=progress)
-    return OfflineStage(body=body, layout=layout, snapshots=snaps, pod=pod, noise=noise, filter=filt, mapping=mapping)
+    a_edges, q_edges = parameter_bins(sc)
+    return OfflineModel(
+        scenario=sc, layout=layout, measurement=MeasurementModel(pod, layout, o, sc.fluid.density_kg_m3),
+        noise=build_noise(sc, layout.n_sensors), **filter_grid(sc, pod), mapping=mapping,
+        alpha_edges=a_edges, speed_edges=q_edges, credibility=sc.mapping.credibility,
+        field_x=snaps.x, field_y=snaps.y, field_mask=snaps.mask, field_modes=pod.modes_[:, :o], field_mean=pod.mean_,
+        singular_values=pod.singular_values_, library_coefficients=pod.coefficients_[:, :o],
+        library_alpha=snaps.alpha, library_speed=snaps.speed, circulation=circulation_of(sc, body),
+        body=body, snapshots=snaps, pod=pod,
+        version=__version__, created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    )

@@ -1,4 +1,4 @@
-"""Proper orthogonal decomposition of a :class:`~lateralline.snapshots.SnapshotSet`.
+"""Proper orthogonal decomposition of a :class:`~lateralline.flow.SnapshotSet`.
 
 Two formulations of the snapshot vector (thesis sec. 2.1):
 
@@ -23,7 +23,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .errors import ConfigError, GeometryError
-from .snapshots import SnapshotSet
+from .flow.snapshots import SnapshotSet
 
 __all__ = ["FORMULATIONS", "POD", "thin_pod", "percent_error", "select_n_modes"]
 

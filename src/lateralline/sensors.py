@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .bodies import Body
+from .constants import WATER_DENSITY
 from .errors import ConfigError
-from .geometry import ConformalBody
 from .pod import POD
-from .potential import WATER_DENSITY
 
 __all__ = ["SensorLayout", "NoiseModel", "MeasurementModel", "pair_indices", "difference_matrix"]
 
@@ -58,7 +58,7 @@ class SensorLayout:
     z: np.ndarray
 
     @classmethod
-    def from_angles(cls, body: ConformalBody, angles_deg):
+    def from_angles(cls, body: Body, angles_deg):
         """Sensors at circle-plane polar angles given in degrees."""
         angles = np.atleast_1d(np.asarray(angles_deg, dtype=float))
         _check_count(angles)
@@ -71,7 +71,7 @@ class SensorLayout:
         return cls(theta=theta, z=body.surface_point(theta))
 
     @classmethod
-    def from_arc_fractions(cls, body: ConformalBody, fractions):
+    def from_arc_fractions(cls, body: Body, fractions):
         """Sensors at arc-length fractions of the perimeter, counter-clockwise from the tail (parameter 0).
 
         Parameters
@@ -95,7 +95,7 @@ class SensorLayout:
         return cls.from_angles(body, np.degrees(np.interp(f * s[-1], s, grid)))
 
     @classmethod
-    def from_coordinates(cls, body: ConformalBody, xy):
+    def from_coordinates(cls, body: Body, xy):
         """Sensors at physical coordinates ``[[x, y], ...]`` [m] that lie on the surface."""
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
         if xy.shape[1] != 2:

@@ -7,7 +7,25 @@ class serves both: points on the body are addressed by their *polar angle*
 thesis does (Dang 2018, sec. 4.1-4.2).  Angles are in radians in the API and
 in degrees only in scenario files and on the command line.
 
-Conventions (see ``shared/notes/physics.md``): body-fixed frame with ``x``
+Complex potential of the thesis' eq. 4.1 in the circle plane,
+
+    F(zeta) = Q (zeta - zeta_c) e^{-i alpha} + Q R^2 e^{i alpha} / (zeta - zeta_c)
+              + i Gamma / (2 pi) ln(zeta - zeta_c),
+
+(Gamma positive clockwise), its derivative
+
+    w_zeta = Q [e^{-i alpha} - R^2 e^{i alpha} / (zeta - zeta_c)^2] + i Gamma / (2 pi (zeta - zeta_c))
+
+(eq. 4.2 with its sign typo corrected, see ``docs/physics.md``), and
+the physical complex velocity ``w = u - i v = w_zeta / (dz/dzeta)``.
+
+Because the Kutta circulation ``Gamma = 4 pi Q R sin(alpha - theta_TE)`` is
+itself linear in ``(Q cos alpha, Q sin alpha)``, every field is the
+combination ``Q cos(alpha) w_x + Q sin(alpha) w_y + Gamma_0 w_Gamma`` of three
+*basis fields* (:meth:`ConformalBody.field_basis`, combined by
+:mod:`lateralline.flow.potential`).
+
+Conventions (see ``docs/physics.md``): body-fixed frame with ``x``
 pointing from the head (leading edge, polar angle 180 deg) to the tail
 (trailing edge, polar angle 0), lengths in metres.
 """
@@ -19,9 +37,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .errors import GeometryError
+from ..errors import GeometryError
 
-__all__ = ["ConformalBody", "circle", "joukowski_foil", "solve_joukowski_parameters"]
+__all__ = ["ConformalBody", "circle", "joukowski_foil", "solve_joukowski_parameters", "kutta_circulation"]
 
 #: Tolerance, as a fraction of the circle radius, within which a point given by
 #: coordinates is accepted as lying on the body surface.
@@ -196,8 +214,6 @@ class ConformalBody:
         numpy.ndarray of complex, shape (3, ...)
             See :func:`lateralline.potential.basis_fields`, which calls this.
         """
-        from .potential import _basis_from_zeta
-
         return _basis_from_zeta(self, self.to_circle(z))
 
     def surface_basis(self, theta):
@@ -214,8 +230,6 @@ class ConformalBody:
             Exact on the surface (no inverse map), including the cusp; see
             :func:`lateralline.potential.surface_complex_velocity`.
         """
-        from .potential import _basis_from_zeta
-
         return _basis_from_zeta(self, self.center + self.radius * np.exp(1j * np.asarray(theta, dtype=float)))
 
     @property
@@ -296,3 +310,64 @@ def joukowski_foil(chord=0.192, thickness=0.038):
     """
     a, eps = solve_joukowski_parameters(chord, thickness)
     return ConformalBody("joukowski", a * (1 + eps), complex(-eps * a), a, True, float(chord))
+
+
+def kutta_circulation(body: "ConformalBody", speed, alpha):
+    """Circulation that puts the stagnation point on the trailing edge.
+
+    Parameters
+    ----------
+    body : ConformalBody
+        A body with ``kutta=True``.
+    speed : float or numpy.ndarray
+        Free-stream speed ``Q`` [m/s].
+    alpha : float or numpy.ndarray
+        Angle of attack [rad].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        ``Gamma = 4 pi Q R sin(alpha - theta_TE)`` [m^2/s], clockwise positive.
+    """
+    theta_te = body.trailing_edge_angle
+    if theta_te is None:
+        raise ValueError(f"body {body.name!r} has no trailing edge: give the circulation")
+    return 4.0 * np.pi * speed * body.radius * np.sin(alpha - theta_te)
+
+
+def _basis_zeta(body: "ConformalBody", zeta, derivative=False):
+    """Circle-plane basis velocities (or their zeta-derivatives), shape (3, ...)."""
+    s = zeta - body.center
+    r2 = body.radius**2
+    theta_te = body.trailing_edge_angle
+    if not derivative:
+        wx = 1.0 - r2 / s**2
+        wy = -1j - 1j * r2 / s**2
+        vortex = 1j / (2.0 * np.pi * s)
+    else:
+        wx = 2.0 * r2 / s**3
+        wy = 2j * r2 / s**3
+        vortex = -1j / (2.0 * np.pi * s**2)
+    if theta_te is not None:
+        # Gamma = 4 pi R (Qs cos(theta_te) - Qc sin(theta_te)) folded into wx, wy
+        k = 4.0 * np.pi * body.radius
+        wx = wx - k * np.sin(theta_te) * vortex
+        wy = wy + k * np.cos(theta_te) * vortex
+        vortex = np.zeros_like(vortex)
+    return np.stack([wx, wy, vortex])
+
+
+def _basis_from_zeta(body: "ConformalBody", zeta):
+    zeta = np.asarray(zeta, dtype=complex)
+    basis = _basis_zeta(body, zeta)
+    if body.a == 0:
+        return basis
+    jac = body.dz_dzeta(zeta)
+    near_cusp = np.abs(zeta - body.a) < 1e-9 * body.radius
+    safe = np.where(near_cusp, 1.0, jac)
+    out = basis / safe
+    if np.any(near_cusp):
+        # L'Hopital at the cusp: w_z -> w_zeta'(a) * a / 2
+        limit = _basis_zeta(body, np.full(zeta.shape, body.a + 0j), derivative=True) * body.a / 2.0
+        out = np.where(near_cusp, limit, out)
+    return out

@@ -12,7 +12,7 @@ head to tail).  Sources:
   to trailing edge) and plain CSV or whitespace columns of ``x, y`` (an
   optional header line, ``#`` comments);
 * NACA 4-digit designations (:func:`naca4`);
-* the built-in bodies of :mod:`lateralline.geometry` (:func:`from_conformal`);
+* the built-in bodies of :mod:`lateralline.bodies.conformal` (:func:`from_conformal`);
 * :func:`load_contour` resolves any of these from a string.
 
 Checking (:func:`make_contour`): consecutive repeated points are dropped and a
@@ -37,7 +37,8 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .errors import GeometryError
+from ..errors import GeometryError
+from .conformal import circle, joukowski_foil
 
 __all__ = [
     "Contour", "make_contour", "read_contour", "naca4", "from_conformal", "load_contour",
@@ -423,7 +424,7 @@ def naca4(code, closed_te=True, n_side=401):
 
 
 def from_conformal(body, n=1500):
-    """The contour of a :class:`~lateralline.geometry.ConformalBody`, in its own coordinates.
+    """The contour of a :class:`~lateralline.bodies.conformal.ConformalBody`, in its own coordinates.
 
     Parameters
     ----------
@@ -454,7 +455,7 @@ def load_contour(spec):
     ----------
     spec : str or pathlib.Path
         ``"circle"``, ``"joukowski"`` (the default bodies of
-        :mod:`lateralline.geometry`), ``"fish"`` (the fish-like profile
+        :mod:`lateralline.bodies.conformal`), ``"fish"`` (the fish-like profile
         shipped in ``lateralline/data/fish.csv``), a NACA designation such as
         ``"NACA0012"`` (closed trailing edge), or a coordinate file.
 
@@ -469,15 +470,13 @@ def load_contour(spec):
     GeometryError
         If the string is none of these or the contour is invalid.
     """
-    from .geometry import circle, joukowski_foil
-
     text = str(spec).strip()
     if text.lower() == "circle":
         return from_conformal(circle(), 720)
     if text.lower() == "joukowski":
         return from_conformal(joukowski_foil())
     if text.lower() in PACKAGED:
-        return read_contour(Path(__file__).resolve().parent / "data" / PACKAGED[text.lower()])
+        return read_contour(Path(__file__).resolve().parent.parent / "data" / PACKAGED[text.lower()])
     if re.fullmatch(r"\s*naca\s*\d+\s*", text, re.IGNORECASE):
         return naca4(text)
     path = Path(text)

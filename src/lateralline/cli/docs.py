@@ -1,6 +1,6 @@
 """The command-line reference (``docs/cli.md``), generated from the CLI itself so that it cannot drift.
 
-``python -m lateralline.cli_docs docs/cli.md`` rewrites the file; a test
+``python -m lateralline.cli.docs docs/cli.md`` rewrites the file; a test
 fails when the committed file differs from :func:`cli_reference`.
 """
 
@@ -9,6 +9,8 @@ from __future__ import annotations
 import sys
 import typing
 from pathlib import Path
+
+from ..io.files import write_text
 
 __all__ = ["cli_reference", "cli_synopsis", "update_readme", "main"]
 
@@ -96,7 +98,7 @@ def cli_reference():
     """
     import typer
 
-    from .cli import app
+    from .app import app
 
     root = typer.main.get_command(app)
     lines = [
@@ -119,7 +121,7 @@ def cli_reference():
 def _root():
     import typer
 
-    from .cli import app
+    from .app import app
 
     return typer.main.get_command(app)
 
@@ -163,14 +165,10 @@ def main(argv=None):
     """
     args = sys.argv[1:] if argv is None else argv
     path = Path(args[0] if args else "docs/cli.md")
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(cli_reference(), encoding="utf-8")
-    tmp.replace(path)
+    write_text(path, cli_reference())
     readme = path.resolve().parent.parent / "README.md"
     if readme.is_file() and START in readme.read_text(encoding="utf-8"):
-        tmp = readme.with_name("README.md.part")
-        tmp.write_text(update_readme(readme.read_text(encoding="utf-8")), encoding="utf-8")
-        tmp.replace(readme)
+        write_text(readme, update_readme(readme.read_text(encoding="utf-8")))
 
 
 if __name__ == "__main__":

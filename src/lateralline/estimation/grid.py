@@ -1,7 +1,7 @@
 """Grid (point-mass) recursive Bayesian filter over POD coefficients (eq. 2.10-2.12).
 
 The density lives on a regular grid over the O coefficients.  Each step:
-``predict(dt)`` convolves the posterior with the motion model (Chapman-
+``predict(dt)`` convolves the posterior with the transition model (Chapman-
 Kolmogorov), ``update(z)`` multiplies by the Gaussian likelihood of the
 pressure differences, computed in log space and normalised.  The model
 prediction ``D_s`` on the grid is fixed, so it is computed once.
@@ -9,39 +9,13 @@ prediction ``D_s`` on the grid is fixed, so it is computed once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel, NoiseModel, pair_indices
+from .base import FilterEstimate
 
-__all__ = ["Estimate", "GridBayesFilter"]
-
-
-@dataclass(frozen=True, eq=False)
-class Estimate:
-    """Point estimates and spread of the posterior at one instant.
-
-    Parameters
-    ----------
-    map : numpy.ndarray, shape (O,)
-        Maximum a posteriori coefficients (the thesis' estimate), refined
-        between grid nodes by the peak of a quadratic fitted to the
-        log-density on the 3^O neighbourhood of the best node (exact for a
-        Gaussian posterior, correlated or not).
-    map_node : numpy.ndarray, shape (O,)
-        The grid node with the largest posterior.
-    mean : numpy.ndarray, shape (O,)
-        Posterior mean.
-    cov : numpy.ndarray, shape (O, O)
-        Posterior covariance.
-    """
-
-    map: np.ndarray
-    map_node: np.ndarray
-    mean: np.ndarray
-    cov: np.ndarray
+__all__ = ["GridBayesFilter"]
 
 
 class GridBayesFilter:
@@ -57,8 +31,8 @@ class GridBayesFilter:
         Grid bounds per coefficient.
     n_points : int or array_like of int, shape (O,)
         Grid nodes per coefficient.
-    motion : object
-        Motion model with ``propagate(density, spacing, dt)``.
+    transition : TransitionModel
+        Prior over one step: ``propagate(density, spacing, dt)``.
     correlated_noise : bool
         Use the exact covariance of the differences (default) or treat pairs
         as independent as in eq. 2.11 (see :meth:`NoiseModel.whitener`).
@@ -71,9 +45,15 @@ class GridBayesFilter:
         Densities (normalised to sum 1) after the last update / prediction.
     log_likelihood_ : numpy.ndarray or None
         Log-likelihood of the last measurement on the grid.
+    misfit_ : float
+        Smallest chi-square ``-2 max log_likelihood_`` of the last update
+        (NaN if it had no data).
+    dof_ : int
+        Independent differences of the last update: N - 1 of the reporting
+        sensors for the exact likelihood, all their pairs for eq. 2.11.
     """
 
-    def __init__(self, model: MeasurementModel, noise: NoiseModel, lower, upper, n_points, motion, *, correlated_noise=True):
+    def __init__(self, model: MeasurementModel, noise: NoiseModel, lower, upper, n_points, transition, *, correlated_noise=True):
         lower = np.asarray(lower, dtype=float)
         upper = np.asarray(upper, dtype=float)
         o = model.n_modes
@@ -88,7 +68,7 @@ class GridBayesFilter:
             raise ConfigError(f"noise model has {noise.sigma.size} sensors, layout has {model.layout.n_sensors}")
         self.model = model
         self.noise = noise
-        self.motion = motion
+        self.transition = transition
         self.correlated_noise = bool(correlated_noise)
         self.axes_ = [np.linspace(lo, hi, k) for lo, hi, k in zip(lower, upper, n)]
         self.spacing_ = (upper - lower) / (n - 1)
@@ -114,12 +94,13 @@ class GridBayesFilter:
         self.posterior_ = prior / prior.sum()
         self.prior_ = self.posterior_.copy()
         self.log_likelihood_ = None
+        self.misfit_, self.dof_ = float("nan"), 0
 
     def predict(self, dt):
         """Propagate the posterior over ``dt`` seconds into the prior."""
         if not dt >= 0:
             raise ConfigError(f"time step must be non-negative, got {dt!r} s")
-        prior = self.motion.propagate(self.posterior_, self.spacing_, dt)
+        prior = self.transition.propagate(self.posterior_, self.spacing_, dt)
         total = prior.sum()
         self.prior_ = prior / total if total > 0 else np.full(self.shape_, 1.0 / prior.size)
         self.posterior_ = self.prior_.copy()
@@ -144,8 +125,9 @@ class GridBayesFilter:
 
         Returns
         -------
-        Estimate
+        FilterEstimate
         """
+        self.misfit_, self.dof_ = float("nan"), 0
         if z is not None:
             z = np.asarray(z, dtype=float)
             if z.shape != (self.model.layout.n_pairs,):
@@ -156,6 +138,9 @@ class GridBayesFilter:
                 resid = pred_w - w @ np.nan_to_num(z)
                 loglik = -0.5 * np.einsum("gr,gr->g", resid, resid).reshape(self.shape_)
                 self.log_likelihood_ = loglik
+                used = int(available.sum())
+                self.misfit_ = float(-2.0 * loglik.max())
+                self.dof_ = used - 1 if self.correlated_noise else used * (used - 1) // 2
                 logpost = np.log(np.maximum(self.prior_, 1e-300)) + loglik
                 logpost -= logpost.max()
                 post = np.exp(logpost)
@@ -177,7 +162,13 @@ class GridBayesFilter:
         return ok
 
     def estimate(self):
-        """MAP, mean and covariance of the current posterior."""
+        """MAP, mean, covariance and misfit of the current posterior.
+
+        Returns
+        -------
+        FilterEstimate
+            ``on_boundary`` is True when the best node lies on the edge of the grid.
+        """
         post = self.posterior_
         flat = post.ravel()
         mean = flat @ self._nodes
@@ -186,7 +177,8 @@ class GridBayesFilter:
         idx = np.unravel_index(int(np.argmax(flat)), self.shape_)
         node = np.array([ax[i] for ax, i in zip(self.axes_, idx)])
         refined = node + self._refine_peak(post, idx) * self.spacing_
-        return Estimate(map=refined, map_node=node, mean=mean, cov=cov)
+        edge = any(i in (0, n - 1) for i, n in zip(idx, self.shape_))
+        return FilterEstimate(map=refined, map_node=node, mean=mean, cov=cov, misfit=self.misfit_, dof=self.dof_, on_boundary=edge)
 
     def _refine_peak(self, post, idx):
         """Offset (in cells) of the peak of a quadratic fitted around node ``idx``."""

@@ -1,12 +1,17 @@
-"""Live estimation: one model file, one pressure sample at a time.
+"""The per-sample assimilation step: one pressure sample in, the flow estimate out.
 
-:class:`Estimator` is rebuilt from a model file alone (no snapshot library,
-no POD, no training): ``Estimator.from_file("model.nc")``.  Each call of
+:class:`Estimator` is the one implementation of "difference, predict,
+update, summarise, map, judge" that every front end uses: the chapter-4
+study (:func:`lateralline.studies.run_estimation_study`), the closed loop
+(:func:`lateralline.studies.run_control_study`) and live tracking
+(``lateralline track``).  It is built from an offline model
+(:class:`lateralline.offline.OfflineModel`, built by
+:func:`lateralline.build_model` or read by :func:`lateralline.load_model`;
+any object with the attributes of :class:`LiveModel` will do).  Each call of
 :meth:`Estimator.update` takes the time and the N gauge pressures of one
 sample, forms the pairwise differences, runs the filter's ``predict(dt)``
-(none before the first sample) and ``update``, and returns an
-:class:`Estimate`, exactly as the batch study
-(:func:`~lateralline.pipeline.run_estimation_study`) does sample by sample.
+(none before the first sample) and ``update``, pushes the posterior through
+the mapping and returns an :class:`Estimate`.
 
 Health flag of an estimate, in order of precedence:
 
@@ -30,16 +35,15 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from scipy.special import chdtri
 
-from .errors import ModelFileError, StreamError
-from .model_file import TrainedModel, build_model, load_model
-from .scenario import Scenario
-from .sensors import pair_indices
+from ..errors import ModelFileError, StreamError
+from ..sensors import pair_indices
 
-__all__ = ["MISFIT_PROBABILITY", "Estimate", "Estimator"]
+__all__ = ["MISFIT_PROBABILITY", "Estimate", "Estimator", "LiveModel"]
 
 #: false-alarm probability per sample of the misfit test of the health flag
 MISFIT_PROBABILITY = 1e-6
@@ -89,6 +93,10 @@ class Estimate:
         The MAP node lies on the boundary of the filter grid.
     latency_s : float
         Wall time of this update [s].
+    filter_seconds : float
+        Wall time of the filter's predict and update alone [s].
+    alpha_density : numpy.ndarray, shape (B,)
+        Marginal posterior density of alpha on the model's bins [1/rad].
     """
 
     time: float
@@ -108,6 +116,8 @@ class Estimate:
     dof: int
     on_edge: bool
     latency_s: float
+    filter_seconds: float = float("nan")
+    alpha_density: np.ndarray | None = None
 
     def to_dict(self):
         """JSON-ready summary (angles in degrees, as ``lateralline track`` prints it).
@@ -138,76 +148,58 @@ class Estimate:
         }
 
 
+class LiveModel(Protocol):
+    """What :class:`Estimator` needs of an offline model.
+
+    Attributes
+    ----------
+    scenario : lateralline.scenario.Scenario
+        Its ``name`` appears in error messages.
+    layout : lateralline.sensors.SensorLayout
+        The N sensors, in the order of the pressures.
+    mapping : lateralline.estimation.Mapping
+        Coefficients -> (alpha, Q).
+    """
+
+    def make_filter(self):
+        """A fresh filter with its prior."""
+
+    def make_parameters(self, filt):
+        """The (alpha, Q) posterior summariser of ``filt``'s posterior."""
+
+
 class Estimator:
-    """Recursive flow estimation from one robot's trained model, sample by sample.
+    """Recursive flow estimation from one robot's offline model, sample by sample.
 
     Parameters
     ----------
-    model : TrainedModel
-        From :func:`~lateralline.model_file.load_model` or
-        :func:`~lateralline.model_file.build_model`.
+    model : LiveModel
+        An :class:`~lateralline.offline.OfflineModel` (from
+        :func:`lateralline.build_model` or :func:`lateralline.load_model`).
     source : str
         Where the model comes from, for error messages.
 
     Attributes
     ----------
-    model : TrainedModel
-    filter : GridBayesFilter
-        The grid filter (uniform prior at the start).
+    model : LiveModel
+    filter : Filter
+        The filter (its prior at the start).
     parameters : ParameterPosterior
-        The (alpha, Q) summariser on the filter's nodes.
+        The (alpha, Q) summariser of the filter's posterior.
     """
 
-    def __init__(self, model: TrainedModel, source="the model"):
+    def __init__(self, model: LiveModel, source="the model"):
         self.model = model
         self.source = source
         self.filter = model.make_filter()
         self.parameters = model.make_parameters(self.filter)
-        self._pairs = pair_indices(model.n_sensors)
+        self._pairs = pair_indices(model.layout.n_sensors)
         self.reset()
-
-    @classmethod
-    def from_file(cls, path, expected: Scenario | None = None):
-        """Load and check a model file (see :func:`~lateralline.model_file.load_model`).
-
-        Parameters
-        ----------
-        path : str or pathlib.Path
-            Written by ``lateralline build``.
-        expected : Scenario, optional
-            Refuse the file unless it was built from this scenario.
-
-        Returns
-        -------
-        Estimator
-
-        Raises
-        ------
-        ModelFileError
-            If the file is unreadable, damaged, edited or from another scenario.
-        """
-        return cls(load_model(path, expected), source=f"model file {str(path)!r}")
-
-    @classmethod
-    def from_scenario(cls, sc: Scenario):
-        """Run the offline stage now (as ``lateralline build`` does) and estimate with the result.
-
-        Parameters
-        ----------
-        sc : Scenario
-            The robot's scenario.
-
-        Returns
-        -------
-        Estimator
-        """
-        return cls(build_model(sc), source=f"the model of scenario {sc.name!r}")
 
     @property
     def n_sensors(self):
         """Number of pressures N expected per sample."""
-        return self.model.n_sensors
-
+        return self.model.layout.n_sensors
     def reset(self):
         """Forget all samples: uniform prior, no previous time."""
         self.filter.reset()
@@ -270,21 +262,16 @@ class Estimator:
             raise StreamError(f"sample time {t!r} s is not after the previous sample's {self._t_prev!r} s")
         z = self.differences(pressures)
         filt = self.filter
+        tic_filter = time.perf_counter()
         if self._t_prev is not None:
             filt.predict(t - self._t_prev)
         self._t_prev = t
-        loglik_before = filt.log_likelihood_
         est = filt.update(z)
+        filter_seconds = time.perf_counter() - tic_filter
         summary = self.parameters.summarise(filt.posterior_)
         alpha, speed = self.model.mapping.predict(est.map)
         missing = tuple(int(i) for i in np.flatnonzero(~np.isfinite(np.asarray(pressures, dtype=float).ravel())))
-        used = self.n_sensors - len(missing)
-        misfit, dof = float("nan"), 0
-        if used >= 2 and filt.log_likelihood_ is not None and filt.log_likelihood_ is not loglik_before:
-            misfit = float(-2.0 * filt.log_likelihood_.max())
-            dof = used - 1 if filt.correlated_noise else used * (used - 1) // 2
-        node = [int(np.argmin(np.abs(ax - c))) for ax, c in zip(filt.axes_, est.map_node)]
-        on_edge = any(i in (0, n - 1) for i, n in zip(node, filt.shape_))
+        misfit, dof, on_edge = est.misfit, est.dof, est.on_boundary
         if dof == 0:
             health = "no-data"
         elif on_edge or misfit > chdtri(dof, MISFIT_PROBABILITY):
@@ -298,5 +285,6 @@ class Estimator:
             alpha=float(alpha), alpha_median=summary.alpha_median, alpha_interval=summary.alpha_interval,
             speed=float(speed), speed_median=summary.speed_median, speed_interval=summary.speed_interval,
             credibility=self.parameters.credibility, health=health, missing=missing, misfit=misfit, dof=dof,
-            on_edge=on_edge, latency_s=time.perf_counter() - tic,
+            on_edge=on_edge, latency_s=time.perf_counter() - tic, filter_seconds=filter_seconds,
+            alpha_density=summary.alpha_density,
         )

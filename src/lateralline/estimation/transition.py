@@ -1,8 +1,10 @@
-"""Motion models ``Pr(Lambda(t) | Lambda(t - dt))`` for the grid filter (eq. 2.12).
+"""Transition models ``Pr(Lambda(t) | Lambda(t - dt))`` of the coefficients for the grid filter (eq. 2.12).
 
-A motion model is any object with ``propagate(density, spacing, dt)`` that
-returns the predicted density on the same grid; the filter never inspects its
-type.
+A transition model is any object with ``propagate(density, spacing, dt)``
+that returns the predicted density on the same grid
+(:class:`~lateralline.estimation.base.TransitionModel`); the filter never
+inspects its type.  (The robot's own rotation is
+:class:`lateralline.flow.SinusoidalRotation`.)
 """
 
 from __future__ import annotations
@@ -15,11 +17,11 @@ from scipy.special import ive
 
 from ..errors import ConfigError
 
-__all__ = ["DiffusionMotion", "StaticMotion"]
+__all__ = ["RandomWalk", "Static"]
 
 
 @dataclass(frozen=True, eq=False)
-class DiffusionMotion:
+class RandomWalk:
     """Random walk: each coefficient diffuses independently.
 
     Parameters
@@ -77,8 +79,8 @@ def _diffuse_axis(density, sigma, axis):
 
 
 @dataclass(frozen=True)
-class StaticMotion:
-    """No motion: the prior is the previous posterior (a static parameter)."""
+class Static:
+    """No change: the prior is the previous posterior (a static parameter)."""
 
     def propagate(self, density, spacing, dt):
         """Return a copy of ``density``.

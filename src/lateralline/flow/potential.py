@@ -1,22 +1,14 @@
-"""Closed-form potential flow past a :class:`~lateralline.geometry.ConformalBody`.
+"""Potential flow past a body: basis fields combined for any flow condition, and Bernoulli's pressure.
 
-Complex potential of the thesis' eq. 4.1 in the circle plane,
-
-    F(zeta) = Q (zeta - zeta_c) e^{-i alpha} + Q R^2 e^{i alpha} / (zeta - zeta_c)
-              + i Gamma / (2 pi) ln(zeta - zeta_c),
-
-(Gamma positive clockwise), its derivative
-
-    w_zeta = Q [e^{-i alpha} - R^2 e^{i alpha} / (zeta - zeta_c)^2] + i Gamma / (2 pi (zeta - zeta_c))
-
-(eq. 4.2 with its sign typo corrected, see ``shared/notes/physics.md``), and
-the physical complex velocity ``w = u - i v = w_zeta / (dz/dzeta)``.
-
-Because the Kutta circulation ``Gamma = 4 pi Q R sin(alpha - theta_TE)`` is
-itself linear in ``(Q cos alpha, Q sin alpha)``, every field is the
-combination ``Q cos(alpha) w_x + Q sin(alpha) w_y + Gamma_0 w_Gamma`` of three
-*basis fields*; a whole snapshot library therefore costs three field
-evaluations (:func:`basis_fields`).
+Every body provides three *basis fields* (:meth:`Body.field_basis`): the
+complex velocity ``w = u - i v`` of a unit free stream along ``x``, along
+``y`` (each with its Kutta circulation if the body has a trailing edge) and
+of a unit clockwise circulation.  Because the Kutta circulation is itself
+linear in ``(Q cos alpha, Q sin alpha)``, the field of any flow condition is
+``Q cos(alpha) w_x + Q sin(alpha) w_y + Gamma_0 w_Gamma``: a whole snapshot
+library costs three field evaluations.  The closed forms of the conformal
+bodies are in :mod:`lateralline.bodies.conformal`, the panel method's in
+:mod:`lateralline.bodies.panel`.
 
 Units: metres, m/s, pascals, kg/m^3; angles in radians.
 """
@@ -25,11 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import ConformalBody
+from ..bodies import Body
+from ..constants import WATER_DENSITY
 
 __all__ = [
-    "WATER_DENSITY",
-    "kutta_circulation",
     "basis_fields",
     "combine_basis",
     "complex_velocity",
@@ -38,72 +29,7 @@ __all__ = [
     "pressure_coefficient",
 ]
 
-#: Density of water [kg/m^3].
-WATER_DENSITY = 1000.0
-
-
-def kutta_circulation(body: ConformalBody, speed, alpha):
-    """Circulation that puts the stagnation point on the trailing edge.
-
-    Parameters
-    ----------
-    body : ConformalBody
-        A body with ``kutta=True``.
-    speed : float or numpy.ndarray
-        Free-stream speed ``Q`` [m/s].
-    alpha : float or numpy.ndarray
-        Angle of attack [rad].
-
-    Returns
-    -------
-    float or numpy.ndarray
-        ``Gamma = 4 pi Q R sin(alpha - theta_TE)`` [m^2/s], clockwise positive.
-    """
-    theta_te = body.trailing_edge_angle
-    if theta_te is None:
-        raise ValueError(f"body {body.name!r} has no trailing edge: give the circulation")
-    return 4.0 * np.pi * speed * body.radius * np.sin(alpha - theta_te)
-
-
-def _basis_zeta(body: ConformalBody, zeta, derivative=False):
-    """Circle-plane basis velocities (or their zeta-derivatives), shape (3, ...)."""
-    s = zeta - body.center
-    r2 = body.radius**2
-    theta_te = body.trailing_edge_angle
-    if not derivative:
-        wx = 1.0 - r2 / s**2
-        wy = -1j - 1j * r2 / s**2
-        vortex = 1j / (2.0 * np.pi * s)
-    else:
-        wx = 2.0 * r2 / s**3
-        wy = 2j * r2 / s**3
-        vortex = -1j / (2.0 * np.pi * s**2)
-    if theta_te is not None:
-        # Gamma = 4 pi R (Qs cos(theta_te) - Qc sin(theta_te)) folded into wx, wy
-        k = 4.0 * np.pi * body.radius
-        wx = wx - k * np.sin(theta_te) * vortex
-        wy = wy + k * np.cos(theta_te) * vortex
-        vortex = np.zeros_like(vortex)
-    return np.stack([wx, wy, vortex])
-
-
-def _basis_from_zeta(body: ConformalBody, zeta):
-    zeta = np.asarray(zeta, dtype=complex)
-    basis = _basis_zeta(body, zeta)
-    if body.a == 0:
-        return basis
-    jac = body.dz_dzeta(zeta)
-    near_cusp = np.abs(zeta - body.a) < 1e-9 * body.radius
-    safe = np.where(near_cusp, 1.0, jac)
-    out = basis / safe
-    if np.any(near_cusp):
-        # L'Hopital at the cusp: w_z -> w_zeta'(a) * a / 2
-        limit = _basis_zeta(body, np.full(zeta.shape, body.a + 0j), derivative=True) * body.a / 2.0
-        out = np.where(near_cusp, limit, out)
-    return out
-
-
-def basis_fields(body: ConformalBody, z):
+def basis_fields(body: Body, z):
     """The three basis complex-velocity fields at physical points.
 
     Delegates to ``body.field_basis(z)``: any body with that method (a
@@ -162,7 +88,7 @@ def combine_basis(basis, speed, alpha, circulation=0.0):
     return w.reshape(speed.shape + basis.shape[1:])
 
 
-def complex_velocity(body: ConformalBody, z, speed, alpha, circulation=0.0):
+def complex_velocity(body: Body, z, speed, alpha, circulation=0.0):
     """Complex velocity ``w = u - i v`` at physical points.
 
     Parameters
@@ -187,7 +113,7 @@ def complex_velocity(body: ConformalBody, z, speed, alpha, circulation=0.0):
     return combine_basis(basis_fields(body, z), speed, alpha, circulation)
 
 
-def surface_complex_velocity(body: ConformalBody, theta, speed, alpha, circulation=0.0):
+def surface_complex_velocity(body: Body, theta, speed, alpha, circulation=0.0):
     """Complex velocity at surface points given by polar angle ``theta`` [rad].
 
     Delegates to ``body.surface_basis(theta)``; for a :class:`ConformalBody`

@@ -5,19 +5,18 @@ of a regular field grid *and* at probe points on the body surface, for one
 flow condition ``(Q, alpha)``.  Probes let the POD modes be evaluated exactly
 where sensors sit (see :meth:`lateralline.pod.POD.modes_at`).
 
-Files are netCDF-4 (via xarray/h5netcdf); nothing is pickled.
+No file I/O here: :mod:`lateralline.io.netcdf` reads and writes snapshot sets.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError, ModelFileError
-from .geometry import ConformalBody
-from .potential import basis_fields, combine_basis
+from ..bodies import Body
+from ..errors import ConfigError, ModelFileError
+from .potential import basis_fields, combine_basis, surface_complex_velocity
 
 __all__ = ["FieldGrid", "SnapshotSet", "parameter_grid", "generate_library", "default_field_grid"]
 
@@ -65,7 +64,7 @@ class FieldGrid:
         return self.x[None, :] + 1j * self.y[:, None]
 
 
-def default_field_grid(body: ConformalBody, nx=141, ny=71):
+def default_field_grid(body: Body, nx=141, ny=71):
     """The default grid: ``[-L, L] x [-L/2, L/2]`` around the body (L = chord or diameter).
 
     For the circle the grid is ``[-2D, 2D] x [-D, D]`` so that it extends a
@@ -211,61 +210,8 @@ class SnapshotSet:
         out[..., self.mask] = values
         return out
 
-    # ------------------------------------------------------------- file I/O
-    def to_dataset(self):
-        """This set as an :class:`xarray.Dataset`."""
-        import xarray as xr
 
-        return xr.Dataset(
-            {
-                "speed": ("snapshot", self.speed, {"units": "m/s", "long_name": "free-stream speed Q"}),
-                "alpha": ("snapshot", self.alpha, {"units": "rad", "long_name": "angle of attack"}),
-                "mask": (("y", "x"), self.mask.astype(np.int8), {"long_name": "1 at fluid points"}),
-                "u": (("snapshot", "point"), self.u, {"units": "m/s"}),
-                "v": (("snapshot", "point"), self.v, {"units": "m/s"}),
-                "probe_theta": ("probe", self.probe_theta, {"units": "rad", "long_name": "circle-plane polar angle"}),
-                "probe_u": (("snapshot", "probe"), self.probe_u, {"units": "m/s"}),
-                "probe_v": (("snapshot", "probe"), self.probe_v, {"units": "m/s"}),
-            },
-            coords={"x": ("x", self.x, {"units": "m"}), "y": ("y", self.y, {"units": "m"})},
-            attrs={"lateralline_kind": "SnapshotSet", **{k: v for k, v in self.attrs.items()}},
-        )
-
-    def save(self, path):
-        """Write to a netCDF-4 file (written to a temporary name, then renamed)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".part")
-        self.to_dataset().to_netcdf(tmp, engine="h5netcdf")
-        tmp.replace(path)
-
-    @classmethod
-    def load(cls, path):
-        """Read a file written by :meth:`save`.
-
-        Raises
-        ------
-        ModelFileError
-            If the file is missing, unreadable or not a snapshot set.
-        """
-        import xarray as xr
-
-        try:
-            with xr.open_dataset(path, engine="h5netcdf") as ds:
-                ds.load()
-        except (OSError, ValueError) as exc:
-            raise ModelFileError(f"cannot read snapshot file {str(path)!r}: {exc}") from None
-        if ds.attrs.get("lateralline_kind") != "SnapshotSet":
-            raise ModelFileError(f"{str(path)!r} is not a lateralline snapshot file")
-        attrs = {k: v for k, v in ds.attrs.items() if k != "lateralline_kind"}
-        return cls(
-            speed=ds["speed"].values, alpha=ds["alpha"].values, x=ds["x"].values, y=ds["y"].values,
-            mask=ds["mask"].values.astype(bool), u=ds["u"].values, v=ds["v"].values,
-            probe_theta=ds["probe_theta"].values, probe_u=ds["probe_u"].values,
-            probe_v=ds["probe_v"].values, attrs=attrs,
-        )
-
-
-def generate_library(body: ConformalBody, grid: FieldGrid, speed, alpha, probe_theta, circulation=0.0):
+def generate_library(body: Body, grid: FieldGrid, speed, alpha, probe_theta, circulation=0.0):
     """Potential-flow snapshots over the given flow conditions.
 
     Parameters
@@ -291,8 +237,6 @@ def generate_library(body: ConformalBody, grid: FieldGrid, speed, alpha, probe_t
     mask = ~body.contains(pts)
     if not mask.any():
         raise ConfigError("the field grid leaves no fluid points (every point is inside the body)")
-    from .potential import surface_complex_velocity
-
     probe_theta = np.asarray(probe_theta, dtype=float)
     w = combine_basis(basis_fields(body, pts[mask]), speed, alpha, circulation)
     wp = surface_complex_velocity(body, probe_theta, speed, alpha, circulation)

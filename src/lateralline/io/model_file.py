@@ -1,9 +1,8 @@
-"""The trained model of one robot: built once offline, saved to one file, loaded for live estimation.
+"""The model file: one robot's :class:`~lateralline.estimation.OfflineModel` in one netCDF-4 file.
 
-:func:`build_model` runs the offline stage of a scenario (snapshot library,
-POD, mode selection, measurement model, filter grid, mapping) and keeps only
-what the live stage needs; :func:`save_model` writes it as netCDF-4 (HDF5,
-through xarray/h5netcdf) and :func:`load_model` reads it back.
+:func:`save_model` writes what the live stage needs of an offline model
+(built by :func:`lateralline.build_model`) as netCDF-4 (HDF5, through
+xarray/h5netcdf) and :func:`load_model` reads it back, checked.
 
 The file holds plain float64 arrays and string/number attributes only; it is
 read with xarray and the scenario text with :mod:`tomllib`, so loading never
@@ -17,25 +16,20 @@ with the name of what changed.
 from __future__ import annotations
 
 import hashlib
-import os
-from dataclasses import dataclass
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError, LateralLineError, ModelFileError
-from .estimation import DiffusionMotion, GridBayesFilter
-from .estimation.parameters import ParameterPosterior
-from .mapping import InterpolationMapping, MLPMapping
-from .scenario import Scenario, scenario_from_toml, scenario_to_toml
-from .sensors import MeasurementModel, NoiseModel, SensorLayout
+from ..errors import ConfigError, LateralLineError, ModelFileError
+from ..estimation import MAPPINGS, OfflineModel
+from ..scenario import Scenario, scenario_from_toml, scenario_to_toml
+from ..sensors import MeasurementModel, NoiseModel, SensorLayout
+from .files import atomic_write
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "TrainedModel", "build_model", "save_model", "load_model"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "OFFLINE_SECTIONS", "save_model", "load_model"]
 
 FORMAT_NAME = "lateralline-model"
 FORMAT_VERSION = 1
-_MAPPINGS = {"mlp": MLPMapping, "interpolation": InterpolationMapping}
 #: sections that the offline stage reads; a model is "from another scenario" if one of them differs
 OFFLINE_SECTIONS = ("body", "fluid", "library", "field", "pod", "sensors", "filter", "mapping")
 
@@ -65,189 +59,8 @@ _VARIABLES = {
 }
 
 
-@dataclass(frozen=True, eq=False)
-class TrainedModel:
-    """Everything the live stage needs, without the snapshot library or the POD object.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The resolved scenario it was built from.
-    layout : SensorLayout
-        The N sensors (polar angles [rad], positions [m]).
-    measurement : MeasurementModel
-        Pairwise pressure differences as quadratic forms of the O coefficients.
-    noise : NoiseModel
-        Standard deviation per sensor assumed by the likelihood [Pa], shape (N,).
-    filter_lower, filter_upper : numpy.ndarray, shape (O,)
-        Bounds of the filter grid (coefficient units).
-    filter_points : numpy.ndarray of int, shape (O,)
-        Grid nodes per coefficient.
-    filter_diffusion : numpy.ndarray, shape (O,)
-        Random-walk standard deviation per sqrt(s) of each coefficient.
-    correlated : bool
-        Exact covariance of the differences (True) or eq. 2.11 (False).
-    mapping : MLPMapping or InterpolationMapping
-        Coefficients -> (alpha [rad], Q [m/s]).
-    alpha_edges : numpy.ndarray, shape (B + 1,)
-        Bins of the posterior density of alpha [rad].
-    speed_edges : numpy.ndarray, shape (S + 1,)
-        Bins of the posterior density of the speed [m/s].
-    credibility : float
-        Probability inside the credible intervals.
-    field_x, field_y : numpy.ndarray, shapes (nx,), (ny,)
-        The field grid [m].
-    field_mask : numpy.ndarray of bool, shape (ny, nx)
-        True at the P fluid points.
-    field_modes : numpy.ndarray, shape (D, O)
-        The first O POD modes on the fluid points (D = 2P for ``components``,
-        P for ``speed``).
-    field_mean : numpy.ndarray, shape (D,)
-        The subtracted mean (zeros without ``pod.subtract_mean``).
-    singular_values : numpy.ndarray, shape (r,)
-        All singular values of the library.
-    library_coefficients : numpy.ndarray, shape (M, O)
-        Coefficients of the library snapshots.
-    library_alpha, library_speed : numpy.ndarray, shape (M,)
-        Their flow conditions [rad], [m/s].
-    version : str
-        lateralline version that built the model.
-    created : str
-        Creation time (ISO 8601, UTC).
-    """
-
-    scenario: Scenario
-    layout: SensorLayout
-    measurement: MeasurementModel
-    noise: NoiseModel
-    filter_lower: np.ndarray
-    filter_upper: np.ndarray
-    filter_points: np.ndarray
-    filter_diffusion: np.ndarray
-    correlated: bool
-    mapping: object
-    alpha_edges: np.ndarray
-    speed_edges: np.ndarray
-    credibility: float
-    field_x: np.ndarray
-    field_y: np.ndarray
-    field_mask: np.ndarray
-    field_modes: np.ndarray
-    field_mean: np.ndarray
-    singular_values: np.ndarray
-    library_coefficients: np.ndarray
-    library_alpha: np.ndarray
-    library_speed: np.ndarray
-    version: str = ""
-    created: str = ""
-
-    @property
-    def n_modes(self):
-        """Number of estimated POD coefficients O."""
-        return self.measurement.n_modes
-
-    @property
-    def n_sensors(self):
-        """Number of sensors N."""
-        return self.layout.n_sensors
-
-    def make_filter(self):
-        """A fresh grid filter identical to the one of the batch study.
-
-        Returns
-        -------
-        GridBayesFilter
-            With a uniform prior over the stored grid.
-        """
-        return GridBayesFilter(
-            self.measurement, self.noise, self.filter_lower, self.filter_upper, self.filter_points,
-            DiffusionMotion(self.filter_diffusion), correlated_noise=self.correlated,
-        )
-
-    def make_parameters(self, filt):
-        """The (alpha, Q) posterior summariser on a filter's nodes.
-
-        Parameters
-        ----------
-        filt : GridBayesFilter
-            A filter made by :meth:`make_filter`.
-
-        Returns
-        -------
-        ParameterPosterior
-        """
-        return ParameterPosterior(filt.nodes, self.mapping, self.alpha_edges, self.speed_edges, self.credibility, spacing=filt.spacing_)
-
-    def speed_field(self, coefficients):
-        """Local flow speed on the field grid reconstructed from coefficients.
-
-        Parameters
-        ----------
-        coefficients : array_like, shape (..., O)
-            POD coefficients (e.g. an estimate's MAP).
-
-        Returns
-        -------
-        numpy.ndarray, shape (..., ny, nx)
-            Speed [m/s] at the fluid points, NaN inside the body.
-        """
-        c = np.asarray(coefficients, dtype=float)
-        vec = self.field_mean + c @ self.field_modes.T
-        if self.scenario.pod.formulation == "speed":
-            speed = np.abs(vec)
-        else:
-            p = vec.shape[-1] // 2
-            speed = np.hypot(vec[..., :p], vec[..., p:])
-        out = np.full(c.shape[:-1] + self.field_mask.shape, np.nan)
-        out[..., self.field_mask] = speed
-        return out
-
-
-def build_model(sc: Scenario, progress=None) -> TrainedModel:
-    """Run the offline stage of a scenario and keep what the live stage needs.
-
-    The filter and the posterior summariser are the ones
-    :func:`~lateralline.pipeline.run_estimation_study` builds for the same
-    scenario, so live estimates reproduce the batch study.
-
-    Parameters
-    ----------
-    sc : Scenario
-        Uses every section that :data:`OFFLINE_SECTIONS` lists (and
-        ``motion.speed_m_s`` when the noise is a fraction of the dynamic pressure).
-    progress : callable, optional
-        ``progress(r, restarts)`` after each mapping training restart.
-
-    Returns
-    -------
-    TrainedModel
-
-    Raises
-    ------
-    ConfigError
-        If a setting is invalid (as for ``lateralline estimate``).
-    """
-    from . import __version__
-    from .pipeline import build_offline, parameter_bins
-
-    off = build_offline(sc, progress=progress)
-    layout, snaps, pod, noise, filt, mapping = off.layout, off.snapshots, off.pod, off.noise, off.filter, off.mapping
-    a_edges, q_edges = parameter_bins(sc)
-    o = sc.pod.n_modes
-    return TrainedModel(
-        scenario=sc, layout=layout, measurement=filt.model, noise=noise,
-        filter_lower=np.array([ax[0] for ax in filt.axes_]), filter_upper=np.array([ax[-1] for ax in filt.axes_]),
-        filter_points=np.array(filt.shape_, dtype=int), filter_diffusion=np.asarray(filt.motion.std_per_sqrt_s, dtype=float),
-        correlated=filt.correlated_noise, mapping=mapping, alpha_edges=a_edges, speed_edges=q_edges,
-        credibility=sc.mapping.credibility, field_x=snaps.x, field_y=snaps.y, field_mask=snaps.mask,
-        field_modes=pod.modes_[:, :o], field_mean=pod.mean_, singular_values=pod.singular_values_,
-        library_coefficients=pod.coefficients_[:, :o], library_alpha=snaps.alpha, library_speed=snaps.speed,
-        version=__version__, created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-    )
-
-
 # ---------------------------------------------------------------- writing
-def _arrays(model: TrainedModel):
+def _arrays(model: OfflineModel):
     derived = {
         "sensor_theta": model.layout.theta, "sensor_x": model.layout.z.real, "sensor_y": model.layout.z.imag,
         "sensor_modes": model.measurement.sensor_modes_, "measurement_forms": model.measurement.forms_,
@@ -284,13 +97,13 @@ def _attrs_digest(attrs):
     return _digest(*(f"{k}={canonical(v)}" for k, v in sorted(attrs.items()) if k not in skip))
 
 
-def save_model(model: TrainedModel, path):
-    """Write a model to one netCDF-4 file (under ``PATH.part``, then renamed).
+def save_model(model: OfflineModel, path):
+    """Write a model to one netCDF-4 file, atomically.
 
     Parameters
     ----------
-    model : TrainedModel
-        From :func:`build_model` or :func:`load_model`.
+    model : OfflineModel
+        From :func:`lateralline.build_model` or :func:`load_model`.
     path : str or pathlib.Path
         The model file, conventionally ``*.nc``.
     """
@@ -298,7 +111,8 @@ def save_model(model: TrainedModel, path):
 
     arrays = _arrays(model)
     data = {name: (_VARIABLES[name], arr, {"sha256": _array_digest(name, arr)}) for name, arr in arrays.items()}
-    for name, arr in model.mapping._arrays().items():
+    mapping_arrays, mapping_attrs = model.mapping.to_arrays()
+    for name, arr in mapping_arrays.items():
         arr = np.ascontiguousarray(arr, dtype=np.float64)
         key = f"mapping_{name}"
         data[key] = (tuple(f"{key}_{i}" for i in range(arr.ndim)), arr, {"sha256": _array_digest(key, arr)})
@@ -308,20 +122,13 @@ def save_model(model: TrainedModel, path):
         "created": model.created, "scenario_name": model.scenario.name, "formulation": model.scenario.pod.formulation,
         "n_modes": int(model.n_modes), "n_sensors": int(model.n_sensors), "density_kg_m3": float(model.measurement.density),
         "correlated_noise": int(bool(model.correlated)), "credibility": float(model.credibility),
-        "mapping_kind": model.mapping.kind,
-        **{f"mapping_attr_{k}": v for k, v in model.mapping._attrs().items()},
+        "mapping_kind": model.mapping.kind, "circulation_m2_s": float(model.circulation),
+        **{f"mapping_attr_{k}": v for k, v in mapping_attrs.items()},
     }
     attrs["sha256_attrs"] = _attrs_digest(attrs)
     attrs["scenario_toml"] = text
     attrs["sha256_scenario"] = _digest("scenario", text)
-    path = Path(path)
-    tmp = path.with_name(path.name + ".part")
-    try:
-        xr.Dataset(data, attrs=attrs).to_netcdf(tmp, engine="h5netcdf")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    atomic_write(path, lambda p: xr.Dataset(data, attrs=attrs).to_netcdf(p, engine="h5netcdf"))
 
 
 # ---------------------------------------------------------------- reading
@@ -397,7 +204,7 @@ def _check_sizes(ds, where, sc: Scenario):
         (size["rank"] >= o, f"{size['rank']} singular values for {o} modes"),
         (sc.pod.n_modes == o, f"the stored scenario has pod.n_modes = {sc.pod.n_modes}, the arrays {o} modes"),
         (sc.pod.formulation == ds.attrs["formulation"], f"the stored scenario has pod.formulation = {sc.pod.formulation!r}, the file {ds.attrs['formulation']!r}"),
-        (ds.attrs["mapping_kind"] in _MAPPINGS, f"unknown mapping kind {ds.attrs['mapping_kind']!r}"),
+        (ds.attrs["mapping_kind"] in MAPPINGS, f"unknown mapping kind {ds.attrs['mapping_kind']!r}"),
     ]
     pts = ds["filter_points"].values
     checks.append((np.all(pts == np.round(pts)) and np.all(pts >= 3), f"filter_points {pts.tolist()} are not integers >= 3"))
@@ -423,7 +230,7 @@ def _differences(stored: Scenario, expected: Scenario):
     return diffs
 
 
-def load_model(path, expected: Scenario | None = None) -> TrainedModel:
+def load_model(path, expected: Scenario | None = None) -> OfflineModel:
     """Read and check a model file; never executes anything from it.
 
     Checks, in order: the file is readable netCDF/HDF5; its format name and
@@ -444,7 +251,8 @@ def load_model(path, expected: Scenario | None = None) -> TrainedModel:
 
     Returns
     -------
-    TrainedModel
+    OfflineModel
+        Without ``body``, ``snapshots`` and ``pod`` (not stored).
 
     Raises
     ------
@@ -466,7 +274,7 @@ def load_model(path, expected: Scenario | None = None) -> TrainedModel:
         measurement = MeasurementModel.from_sensor_modes(v["sensor_modes"], layout, float(ds.attrs["density_kg_m3"]), sc.pod.formulation)
         noise = NoiseModel(v["noise_sigma"])
         prefix = "mapping_attr_"
-        mapping = _MAPPINGS[ds.attrs["mapping_kind"]]._from_arrays(
+        mapping = MAPPINGS[ds.attrs["mapping_kind"]].from_arrays(
             {k[len("mapping_"):]: a for k, a in v.items() if k.startswith("mapping_")},
             {k[len(prefix):]: a for k, a in ds.attrs.items() if k.startswith(prefix)},
         )
@@ -482,7 +290,7 @@ def load_model(path, expected: Scenario | None = None) -> TrainedModel:
         if diffs:
             more = f" (and {len(diffs) - 3} more)" if len(diffs) > 3 else ""
             raise ModelFileError(f"{where} was built from a different scenario: {'; '.join(diffs[:3])}{more}")
-    return TrainedModel(
+    return OfflineModel(
         scenario=sc, layout=layout, measurement=measurement, noise=noise,
         filter_lower=v["filter_lower"], filter_upper=v["filter_upper"], filter_points=v["filter_points"].astype(int),
         filter_diffusion=v["filter_diffusion"], correlated=bool(ds.attrs["correlated_noise"]), mapping=mapping,
@@ -490,5 +298,6 @@ def load_model(path, expected: Scenario | None = None) -> TrainedModel:
         field_x=v["field_x"], field_y=v["field_y"], field_mask=v["field_mask"].astype(bool), field_modes=v["field_modes"],
         field_mean=v["field_mean"], singular_values=v["singular_values"], library_coefficients=v["library_coefficients"],
         library_alpha=v["library_alpha"], library_speed=v["library_speed"],
+        circulation=float(ds.attrs.get("circulation_m2_s", 0.0)),
         version=str(ds.attrs.get("lateralline_version", "")), created=str(ds.attrs.get("created", "")),
     )

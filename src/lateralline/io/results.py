@@ -6,12 +6,12 @@ __all__ = ["estimation_dataset", "control_dataset", "placement_dataset"]
 
 
 def estimation_dataset(study):
-    """An :class:`~lateralline.pipeline.EstimationStudy` as an :class:`xarray.Dataset`."""
+    """An :class:`~lateralline.studies.EstimationStudy` as an :class:`xarray.Dataset`."""
     import xarray as xr
 
     run = study.run
     sc = study.scenario
-    from .scenario import scenario_to_toml
+    from ..scenario import scenario_to_toml
 
     return xr.Dataset(
         {
@@ -26,9 +26,9 @@ def estimation_dataset(study):
             "ebar": ("time", run.ebar, {"units": "%"}),
             "ebar_projection": ("time", run.ebar_projection, {"units": "%"}),
             "update_seconds": ("time", run.update_seconds, {"units": "s"}),
-            "sensor_x": ("sensor", study.layout.z.real, {"units": "m"}),
-            "sensor_y": ("sensor", study.layout.z.imag, {"units": "m"}),
-            "sensor_theta": ("sensor", study.layout.theta, {"units": "rad"}),
+            "sensor_x": ("sensor", study.model.layout.z.real, {"units": "m"}),
+            "sensor_y": ("sensor", study.model.layout.z.imag, {"units": "m"}),
+            "sensor_theta": ("sensor", study.model.layout.theta, {"units": "rad"}),
             **_alpha_variables(run),
         },
         coords={"time": ("time", run.times, {"units": "s"}), **_alpha_coords(run)},
@@ -60,7 +60,7 @@ def control_dataset(study):
     """A :class:`~lateralline.studies.ControlStudy` as an :class:`xarray.Dataset`."""
     import xarray as xr
 
-    from .scenario import scenario_to_toml
+    from ..scenario import scenario_to_toml
 
     run = study.run
     return xr.Dataset(
@@ -81,7 +81,7 @@ def control_dataset(study):
 
 
 def placement_dataset(study):
-    """A :class:`~lateralline.placement_study.PlacementStudy` as an :class:`xarray.Dataset`.
+    """A :class:`~lateralline.studies.PlacementStudy` as an :class:`xarray.Dataset`.
 
     Parameters
     ----------
@@ -96,7 +96,7 @@ def placement_dataset(study):
     import numpy as np
     import xarray as xr
 
-    from .scenario import scenario_to_toml
+    from ..scenario import scenario_to_toml
 
     sweep = study.sweeps["nominal"]
     data = {

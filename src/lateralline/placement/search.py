@@ -15,8 +15,8 @@ from math import comb
 
 import numpy as np
 
-from .errors import ConfigError
-from .placement import circular_distance_deg
+from ..errors import ConfigError
+from .gramian import circular_distance_deg
 
 __all__ = ["PlacementOptimum", "feasible_combinations", "optimise_placement"]
 

@@ -1,10 +1,11 @@
 """Closed-loop angle-of-attack regulation with flow-estimation feedback (thesis ch. 5, Fig. 5.1).
 
 Each sample: the true flow at the true ``alpha`` (closed-form potential flow)
-gives the sensor pressures; noise is added; the filter assimilates the
-pairwise differences; the mapping turns the MAP coefficients into
-``alpha_est``; the PID turns ``alpha_des - alpha_est`` into a torque held
-over the next interval while the ODE solver advances the plant.
+gives the sensor pressures; noise is added; the live
+:class:`~lateralline.estimation.Estimator` assimilates them (as ``track``
+does) and maps the MAP coefficients to ``alpha_est``; the PID turns
+``alpha_des - alpha_est`` into a torque held over the next interval while
+the ODE solver advances the plant.
 """
 
 from __future__ import annotations
@@ -14,14 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .control import PIDController, RotationDynamics, check_stability
-from .errors import ConfigError
-from .estimation.parameters import ParameterPosterior
-from .potential import WATER_DENSITY
-from .sensors import NoiseModel, SensorLayout, difference_matrix
-from .study import TrueFlow
+from ..control import PIDController, RotationDynamics, check_stability
+from ..errors import ConfigError
+from ..estimation import Estimator, OfflineModel
+from ..flow import TrueFlow
+from ..offline import build_model
+from ..scenario import Scenario, check_within_library
 
-__all__ = ["ClosedLoopRun", "simulate_closed_loop"]
+__all__ = ["ClosedLoopRun", "simulate_closed_loop", "ControlStudy", "build_control", "run_control_study"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,41 +92,19 @@ class ClosedLoopRun:
         return float(self.times[last + 1]) if last + 1 < self.times.size else None
 
 
-def simulate_closed_loop(
-    body,
-    layout: SensorLayout,
-    true_noise: NoiseModel,
-    estimator,
-    mapping,
-    parameters: ParameterPosterior,
-    dynamics: RotationDynamics,
-    controller: PIDController,
-    *,
-    speed,
-    alpha0,
-    alpha_desired=0.0,
-    duration,
-    rng: np.random.Generator,
-    circulation=0.0,
-    density=WATER_DENSITY,
-    progress=None,
-):
+def simulate_closed_loop(model: OfflineModel, dynamics: RotationDynamics, controller: PIDController, *, speed, alpha0,
+                         alpha_desired=0.0, duration, rng: np.random.Generator, progress=None):
     """Simulate the regulation loop of Fig. 5.1.
 
     Parameters
     ----------
-    body : ConformalBody
-        Gives the true flow (closed form at the true alpha).
-    layout : SensorLayout
-    true_noise : NoiseModel
-        Noise on the simulated readings [Pa].
-    estimator : GridBayesFilter
-        Reset first; ``predict(dt)`` / ``update(z)`` each sample.
-    mapping : object
-        ``predict(coefficients) -> (alpha, speed)``.
-    parameters : ParameterPosterior
-        Built on the estimator's nodes with the same mapping.
+    model : OfflineModel
+        From :func:`~lateralline.offline.build_model`: its body gives the
+        true flow (closed form at the true alpha), its noise the readings'
+        noise; the live :class:`~lateralline.estimation.Estimator` on it
+        estimates alpha.
     dynamics : RotationDynamics
+        The plant.
     controller : PIDController
         Its ``dt`` is the sample interval; reset first.
     speed : float
@@ -137,10 +116,7 @@ def simulate_closed_loop(
     duration : float
         [s]; samples at ``0, dt, ..., duration``.
     rng : numpy.random.Generator
-    circulation : float
-        [m^2/s] for a body without a trailing edge.
-    density : float
-        [kg/m^3]
+        Source of the sensor noise.
     progress : callable, optional
         ``progress(k, n)`` after each sample.
 
@@ -159,40 +135,152 @@ def simulate_closed_loop(
         raise ConfigError(f"duration must be non-negative, got {duration!r} s")
     check_stability(dynamics, controller, speed)
     dt = controller.dt
+    density = model.scenario.fluid.density_kg_m3
     times = np.arange(int(np.floor(duration / dt + 1e-9)) + 1) * dt
     t_n = times.size
-    flow = TrueFlow(body, np.zeros(0, dtype=complex), layout.theta, circulation)
-    bmat = difference_matrix(layout.n_sensors)
-    o = estimator.model.n_modes
+    truth = TrueFlow(model.body, np.zeros(0, dtype=complex), model.layout.theta, model.circulation)
+    estimator = Estimator(model)
+    o = model.n_modes
     out = {
         "alpha_true": np.empty(t_n), "omega": np.empty(t_n), "alpha_est": np.empty(t_n), "speed_est": np.empty(t_n),
-        "alpha_interval": np.empty((t_n, 2)), "speed_interval": np.empty((t_n, 2)), "alpha_density": np.empty((t_n, parameters.alpha_edges.size - 1)),
+        "alpha_interval": np.empty((t_n, 2)), "speed_interval": np.empty((t_n, 2)),
+        "alpha_density": np.empty((t_n, model.alpha_edges.size - 1)),
         "torque": np.empty(t_n), "coeff_map": np.empty((t_n, o)), "update_seconds": np.empty(t_n),
     }
-    estimator.reset()
     controller.reset()
     state = np.array([float(alpha0), 0.0])
-    for k in range(t_n):
-        p = true_noise.sample(flow.sensor_pressure(speed, state[0], density), rng)
+    for k, t in enumerate(times):
+        p = model.noise.sample(truth.sensor_pressure(speed, state[0], density), rng)
+        est = estimator.update(t, p)
         tic = time.perf_counter()
-        if k > 0:
-            estimator.predict(dt)
-        est = estimator.update(bmat @ p)
-        a_est, q_est = mapping.predict(est.map)
-        torque = controller.step(alpha_desired - float(a_est))
-        out["update_seconds"][k] = time.perf_counter() - tic
-        summary = parameters.summarise(estimator.posterior_)
+        torque = controller.step(alpha_desired - est.alpha)
+        out["update_seconds"][k] = est.latency_s + time.perf_counter() - tic
         out["alpha_true"][k], out["omega"][k] = state
-        out["alpha_est"][k], out["speed_est"][k] = float(a_est), float(q_est)
-        out["alpha_interval"][k] = summary.alpha_interval
-        out["speed_interval"][k] = summary.speed_interval
-        out["alpha_density"][k] = summary.alpha_density
+        out["alpha_est"][k], out["speed_est"][k] = est.alpha, est.speed
+        out["alpha_interval"][k], out["speed_interval"][k] = est.alpha_interval, est.speed_interval
+        out["alpha_density"][k] = est.alpha_density
         out["torque"][k] = torque
-        out["coeff_map"][k] = est.map
+        out["coeff_map"][k] = est.coefficients
         if k + 1 < t_n:
             state = dynamics.advance(state, torque, speed, dt)
         if progress is not None:
             progress(k + 1, t_n)
     return ClosedLoopRun(
-        times=times, alpha_edges=parameters.alpha_edges, alpha_desired=float(alpha_desired), speed=float(speed), **out
+        times=times, alpha_edges=model.alpha_edges, alpha_desired=float(alpha_desired), speed=float(speed), **out
     )
+
+
+@dataclass(frozen=True, eq=False)
+class ControlStudy:
+    """A closed-loop regulation run and the objects it used.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    run : ClosedLoopRun
+    dynamics : RotationDynamics
+    controller : PIDController
+    pole_radius : float
+        Largest closed-loop pole magnitude with perfect feedback.
+    model : OfflineModel
+        The offline stage (body, sensors, POD, filter settings, mapping).
+    """
+
+    scenario: Scenario
+    run: ClosedLoopRun
+    dynamics: RotationDynamics
+    controller: PIDController
+    pole_radius: float
+    model: OfflineModel
+
+    def summary(self):
+        """The study as a JSON-ready dict (what ``lateralline control --json`` prints).
+
+        Returns
+        -------
+        dict
+            ``times_s``, ``alpha_true_deg``, ``alpha_est_deg``,
+            ``alpha_interval_deg``, ``speed_est``, ``torque_n_m``,
+            ``max_abs_alpha_error_after_deg``, ``settling_time_s``,
+            ``within_tolerance``, ``pole_radius``, ``update_ms`` and the settings used.
+        """
+        sc, run, c = self.scenario, self.run, self.scenario.control
+        worst = run.max_abs_error_after(c.settle_after_s)
+        return {
+            "scenario": sc.name, "formulation": sc.pod.formulation, "n_modes": sc.pod.n_modes, "mapping": sc.mapping.kind,
+            "inertia_kg_m2": c.inertia_kg_m2, "gains": {"kp": c.kp, "ki": c.ki, "kd": c.kd}, "pole_radius": self.pole_radius,
+            "times_s": run.times.tolist(), "alpha_true_deg": np.degrees(run.alpha_true).tolist(),
+            "alpha_est_deg": np.degrees(run.alpha_est).tolist(), "alpha_interval_deg": np.degrees(run.alpha_interval).tolist(),
+            "speed_est": run.speed_est.tolist(), "torque_n_m": run.torque.tolist(),
+            "max_abs_alpha_error_after_deg": None if worst is None else float(np.degrees(worst)),
+            "settle_after_s": c.settle_after_s, "settling_time_s": run.settling_time(np.radians(c.tolerance_deg)),
+            "tolerance_deg": c.tolerance_deg,
+            "within_tolerance": bool(worst is not None and np.degrees(worst) <= c.tolerance_deg),
+            "update_ms": float(np.median(run.update_seconds) * 1e3), "seed": sc.run.seed,
+        }
+
+
+def build_control(sc: Scenario):
+    """Plant and controller of the scenario, checked for closed-loop stability.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses the ``control`` section, ``motion.sample_rate_hz`` [Hz] and
+        ``motion.speed_m_s`` [m/s].
+
+    Returns
+    -------
+    dynamics : RotationDynamics
+    controller : PIDController
+    pole_radius : float
+        Largest pole magnitude of the sampled loop (below 1).
+
+    Raises
+    ------
+    ConfigError
+        For a non-positive inertia or sample rate, or gains that make the
+        sampled loop unstable.
+    """
+    c = sc.control
+    if not sc.motion.sample_rate_hz > 0:
+        raise ConfigError(f"motion.sample_rate_hz must be positive, got {sc.motion.sample_rate_hz!r}")
+    dynamics = RotationDynamics(c.inertia_kg_m2, c.moment_coeff, c.damping)
+    limit = c.torque_limit_n_m if c.torque_limit_n_m > 0 else np.inf
+    controller = PIDController(c.kp, c.ki, c.kd, dt=1.0 / sc.motion.sample_rate_hz, torque_limit=limit)
+    return dynamics, controller, check_stability(dynamics, controller, sc.motion.speed_m_s)
+
+
+def run_control_study(sc: Scenario, progress=None) -> ControlStudy:
+    """Offline stage, then the closed loop of Fig. 5.1 from ``control.alpha0_deg``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        All settings (``control`` for the loop, ``motion.speed_m_s`` and
+        ``motion.sample_rate_hz`` for the flow and the sampling, ``run.seed``
+        for the sensor noise).
+    progress : callable, optional
+        ``progress(k, n)`` after each sample.
+
+    Returns
+    -------
+    ControlStudy
+
+    Raises
+    ------
+    ConfigError
+        For invalid settings, unstable gains, or angles outside the library.
+    """
+    c = sc.control
+    for name in ("alpha0_deg", "alpha_desired_deg"):
+        v = getattr(c, name)
+        check_within_library(sc, sc.motion.speed_m_s, v, v, f"control.{name}")
+    dynamics, controller, radius = build_control(sc)
+    model = build_model(sc)
+    run = simulate_closed_loop(
+        model, dynamics, controller, speed=sc.motion.speed_m_s, alpha0=np.radians(c.alpha0_deg),
+        alpha_desired=np.radians(c.alpha_desired_deg), duration=c.duration_s, rng=np.random.default_rng(sc.run.seed),
+        progress=progress,
+    )
+    return ControlStudy(scenario=model.scenario, run=run, dynamics=dynamics, controller=controller, pole_radius=radius, model=model)

@@ -2,53 +2,29 @@
 
 The *true* flow at each instant is the closed-form potential flow at the true
 ``(Q, alpha(t))`` (not the POD model); the sensors sample its Bernoulli
-pressure with noise; the filter estimates the POD coefficients; the estimated
+pressure with noise; the live :class:`~lateralline.estimation.Estimator`
+assimilates each sample exactly as ``lateralline track`` does; the estimated
 field is the POD reconstruction of the MAP coefficients; Ē(t) compares the
 two speed fields over the fluid points (eq. 3.1).
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConfigError
-from .geometry import ConformalBody
-from .pod import POD, percent_error
-from .potential import WATER_DENSITY, basis_fields, combine_basis, gauge_pressure, surface_complex_velocity
-from .sensors import NoiseModel, SensorLayout, difference_matrix
-from .snapshots import SnapshotSet
+from ..errors import ConfigError
+from ..estimation import Estimator, OfflineModel
+from ..flow import SinusoidalRotation, TrueFlow
+from ..offline import build_model
+from ..pod import percent_error
+from ..scenario import Scenario, check_within_library
 
-__all__ = ["SinusoidalMotion", "EstimationRun", "simulate_estimation"]
+__all__ = ["FIELD_TIMES_S", "EstimationRun", "simulate_estimation", "EstimationStudy", "rotation_of", "run_estimation_study"]
 
-
-@dataclass(frozen=True)
-class SinusoidalMotion:
-    """Angle of attack ``alpha(t) = offset + amplitude * sin(2 pi f t)``.
-
-    Parameters
-    ----------
-    amplitude : float
-        [rad]
-    frequency : float
-        [Hz]
-    offset : float
-        [rad]
-    """
-
-    amplitude: float
-    frequency: float
-    offset: float = 0.0
-
-    def __post_init__(self):
-        if not np.isfinite(self.amplitude) or not np.isfinite(self.frequency) or self.frequency < 0:
-            raise ConfigError(f"motion needs a finite amplitude and a non-negative frequency, got {self}")
-
-    def alpha(self, t):
-        """Angle of attack [rad] at times ``t`` [s]."""
-        return self.offset + self.amplitude * np.sin(2.0 * np.pi * self.frequency * np.asarray(t, dtype=float))
+#: Instants at which the whole field is kept for the figures: the thesis' Table 4.1 times [s].
+FIELD_TIMES_S = (0.0, 1.25, 2.5, 3.75, 5.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,7 +52,12 @@ class EstimationRun:
     ebar_projection : numpy.ndarray, shape (T,)
         Ē of the true field's own projection (the model-reduction floor) [%].
     update_seconds : numpy.ndarray, shape (T,)
-        Wall time of each predict + update [s].
+        Wall time of each filter predict + update [s].
+    frame_index : numpy.ndarray of int, shape (F,)
+        Samples at which the whole speed field was kept (for Figs. 4.2 / 4.3).
+    speed_true_frames, speed_est_frames : numpy.ndarray, shape (F, P)
+        True and estimated (POD reconstruction of the MAP) local speed at the
+        fluid points at those samples [m/s].
     alpha_est, speed_est : numpy.ndarray, shape (T,) or None
         The mapping of the MAP coefficients [rad], [m/s] (None without a mapping).
     alpha_interval, speed_interval : numpy.ndarray, shape (T, 2) or None
@@ -99,6 +80,9 @@ class EstimationRun:
     ebar: np.ndarray
     ebar_projection: np.ndarray
     update_seconds: np.ndarray
+    frame_index: np.ndarray
+    speed_true_frames: np.ndarray
+    speed_est_frames: np.ndarray
     alpha_est: np.ndarray | None = None
     speed_est: np.ndarray | None = None
     alpha_interval: np.ndarray | None = None
@@ -121,69 +105,19 @@ class EstimationRun:
         return float(np.median(sel)) if sel.size else None
 
 
-class TrueFlow:
-    """Closed-form flow at the field points and sensors, for any ``(Q, alpha)``.
+def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, speed, duration, sample_rate,
+                        rng: np.random.Generator, progress=None, field_times=FIELD_TIMES_S):
+    """Run the chapter-4 estimation study on an offline model.
 
     Parameters
     ----------
-    body : ConformalBody
-    points : numpy.ndarray of complex, shape (P,)
-    sensor_theta : numpy.ndarray, shape (N,)
-    circulation : float
-        [m^2/s], for a body without trailing edge.
-    """
-
-    def __init__(self, body: ConformalBody, points, sensor_theta, circulation=0.0):
-        self.body = body
-        self.circulation = circulation
-        self._field = basis_fields(body, points)
-        self._theta = np.asarray(sensor_theta, dtype=float)
-
-    def field(self, speed, alpha):
-        """Velocity ``(u, v)`` at the field points, each shape (P,) [m/s]."""
-        w = combine_basis(self._field, speed, alpha, self.circulation)
-        return w.real, -w.imag
-
-    def sensor_pressure(self, speed, alpha, density=WATER_DENSITY):
-        """Gauge pressure at the sensors, shape (N,) [Pa]."""
-        w = surface_complex_velocity(self.body, self._theta, speed, alpha, self.circulation)
-        return gauge_pressure(np.abs(w), speed, density)
-
-
-def simulate_estimation(
-    body: ConformalBody,
-    snapshots: SnapshotSet,
-    pod: POD,
-    layout: SensorLayout,
-    true_noise: NoiseModel,
-    estimator,
-    motion: SinusoidalMotion,
-    *,
-    speed,
-    duration,
-    sample_rate,
-    rng: np.random.Generator,
-    circulation=0.0,
-    density=WATER_DENSITY,
-    progress=None,
-    mapping=None,
-    parameters=None,
-):
-    """Run the chapter-4 estimation study.
-
-    Parameters
-    ----------
-    body : ConformalBody
-    snapshots : SnapshotSet
-        Supplies the field points on which Ē is evaluated.
-    pod : POD
-        Fitted POD model.
-    layout : SensorLayout
-    true_noise : NoiseModel
-        Noise added to the simulated sensor readings.
-    estimator : GridBayesFilter
-        A filter with ``predict(dt)`` and ``update(z)``; it is reset first.
-    motion : SinusoidalMotion
+    model : OfflineModel
+        From :func:`~lateralline.offline.build_model` (with its body, library
+        and POD): the truth is the closed-form flow past ``model.body``, Ē is
+        evaluated on the library's fluid points, and ``model.noise`` is both
+        the noise added to the readings and the noise the filter assumes.
+    rotation : SinusoidalRotation
+        The robot's angle of attack over time.
     speed : float
         Free-stream speed [m/s].
     duration : float
@@ -191,18 +125,21 @@ def simulate_estimation(
     sample_rate : float
         [Hz]
     rng : numpy.random.Generator
-    circulation : float
-    density : float
+        Source of the sensor noise.
     progress : callable, optional
         Called as ``progress(k, n)`` after each sample.
-    mapping : object, optional
-        ``predict(coefficients) -> (alpha, speed)``; fills ``alpha_est`` and ``speed_est``.
-    parameters : ParameterPosterior, optional
-        Built on the estimator's nodes; fills the intervals and the density.
+    field_times : sequence of float
+        Instants [s] at which the whole true and estimated speed fields are
+        kept (matched to the nearest sample; later ones are skipped).
 
     Returns
     -------
     EstimationRun
+
+    Raises
+    ------
+    ConfigError
+        If the speed or sample rate is not positive or the duration negative.
     """
     if not speed > 0:
         raise ConfigError(f"flow speed must be positive, got {speed!r} m/s")
@@ -210,57 +147,158 @@ def simulate_estimation(
         raise ConfigError(f"sample rate must be positive, got {sample_rate!r} Hz")
     if not duration >= 0:
         raise ConfigError(f"duration must be non-negative, got {duration!r} s")
-    n_modes = estimator.model.n_modes
-    dt = 1.0 / sample_rate
-    times = np.arange(int(np.floor(duration * sample_rate + 1e-9)) + 1) * dt
-    alpha = motion.alpha(times)
-    flow = TrueFlow(body, snapshots.points(), layout.theta, circulation)
-    bmat = difference_matrix(layout.n_sensors)
+    pod, layout = model.pod, model.layout
+    n_modes = model.n_modes
+    density = model.scenario.fluid.density_kg_m3
+    times = np.arange(int(np.floor(duration * sample_rate + 1e-9)) + 1) * (1.0 / sample_rate)
+    alpha = rotation.alpha(times)
+    truth = TrueFlow(model.body, model.snapshots.points(), layout.theta, model.circulation)
+    estimator = Estimator(model)
     t_n = times.size
+    frames = np.unique([int(np.argmin(np.abs(times - t))) for t in field_times if t <= times[-1] + 1e-9])
+    n_bins = model.alpha_edges.size - 1
     out = {
-        "pressures": np.empty((t_n, layout.n_sensors)),
-        "measurements": np.empty((t_n, layout.n_pairs)),
-        "coeff_true": np.empty((t_n, n_modes)),
-        "coeff_map": np.empty((t_n, n_modes)),
-        "coeff_mean": np.empty((t_n, n_modes)),
-        "coeff_cov": np.empty((t_n, n_modes, n_modes)),
-        "ebar": np.empty(t_n),
-        "ebar_projection": np.empty(t_n),
-        "update_seconds": np.empty(t_n),
+        "pressures": np.empty((t_n, layout.n_sensors)), "measurements": np.empty((t_n, layout.n_pairs)),
+        "coeff_true": np.empty((t_n, n_modes)), "coeff_map": np.empty((t_n, n_modes)), "coeff_mean": np.empty((t_n, n_modes)),
+        "coeff_cov": np.empty((t_n, n_modes, n_modes)), "ebar": np.empty(t_n), "ebar_projection": np.empty(t_n),
+        "update_seconds": np.empty(t_n), "alpha_est": np.empty(t_n), "speed_est": np.empty(t_n),
+        "alpha_interval": np.empty((t_n, 2)), "speed_interval": np.empty((t_n, 2)), "alpha_density": np.empty((t_n, n_bins)),
+        "speed_true_frames": np.empty((frames.size, model.snapshots.n_points)),
+        "speed_est_frames": np.empty((frames.size, model.snapshots.n_points)),
     }
-    if parameters is not None:
-        out["alpha_interval"] = np.empty((t_n, 2))
-        out["speed_interval"] = np.empty((t_n, 2))
-        out["alpha_density"] = np.empty((t_n, parameters.alpha_edges.size - 1))
-    estimator.reset()
     for k, (t, a) in enumerate(zip(times, alpha)):
-        p = true_noise.sample(flow.sensor_pressure(speed, a, density), rng)
-        z = bmat @ p
-        tic = time.perf_counter()
-        if k > 0:
-            estimator.predict(dt)
-        est = estimator.update(z)
-        out["update_seconds"][k] = time.perf_counter() - tic
-        u, v = flow.field(speed, a)
+        p = model.noise.sample(truth.sensor_pressure(speed, a, density), rng)
+        est = estimator.update(t, p)
+        u, v = truth.field(speed, a)
         true_speed = np.hypot(u, v)
+        est_speed = pod.reconstruct_speed(est.coefficients)
         c_true = pod.transform(pod.field_vectors(u, v), n_modes)
         out["pressures"][k] = p
-        out["measurements"][k] = z
+        out["measurements"][k] = estimator.differences(p)
         out["coeff_true"][k] = c_true
-        out["coeff_map"][k] = est.map
-        out["coeff_mean"][k] = est.mean
-        out["coeff_cov"][k] = est.cov
-        out["ebar"][k] = percent_error(true_speed, pod.reconstruct_speed(est.map))
+        out["coeff_map"][k], out["coeff_mean"][k], out["coeff_cov"][k] = est.coefficients, est.coefficients_mean, est.coefficients_cov
+        out["ebar"][k] = percent_error(true_speed, est_speed)
         out["ebar_projection"][k] = percent_error(true_speed, pod.reconstruct_speed(c_true))
-        if parameters is not None:
-            summary = parameters.summarise(estimator.posterior_)
-            out["alpha_interval"][k] = summary.alpha_interval
-            out["speed_interval"][k] = summary.speed_interval
-            out["alpha_density"][k] = summary.alpha_density
+        out["update_seconds"][k] = est.filter_seconds
+        out["alpha_est"][k], out["speed_est"][k] = est.alpha, est.speed
+        out["alpha_interval"][k], out["speed_interval"][k] = est.alpha_interval, est.speed_interval
+        out["alpha_density"][k] = est.alpha_density
+        if k in frames:
+            f = int(np.searchsorted(frames, k))
+            out["speed_true_frames"][f], out["speed_est_frames"][f] = true_speed, est_speed
         if progress is not None:
             progress(k + 1, t_n)
-    if mapping is not None:
-        out["alpha_est"], out["speed_est"] = mapping.predict(out["coeff_map"])
-    if parameters is not None:
-        out["alpha_edges"] = parameters.alpha_edges
-    return EstimationRun(times=times, alpha_true=alpha, speed_true=np.full(t_n, float(speed)), **out)
+    return EstimationRun(
+        times=times, alpha_true=alpha, speed_true=np.full(t_n, float(speed)), frame_index=frames,
+        alpha_edges=model.alpha_edges, **out,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class EstimationStudy:
+    """The chapter-4 estimation study and the offline model it used.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The settings of the study.
+    run : EstimationRun
+        Time series of the simulated rotation (true and estimated
+        coefficients, Ē, pressures, alpha and Q).
+    model : OfflineModel
+        The offline stage: body, sensors, library (Ē is evaluated on its
+        fluid points), POD, filter settings and mapping.
+    """
+
+    scenario: Scenario
+    run: EstimationRun
+    model: OfflineModel
+
+    def summary(self):
+        """The study as a JSON-ready dict (what ``lateralline estimate --json`` prints).
+
+        Returns
+        -------
+        dict
+            ``times_s``, ``alpha_true_deg``, ``alpha_est_deg``,
+            ``alpha_interval_deg``, ``speed_est``, ``ebar_percent``,
+            ``median_ebar_after_1s_percent``, ``alpha_rmse_after_1s_deg``,
+            ``update_ms`` (median filter update) and the settings used.
+        """
+        sc, run = self.scenario, self.run
+        rmse = run.alpha_rmse(1.0)
+        return {
+            "scenario": sc.name, "formulation": sc.pod.formulation, "n_modes": sc.pod.n_modes,
+            "times_s": run.times.tolist(), "alpha_true_deg": np.degrees(run.alpha_true).tolist(),
+            "ebar_percent": run.ebar.tolist(), "ebar_projection_percent": run.ebar_projection.tolist(),
+            "coeff_map": run.coeff_map.tolist(), "coeff_true": run.coeff_true.tolist(),
+            "median_ebar_after_1s_percent": run.median_ebar(1.0), "update_ms": float(np.median(run.update_seconds) * 1e3),
+            "sensor_xy_m": [[float(z.real), float(z.imag)] for z in self.model.layout.z], "seed": sc.run.seed,
+            "mapping": sc.mapping.kind, "alpha_est_deg": np.degrees(run.alpha_est).tolist(),
+            "alpha_interval_deg": np.degrees(run.alpha_interval).tolist(), "speed_est": run.speed_est.tolist(),
+            "speed_interval_m_s": run.speed_interval.tolist(),
+            "alpha_rmse_after_1s_deg": None if rmse is None else float(np.degrees(rmse)),
+        }
+
+
+def rotation_of(sc: Scenario) -> SinusoidalRotation:
+    """The chapter-4 rotation of a scenario's ``motion`` section, checked against the library's range.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses ``motion`` (speed [m/s], amplitude and offset [deg], frequency
+        [Hz], duration [s], sample rate [Hz]) and the ``library`` range.
+
+    Returns
+    -------
+    SinusoidalRotation
+
+    Raises
+    ------
+    ConfigError
+        If the speed or sample rate is not positive, the duration negative,
+        or the motion leaves the library's (Q, alpha) range.
+    """
+    m = sc.motion
+    for name, value in (("speed_m_s", m.speed_m_s), ("sample_rate_hz", m.sample_rate_hz)):
+        if not value > 0:
+            raise ConfigError(f"motion.{name} must be positive, got {value!r}")
+    if not m.duration_s >= 0:
+        raise ConfigError(f"motion.duration_s must be non-negative, got {m.duration_s!r}")
+    check_within_library(sc, m.speed_m_s, m.offset_deg - abs(m.amplitude_deg), m.offset_deg + abs(m.amplitude_deg), "the motion")
+    return SinusoidalRotation(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
+
+
+def run_estimation_study(sc: Scenario, progress=None, model: OfflineModel | None = None) -> EstimationStudy:
+    """Offline stage, then the simulated rotation with the filter in the loop.
+
+    Parameters
+    ----------
+    sc : Scenario
+        All settings; the ``motion`` section gives the rotation and the
+        sampling, and ``run.seed`` seeds the sensor noise.
+    progress : callable, optional
+        Called as ``progress(k, n)`` after each of the n samples.
+    model : OfflineModel, optional
+        An offline model of this scenario already built (reused, e.g. by the
+        placement study); default: :func:`~lateralline.offline.build_model`.
+
+    Returns
+    -------
+    EstimationStudy
+
+    Raises
+    ------
+    ConfigError
+        If the motion speed or sample rate is not positive, the duration is
+        negative, the motion leaves the library, or another setting is invalid.
+    """
+    rotation = rotation_of(sc)
+    model = build_model(sc) if model is None else model
+    m = model.scenario.motion
+    run = simulate_estimation(
+        model, rotation, speed=m.speed_m_s, duration=m.duration_s, sample_rate=m.sample_rate_hz,
+        rng=np.random.default_rng(model.scenario.run.seed), progress=progress,
+    )
+    return EstimationStudy(scenario=model.scenario, run=run, model=model)

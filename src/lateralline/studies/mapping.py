@@ -1,9 +1,4 @@
-"""Studies built on the estimation pipeline: the mapping comparison (section 3.2) and closed-loop control (ch. 5).
-
-Like :mod:`lateralline.pipeline`, each ``run_*`` function takes a
-:class:`~lateralline.scenario.Scenario` and returns a frozen result object
-that the CLI writes and :mod:`lateralline.plotting` draws.
-"""
+"""The mapping comparison of the thesis' section 3.2: networks of several sizes against the exact interpolation baseline."""
 
 from __future__ import annotations
 
@@ -11,15 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .closed_loop import ClosedLoopRun, simulate_closed_loop
-from .control import PIDController, RotationDynamics, check_stability
-from .errors import ConfigError
-from .mapping import rmse_report
-from .pipeline import build_grid, build_mapping, build_offline, build_parameter_posterior, build_reduced_model
-from .scenario import Scenario
-from .snapshots import generate_library
+from ..estimation import rmse_report
+from ..flow import generate_library
+from ..offline import build_grid, build_mapping, build_reduced_model, circulation_of, resolve_scenario
+from ..scenario import Scenario
 
-__all__ = ["MappingComparison", "run_mapping_study", "ControlStudy", "build_control", "run_control_study"]
+__all__ = ["MappingComparison", "off_library_set", "run_mapping_study"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,6 +20,8 @@ class MappingComparison:
 
     Parameters
     ----------
+    scenario : Scenario
+        The settings of the study.
     formulation : str
         POD formulation of the inputs.
     n_modes : int
@@ -50,6 +44,7 @@ class MappingComparison:
         The scenario's own mapping (``mapping.kind``, ``mapping.hidden``), fitted.
     """
 
+    scenario: Scenario
     formulation: str
     n_modes: int
     hidden: np.ndarray
@@ -58,6 +53,20 @@ class MappingComparison:
     n_off_library: int
     pod: object = None
     mapping: object = None
+
+    def summary(self):
+        """The comparison as a JSON-ready dict (what ``lateralline mapping --json`` prints).
+
+        Returns
+        -------
+        dict
+            ``errors`` (per mapping and split, RMS ``alpha_deg`` and
+            ``speed_m_s``), ``epochs``, ``n_off_library`` and the settings.
+        """
+        return {
+            "scenario": self.scenario.name, "formulation": self.formulation, "n_modes": self.n_modes,
+            "errors": self.errors, "epochs": self.epochs, "n_off_library": self.n_off_library,
+        }
 
 
 def off_library_set(sc: Scenario, pod, body, layout, n, rng):
@@ -85,8 +94,7 @@ def off_library_set(sc: Scenario, pod, body, layout, n, rng):
     lib = sc.library
     q = rng.uniform(lib.speed_min_m_s, lib.speed_max_m_s, n)
     a = np.radians(rng.uniform(lib.alpha_min_deg, lib.alpha_max_deg, n))
-    circ = sc.body.circulation_m2_s if not body.kutta else 0.0
-    snaps = generate_library(body, build_grid(sc), q, a, layout.theta, circulation=circ)
+    snaps = generate_library(body, build_grid(sc), q, a, layout.theta, circulation=circulation_of(sc, body))
     return pod.transform(pod.field_vectors(snaps.u, snaps.v), sc.pod.n_modes), a, q
 
 
@@ -104,6 +112,7 @@ def run_mapping_study(sc: Scenario, progress=None) -> MappingComparison:
     -------
     MappingComparison
     """
+    sc = resolve_scenario(sc)
     body, layout, snaps, pod = build_reduced_model(sc)
     c_off, a_off, q_off = off_library_set(sc, pod, body, layout, sc.mapping.test_points, np.random.default_rng(sc.mapping.seed + 1))
     errors, epochs, trained = {}, {}, {}
@@ -128,113 +137,8 @@ def run_mapping_study(sc: Scenario, progress=None) -> MappingComparison:
     else:
         own = trained.get(sc.mapping.hidden) or build_mapping(sc, pod, snaps)
     return MappingComparison(
-        formulation=pod.formulation, n_modes=sc.pod.n_modes, hidden=np.array(sizes), errors=errors, epochs=epochs,
+        scenario=sc, formulation=pod.formulation, n_modes=sc.pod.n_modes, hidden=np.array(sizes), errors=errors, epochs=epochs,
         n_off_library=int(sc.mapping.test_points), pod=pod, mapping=own,
     )
 
 
-@dataclass(frozen=True, eq=False)
-class ControlStudy:
-    """A closed-loop regulation run and the objects it used.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    run : ClosedLoopRun
-    dynamics : RotationDynamics
-    controller : PIDController
-    pole_radius : float
-        Largest closed-loop pole magnitude with perfect feedback.
-    pod : POD
-    body : ConformalBody
-    layout : SensorLayout
-    mapping : object
-    """
-
-    scenario: Scenario
-    run: ClosedLoopRun
-    dynamics: RotationDynamics
-    controller: PIDController
-    pole_radius: float
-    pod: object
-    body: object
-    layout: object
-    mapping: object
-
-
-def build_control(sc: Scenario):
-    """Plant and controller of the scenario, checked for closed-loop stability.
-
-    Parameters
-    ----------
-    sc : Scenario
-        Uses the ``control`` section, ``motion.sample_rate_hz`` [Hz] and
-        ``motion.speed_m_s`` [m/s].
-
-    Returns
-    -------
-    dynamics : RotationDynamics
-    controller : PIDController
-    pole_radius : float
-        Largest pole magnitude of the sampled loop (below 1).
-
-    Raises
-    ------
-    ConfigError
-        For a non-positive inertia or sample rate, or gains that make the
-        sampled loop unstable.
-    """
-    c = sc.control
-    if not sc.motion.sample_rate_hz > 0:
-        raise ConfigError(f"motion.sample_rate_hz must be positive, got {sc.motion.sample_rate_hz!r}")
-    dynamics = RotationDynamics(c.inertia_kg_m2, c.moment_coeff, c.damping)
-    limit = c.torque_limit_n_m if c.torque_limit_n_m > 0 else np.inf
-    controller = PIDController(c.kp, c.ki, c.kd, dt=1.0 / sc.motion.sample_rate_hz, torque_limit=limit)
-    return dynamics, controller, check_stability(dynamics, controller, sc.motion.speed_m_s)
-
-
-def run_control_study(sc: Scenario, progress=None) -> ControlStudy:
-    """Offline stage, then the closed loop of Fig. 5.1 from ``control.alpha0_deg``.
-
-    Parameters
-    ----------
-    sc : Scenario
-        All settings (``control`` for the loop, ``motion.speed_m_s`` and
-        ``motion.sample_rate_hz`` for the flow and the sampling, ``run.seed``
-        for the sensor noise).
-    progress : callable, optional
-        ``progress(k, n)`` after each sample.
-
-    Returns
-    -------
-    ControlStudy
-
-    Raises
-    ------
-    ConfigError
-        For invalid settings, unstable gains, or angles outside the library.
-    """
-    c = sc.control
-    lib = sc.library
-    for name in ("alpha0_deg", "alpha_desired_deg"):
-        v = getattr(c, name)
-        if not lib.alpha_min_deg <= v <= lib.alpha_max_deg:
-            raise ConfigError(
-                f"control.{name} = {v:g} deg is outside the library range [{lib.alpha_min_deg:g}, {lib.alpha_max_deg:g}] deg"
-            )
-    q = sc.motion.speed_m_s
-    if not lib.speed_min_m_s - 1e-12 <= q <= lib.speed_max_m_s + 1e-12:
-        raise ConfigError(f"motion.speed_m_s = {q} m/s is outside the library range [{lib.speed_min_m_s}, {lib.speed_max_m_s}] m/s")
-    dynamics, controller, radius = build_control(sc)
-    off = build_offline(sc)
-    params = build_parameter_posterior(sc, off.filter, off.mapping)
-    run = simulate_closed_loop(
-        off.body, off.layout, off.noise, off.filter, off.mapping, params, dynamics, controller, speed=q,
-        alpha0=np.radians(c.alpha0_deg), alpha_desired=np.radians(c.alpha_desired_deg), duration=c.duration_s,
-        rng=np.random.default_rng(sc.run.seed), circulation=sc.body.circulation_m2_s if not off.body.kutta else 0.0,
-        density=sc.fluid.density_kg_m3, progress=progress,
-    )
-    return ControlStudy(
-        scenario=sc, run=run, dynamics=dynamics, controller=controller, pole_radius=radius, pod=off.pod, body=off.body,
-        layout=off.layout, mapping=off.mapping,
-    )

@@ -16,20 +16,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConfigError
-from .geometry import ConformalBody
-from .placement import COSTS, placement_costs, surface_sensitivity, sweep_symmetric
-from .placement_search import optimise_placement
-from .pipeline import build_filter, build_mapping, build_noise, build_reduced_model, run_estimation_study
-from .pod import POD
-from .scenario import Scenario
-from .sensors import SensorLayout
-from .snapshots import SnapshotSet
-from .study import SinusoidalMotion, TrueFlow, simulate_estimation
+from ..bodies import Body
+from ..errors import ConfigError
+from ..flow import SnapshotSet, TrueFlow
+from ..offline import build_noise, build_reduced_model, circulation_of, resolve_scenario, with_layout
+from ..placement import COSTS, optimise_placement, placement_costs, surface_sensitivity, sweep_symmetric
+from ..pod import POD
+from ..scenario import Scenario
+from ..sensors import SensorLayout
+from .estimation import rotation_of, run_estimation_study, simulate_estimation
+from .thesis import FIG_3_4_OPTIMA_DEG
 
 __all__ = [
     "SCORINGS", "Candidate", "MonteCarloTable", "PlacementStudy", "nominal_coefficients", "placement_sensitivities",
-    "candidate_indices", "run_monte_carlo", "rank_correlations", "run_placement_study", "placement_summary",
+    "candidate_indices", "run_monte_carlo", "rank_correlations", "run_placement_study",
 ]
 
 
@@ -81,7 +81,7 @@ class PlacementStudy:
     Parameters
     ----------
     scenario : Scenario
-    body : ConformalBody
+    body : Body
     pod : POD
     snapshots : SnapshotSet
     coefficients : numpy.ndarray, shape (O,)
@@ -104,7 +104,7 @@ class PlacementStudy:
     """
 
     scenario: Scenario
-    body: ConformalBody
+    body: Body
     pod: POD
     snapshots: SnapshotSet
     coefficients: np.ndarray
@@ -115,12 +115,59 @@ class PlacementStudy:
     monte_carlo: MonteCarloTable | None
     correlations: dict
 
+    def summary(self):
+        """The study as a JSON-ready dict (what ``lateralline place-sensors --json`` prints).
 
-def _circulation(sc, body):
-    return sc.body.circulation_m2_s if not body.kutta else 0.0
+        Returns
+        -------
+        dict
+            Best angles per index, optimiser, candidates, Monte Carlo table and
+            rank correlations; non-finite numbers become ``"inf"``/``"-inf"``
+            strings or null (NaN).
+        """
+        study = self
+        sc, p = study.scenario, study.scenario.placement
+
+        def extreme(e):
+            return None if e is None else {"gamma_deg": [e[0], e[1]], "value": _json_number(e[2])}
+
+        out = {
+            "scenario": sc.name,
+            "formulation": sc.pod.formulation,
+            "n_modes": sc.pod.n_modes,
+            "nominal": {"speed_m_s": p.nominal_speed_m_s, "alpha_deg": p.nominal_alpha_deg,
+                        "coefficients": study.coefficients.tolist(), "epsilon": study.epsilon.tolist()},
+            "min_separation_deg": p.min_separation_deg,
+            "gamma_range_deg": [p.gamma_min_deg, p.gamma_max_deg, p.angle_step_deg],
+            "weights": list(p.weights),
+            "thesis_best_gamma_deg": {k: list(v) for k, v in FIG_3_4_OPTIMA_DEG.items()},
+            "best": {n: {k: extreme(v) for k, v in s.best.items()} for n, s in study.sweeps.items()},
+            "worst": {n: {k: extreme(v) for k, v in s.worst.items()} for n, s in study.sweeps.items()},
+            "sweep_seconds": {n: s.seconds for n, s in study.sweeps.items()},
+            "n_placements": int(study.sweeps["nominal"].feasible.sum()),
+            "optimiser": {n: {"angles_deg": o.angles_deg.tolist(), "criterion": p.criterion, "cost": o.cost,
+                              "method": o.method, "evaluations": o.evaluations} for n, o in study.optima.items()},
+            "candidates": [{"label": c.label, "angles_deg": c.angles_deg.tolist(),
+                            "indices": {k: _json_number(v) for k, v in c.indices.items()}} for c in study.candidates],
+        }
+        mc = study.monte_carlo
+        if mc is not None:
+            out["monte_carlo"] = {
+                "seeds": mc.seeds.tolist(),
+                "rows": [
+                    {"label": lab, "angles_deg": c.angles_deg.tolist(),
+                     "ebar_mean_percent": float(e.mean()), "ebar_std_percent": float(e.std(ddof=1)) if e.size > 1 else 0.0,
+                     "ebar_min_percent": float(e.min()), "ebar_max_percent": float(e.max()),
+                     "alpha_rmse_mean_deg": _json_number(a.mean()),
+                     "alpha_rmse_std_deg": _json_number(a.std(ddof=1) if a.size > 1 else 0.0)}
+                    for lab, c, e, a in zip(mc.labels, study.candidates, mc.ebar, mc.alpha_rmse_deg)
+                ],
+            }
+            out["rank_correlation"] = {k: {kk: _json_number(vv) for kk, vv in v.items()} for k, v in study.correlations.items()}
+        return out
 
 
-def nominal_coefficients(sc: Scenario, body: ConformalBody, snapshots: SnapshotSet, pod: POD):
+def nominal_coefficients(sc: Scenario, body: Body, snapshots: SnapshotSet, pod: POD):
     """POD coefficients of the closed-form flow at the nominal point.
 
     Parameters
@@ -128,7 +175,7 @@ def nominal_coefficients(sc: Scenario, body: ConformalBody, snapshots: SnapshotS
     sc : Scenario
         Uses ``placement.nominal_speed_m_s`` [m/s], ``nominal_alpha_deg``
         [deg] and ``pod.n_modes``.
-    body : ConformalBody
+    body : Body
     snapshots : SnapshotSet
         Supplies the fluid points of the projection.
     pod : POD
@@ -138,7 +185,7 @@ def nominal_coefficients(sc: Scenario, body: ConformalBody, snapshots: SnapshotS
     numpy.ndarray, shape (O,)
     """
     p = sc.placement
-    flow = TrueFlow(body, snapshots.points(), np.zeros(0), _circulation(sc, body))
+    flow = TrueFlow(body, snapshots.points(), np.zeros(0), circulation_of(sc, body))
     u, v = flow.field(p.nominal_speed_m_s, np.radians(p.nominal_alpha_deg))
     return pod.transform(pod.field_vectors(u, v), sc.pod.n_modes)
 
@@ -211,44 +258,25 @@ def candidate_indices(sc: Scenario, pod: POD, coefficients, angle_sets):
     return out
 
 
-def _simulate(sc, body, snapshots, pod, angles_deg, seed, mapping):
-    """The chapter-4 run of :func:`run_estimation_study` with another layout and seed, offline stage shared."""
-    layout = SensorLayout.from_angles(body, angles_deg)
-    noise = build_noise(sc, layout.n_sensors)
-    filt = build_filter(sc, pod, layout, noise)
-    m = sc.motion
-    motion = SinusoidalMotion(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
-    return simulate_estimation(
-        body, snapshots, pod, layout, noise, filt, motion, speed=m.speed_m_s, duration=m.duration_s,
-        sample_rate=m.sample_rate_hz, rng=np.random.default_rng(seed), circulation=_circulation(sc, body),
-        density=sc.fluid.density_kg_m3, mapping=mapping,
-    )
-
-
-def run_monte_carlo(sc: Scenario, body, snapshots, pod, candidates, seeds, first_run=None, mapping=None, progress=None):
+def run_monte_carlo(model, candidates, seeds, first_run=None, progress=None):
     """Estimation errors of candidate placements over seeds.
 
-    Each run is :func:`~lateralline.pipeline.run_estimation_study` with
-    ``sensors.angles_deg`` and ``run.seed`` replaced; the library and POD do
-    not depend on the sensors (they are probes of a fixed ring), so they are
-    built once and shared.
+    Each run is :func:`~lateralline.studies.run_estimation_study` with
+    ``sensors.angles_deg`` and ``run.seed`` replaced; the library, POD and
+    mapping do not depend on the sensors (they are probes of a fixed ring),
+    so they are built once and shared (:func:`~lateralline.offline.with_layout`).
 
     Parameters
     ----------
-    sc : Scenario
-        Motion, noise, filter and POD settings of every run.
-    body : ConformalBody
-    snapshots : SnapshotSet
-    pod : POD
-        The shared offline stage.
+    model : OfflineModel
+        The shared offline stage (with its body, library and POD); its
+        scenario gives the motion, noise, filter and POD settings of every run.
     candidates : list of Candidate
+        The placements.
     seeds : array_like of int, shape (S,)
         Noise seeds; every candidate sees the same seeds.
     first_run : EstimationRun, optional
         Already computed run of ``candidates[0]`` with ``seeds[0]``.
-    mapping : object, optional
-        Coefficient -> (alpha, Q) mapping (``predict``); default: trained by
-        :func:`~lateralline.pipeline.build_mapping`.
     progress : callable, optional
         Called as ``progress(k, n)`` after each of the n runs.
 
@@ -257,7 +285,8 @@ def run_monte_carlo(sc: Scenario, body, snapshots, pod, candidates, seeds, first
     MonteCarloTable
     """
     seeds = np.asarray(seeds, int)
-    mapping = build_mapping(sc, pod, snapshots) if mapping is None else mapping
+    sc = model.scenario
+    rotation, m = rotation_of(sc), sc.motion
     ebar = np.empty((len(candidates), seeds.size))
     alpha = np.empty_like(ebar)
     total, k = ebar.size, 0
@@ -266,7 +295,9 @@ def run_monte_carlo(sc: Scenario, body, snapshots, pod, candidates, seeds, first
             if c == 0 and s == 0 and first_run is not None:
                 run = first_run
             else:
-                run = _simulate(sc, body, snapshots, pod, cand.angles_deg, int(seed), mapping)
+                variant = with_layout(model, SensorLayout.from_angles(model.body, cand.angles_deg))
+                run = simulate_estimation(variant, rotation, speed=m.speed_m_s, duration=m.duration_s,
+                                          sample_rate=m.sample_rate_hz, rng=np.random.default_rng(int(seed)))
             ebar[c, s] = run.median_ebar(1.0)
             rmse = run.alpha_rmse(1.0)
             alpha[c, s] = np.degrees(rmse) if rmse is not None else np.nan
@@ -364,11 +395,12 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
     p = sc.placement
     if p.mc_seeds and not sc.motion.duration_s >= 1.0:
         raise ConfigError(f"the placement Monte Carlo scores Ē over t >= 1 s: motion.duration_s must be at least 1 s, got {sc.motion.duration_s!r}")
+    sc = resolve_scenario(sc)
     seeds = sc.run.seed + np.arange(p.mc_seeds)
-    first_run = mapping = None
+    first = None
     if p.mc_seeds:  # validates the motion too; its offline stage and mapping are shared
         first = run_estimation_study(sc)
-        body, snaps, pod, layout, first_run, mapping = first.body, first.snapshots, first.pod, first.layout, first.run, first.mapping
+        body, snaps, pod, layout = first.model.body, first.model.snapshots, first.model.pod, first.model.layout
     else:
         body, layout, snaps, pod = build_reduced_model(sc)
     coeffs = nominal_coefficients(sc, body, snaps, pod)
@@ -395,7 +427,7 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
     candidates = [Candidate(label, angles, v) for (label, angles), v in zip(labelled, values)]
     table, corr = None, {}
     if p.mc_seeds:
-        table = run_monte_carlo(sc, body, snaps, pod, candidates, seeds, first_run, mapping, progress)
+        table = run_monte_carlo(first.model, candidates, seeds, first.run, progress)
         corr = rank_correlations(candidates, table)
     eps = sens["nominal"].epsilon
     return PlacementStudy(sc, body, pod, snaps, coeffs, eps, sweeps, optima, candidates, table, corr)
@@ -404,58 +436,3 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
 def _json_number(x):
     x = float(x)
     return x if np.isfinite(x) else (None if np.isnan(x) else ("inf" if x > 0 else "-inf"))
-
-
-def placement_summary(study: PlacementStudy):
-    """The study as a JSON-ready dict (best angles per index, optimiser, Monte Carlo table, correlations).
-
-    Parameters
-    ----------
-    study : PlacementStudy
-
-    Returns
-    -------
-    dict
-        Non-finite numbers become ``"inf"``/``"-inf"`` strings or null (NaN).
-    """
-    from .placement import THESIS_OPTIMA_DEG
-
-    sc, p = study.scenario, study.scenario.placement
-
-    def extreme(e):
-        return None if e is None else {"gamma_deg": [e[0], e[1]], "value": _json_number(e[2])}
-
-    out = {
-        "scenario": sc.name,
-        "formulation": sc.pod.formulation,
-        "n_modes": sc.pod.n_modes,
-        "nominal": {"speed_m_s": p.nominal_speed_m_s, "alpha_deg": p.nominal_alpha_deg,
-                    "coefficients": study.coefficients.tolist(), "epsilon": study.epsilon.tolist()},
-        "min_separation_deg": p.min_separation_deg,
-        "gamma_range_deg": [p.gamma_min_deg, p.gamma_max_deg, p.angle_step_deg],
-        "weights": list(p.weights),
-        "thesis_best_gamma_deg": {k: list(v) for k, v in THESIS_OPTIMA_DEG.items()},
-        "best": {n: {k: extreme(v) for k, v in s.best.items()} for n, s in study.sweeps.items()},
-        "worst": {n: {k: extreme(v) for k, v in s.worst.items()} for n, s in study.sweeps.items()},
-        "sweep_seconds": {n: s.seconds for n, s in study.sweeps.items()},
-        "n_placements": int(study.sweeps["nominal"].feasible.sum()),
-        "optimiser": {n: {"angles_deg": o.angles_deg.tolist(), "criterion": p.criterion, "cost": o.cost,
-                          "method": o.method, "evaluations": o.evaluations} for n, o in study.optima.items()},
-        "candidates": [{"label": c.label, "angles_deg": c.angles_deg.tolist(),
-                        "indices": {k: _json_number(v) for k, v in c.indices.items()}} for c in study.candidates],
-    }
-    mc = study.monte_carlo
-    if mc is not None:
-        out["monte_carlo"] = {
-            "seeds": mc.seeds.tolist(),
-            "rows": [
-                {"label": lab, "angles_deg": c.angles_deg.tolist(),
-                 "ebar_mean_percent": float(e.mean()), "ebar_std_percent": float(e.std(ddof=1)) if e.size > 1 else 0.0,
-                 "ebar_min_percent": float(e.min()), "ebar_max_percent": float(e.max()),
-                 "alpha_rmse_mean_deg": _json_number(a.mean()),
-                 "alpha_rmse_std_deg": _json_number(a.std(ddof=1) if a.size > 1 else 0.0)}
-                for lab, c, e, a in zip(mc.labels, study.candidates, mc.ebar, mc.alpha_rmse_deg)
-            ],
-        }
-        out["rank_correlation"] = {k: {kk: _json_number(vv) for kk, vv in v.items()} for k, v in study.correlations.items()}
-    return out

@@ -16,20 +16,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import plotting
-from .placement import THESIS_OPTIMA_DEG
+from .. import viz as plotting
+from ..io.results import control_dataset, estimation_dataset
+from ..offline import load_scenario
+from ..scenario import scenario_to_toml
+from ..studies import run_control_study, run_estimation_study, run_mapping_study, run_placement_study, run_pod_study
+from ..studies.thesis import THESIS
 from .report import Figure, Report, Section, Table, figure_png
-from .scenario import load_scenario, scenario_to_toml
 
-__all__ = ["THESIS", "Reproduction", "run_reproduction"]
-
-#: Published values (Dang 2018) shown beside ours.
-THESIS = {
-    "table_3_1": {1: 2.57, 2: 0.18, 3: 0.16, 4: 0.07},
-    "table_4_1": {0.0: 3.53, 1.25: 0.90, 2.5: 1.02, 3.75: 1.03, 5.0: 1.02},
-    "table_4_2": {0.0: 26.9, 0.5: 1.0, 1.0: 0.94, 1.5: 0.94, 2.0: 1.15, 2.5: 1.15, 3.0: 3.44, 3.5: 2.86, 4.0: 0.87, 4.5: 0.98, 5.0: 1.02},
-    "fig_3_4": THESIS_OPTIMA_DEG,
-}
+__all__ = ["Reproduction", "run_reproduction"]
 
 SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.grid_points=31", "filter.diffusion=[0.002, 0.04, 0.04, 0.04]"]
 QUICK = [
@@ -73,7 +68,7 @@ def _versions():
     import scipy
     import xarray
 
-    from . import __version__
+    from .. import __version__
 
     return {
         "lateralline": __version__, "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
@@ -83,8 +78,6 @@ def _versions():
 
 
 def _pod_section(extra, results, report):
-    from .pipeline import run_pod_study
-
     sc = load_scenario("joukowski", extra)
     speed = run_pod_study(sc, "speed")
     comp = run_pod_study(sc, "components")
@@ -108,9 +101,6 @@ def _pod_section(extra, results, report):
 
 
 def _estimation_section(kind, extra, results, datasets):
-    from .pipeline import run_estimation_study
-    from .results import estimation_dataset
-
     st = run_estimation_study(load_scenario(kind, extra))
     run = st.run
     key = "table_4_1" if kind == "circle" else "table_4_2"
@@ -148,8 +138,6 @@ def _tracking_items(st, results):
 
 
 def _mapping_items(extra, results):
-    from .studies import run_mapping_study
-
     comp = run_mapping_study(load_scenario("joukowski", extra))
     rows = tuple(
         (name, _fmt(e["validation"]["alpha_deg"]), _fmt(e["off_library"]["alpha_deg"]), _fmt(e["validation"]["speed_m_s"]),
@@ -165,8 +153,6 @@ def _mapping_items(extra, results):
 
 
 def _placement_items(extra, results):
-    from .placement_study import run_placement_study
-
     # Fig. 3.4 only: no Monte Carlo and no free optimiser (n_sensors <= n_modes), both in `lateralline place-sensors`
     st = run_placement_study(load_scenario("joukowski", extra + ["placement.mc_seeds=0", "placement.n_sensors=2"]))
     nominal = st.sweeps["nominal"]
@@ -189,16 +175,13 @@ def _placement_items(extra, results):
 
 
 def _control_items(label, extra, results, datasets, key):
-    from .results import control_dataset
-    from .studies import run_control_study
-
     st = run_control_study(load_scenario("joukowski", extra))
     run = st.run
     c = st.scenario.control
     worst = run.max_abs_error_after(c.settle_after_s)
     settle = run.settling_time(np.radians(c.tolerance_deg))
     results[key] = {"max_abs_alpha_after_deg": None if worst is None else float(np.degrees(worst)), "settling_time_s": settle,
-                    "tolerance_deg": c.tolerance_deg, "settle_after_s": c.settle_after_s, "formulation": st.pod.formulation,
+                    "tolerance_deg": c.tolerance_deg, "settle_after_s": c.settle_after_s, "formulation": st.scenario.pod.formulation,
                     "n_modes": st.scenario.pod.n_modes}
     datasets[key] = control_dataset(st)
     row = (label, _fmt(None if worst is None else float(np.degrees(worst))), "never" if settle is None else f"{settle:.2f}",

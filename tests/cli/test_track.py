@@ -14,10 +14,12 @@ from typer.testing import CliRunner
 import lateralline
 from lateralline.cli import app
 from lateralline.errors import ModelFileError, StreamError
-from lateralline.estimator import Estimator
-from lateralline.model_file import build_model, load_model, save_model
-from lateralline.pipeline import run_estimation_study
-from lateralline.scenario import SECTIONS, load_scenario, scenario_template
+from lateralline.estimation import Estimator
+from lateralline.io import load_model, save_model
+from lateralline.offline import build_model
+from lateralline.studies import run_estimation_study
+from lateralline import load_scenario
+from lateralline.scenario import SECTIONS, scenario_template
 
 runner = CliRunner()
 SRC = Path(lateralline.__file__).parent
@@ -88,7 +90,7 @@ def test_track_reproduces_the_batch_study_sample_for_sample(study, model_path, t
 
 def test_estimator_api_and_missing_readings(study, model_path, scenario):
     run = study.run
-    est = Estimator.from_file(model_path, scenario)
+    est = Estimator(load_model(model_path, scenario))
     assert est.n_sensors == 4
     for k in range(5):
         e = est.update(run.times[k], run.pressures[k])
@@ -120,10 +122,10 @@ def test_estimator_api_and_missing_readings(study, model_path, scenario):
 
 
 def test_health_flags_outside_the_envelope(model_path):
-    from lateralline.geometry import joukowski_foil
-    from lateralline.study import TrueFlow
+    from lateralline.bodies import joukowski_foil
+    from lateralline.flow import TrueFlow
 
-    est = Estimator.from_file(model_path)
+    est = Estimator(load_model(model_path))
     flow = TrueFlow(joukowski_foil(0.192, 0.038), np.zeros(1, complex), est.model.layout.theta)
     ok = est.update(0.0, flow.sensor_pressure(0.3, np.radians(3.0)))
     assert ok.health == "ok" and ok.misfit < 20 and not ok.on_edge
@@ -147,7 +149,7 @@ def test_track_stream_handling(study, model_path):
     assert res.exit_code == 0, res.output
     rows = [json.loads(line) for line in res.stdout.splitlines()]
     assert [r["health"] for r in rows] == ["ok", "ok", "missing:4", "ok"]
-    est = Estimator.from_file(model_path)
+    est = Estimator(load_model(model_path))
     ref = [est.update(tk, pk).coefficients.tolist() for tk, pk in zip(t, p)]
     assert [r["coefficients"] for r in rows] == ref
     body = _csv(t, p, header=False).splitlines()
@@ -169,10 +171,10 @@ def test_model_file_round_trip(model_path, scenario, study):
     m = load_model(model_path, scenario)
     assert m.version == lateralline.__version__ and m.created and m.scenario == scenario
     assert m.n_modes == 2 and m.n_sensors == 4 and m.measurement.forms_.shape == (6, 3, 3)
-    np.testing.assert_array_equal(m.layout.theta, study.layout.theta)
-    np.testing.assert_array_equal(m.measurement.sensor_modes_, study.pod.modes_at(study.layout.theta, 2))
+    np.testing.assert_array_equal(m.layout.theta, study.model.layout.theta)
+    np.testing.assert_array_equal(m.measurement.sensor_modes_, study.model.pod.modes_at(study.model.layout.theta, 2))
     c = study.run.coeff_map[-1]
-    np.testing.assert_allclose(m.speed_field(c), study.snapshots.to_image(study.pod.reconstruct_speed(c)), rtol=1e-14)
+    np.testing.assert_allclose(m.speed_field(c), study.model.snapshots.to_image(study.model.pod.reconstruct_speed(c)), rtol=1e-14)
     a, q = m.mapping.predict(m.library_coefficients)
     assert np.degrees(np.abs(a - m.library_alpha)).max() < 0.5 and np.abs(q - m.library_speed).max() < 0.01
 
@@ -190,7 +192,7 @@ def test_truncated_model_file(model_path, tmp_path):
 
 
 def _rehash(f, name):
-    from lateralline.model_file import _array_digest
+    from lateralline.io.model_file import _array_digest
 
     f[name].attrs["sha256"] = _array_digest(name, f[name][...])
 
@@ -251,11 +253,12 @@ def test_loading_never_unpickles(model_path, monkeypatch):
     monkeypatch.setattr(pickle, "load", refuse)
     monkeypatch.setattr(pickle, "Unpickler", refuse)
     monkeypatch.setattr(np, "load", refuse)
-    est = Estimator.from_file(model_path)
+    est = Estimator(load_model(model_path))
     assert est.update(0.0, [1.0, 2.0, 3.0, 4.0]).health in ("ok", "outside-envelope")
-    for name in ("model_file.py", "estimator.py", "mapping.py"):
-        source = (SRC / name).read_text()
-        assert not re.search(r"import pickle|pickle\.|np\.load\(|allow_pickle=True|\beval\(|\bexec\(", source), name
+    for path in SRC.rglob("*.py"):  # no module of the package unpickles or evaluates anything
+        source = path.read_text()
+        assert not re.search(r"import pickle|pickle\.|allow_pickle=True|\beval\(|\bexec\(", source), path
+        assert all("allow_pickle=False" in call for call in re.findall(r"np\.load\([^)]*\)", source)), path
 
 
 # ------------------------------------------------------------ init / build

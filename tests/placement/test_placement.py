@@ -16,21 +16,21 @@ from typer.testing import CliRunner
 
 from lateralline.cli import app
 from lateralline.errors import ConfigError
-from lateralline import placement
-from lateralline.geometry import joukowski_foil
+from lateralline.placement import gramian
+from lateralline.bodies import joukowski_foil
 
 from lateralline.placement import (
     SurfaceSensitivity, circular_distance_deg, empirical_gramian, gramian_measures, measure_costs,
     output_gramians, placement_costs, separation_ok, surface_sensitivity, sweep_symmetric, symmetric_placements,
     thesis_gramians, thesis_indices,
 )
-from lateralline.placement_search import feasible_combinations, optimise_placement
-from lateralline.placement_study import Candidate, MonteCarloTable, rank_correlations, run_monte_carlo
+from lateralline.placement import feasible_combinations, optimise_placement
+from lateralline.studies.placement import Candidate, MonteCarloTable, rank_correlations, run_monte_carlo
 from lateralline.pod import POD
-from lateralline.scenario import load_scenario
+from lateralline import load_scenario
 from lateralline.sensors import MeasurementModel, NoiseModel, SensorLayout
-from lateralline.snapshots import FieldGrid, generate_library, parameter_grid
-from lateralline.study import TrueFlow
+from lateralline.flow import FieldGrid, generate_library, parameter_grid
+from lateralline.flow import TrueFlow
 
 RHO = 1000.0
 SIGMA = 4.5
@@ -153,7 +153,7 @@ def test_envelope_average_is_mean_of_pointwise_gramians(foil, lib, pod, eps, mon
         assert value[0] == pytest.approx(np.mean([placement_costs(s, idx(s))[key][0] for s in singles]), rel=1e-9), key
     # the pair-table shortcut and the loop over operating points agree
     table = output_gramians(env, idx(env))
-    monkeypatch.setattr(placement, "PAIR_TABLE_LIMIT", 0)
+    monkeypatch.setattr(gramian, "PAIR_TABLE_LIMIT", 0)
     np.testing.assert_allclose(output_gramians(env, idx(env)), table, rtol=1e-12)
 
 
@@ -326,15 +326,13 @@ def test_rank_correlation_signs():
 
 
 def test_monte_carlo_run_equals_run_estimation_study():
-    from lateralline.pipeline import build_body, build_layout, build_library, build_pod, run_estimation_study
+    from lateralline.offline import build_model
+    from lateralline.studies import run_estimation_study
 
     small = ["field.nx=31", "field.ny=15", "motion.duration_s=1.2", "filter.grid_points=31", "mapping.kind=interpolation"]
     sc = load_scenario("joukowski", small)
-    body = build_body(sc)
-    snaps = build_library(sc, body, build_layout(sc, body))
-    pod = build_pod(sc, snaps)
     angles = [150.0, 165.0, 195.0, 210.0]
-    table = run_monte_carlo(sc, body, snaps, pod, [Candidate("x", np.array(angles), {})], [3])
+    table = run_monte_carlo(build_model(sc), [Candidate("x", np.array(angles), {})], [3])
     ref = run_estimation_study(load_scenario("joukowski", small + [f"sensors.angles_deg={angles}", "run.seed=3"])).run
     assert table.ebar[0, 0] == pytest.approx(ref.median_ebar(1.0), rel=1e-9)
     assert table.alpha_rmse_deg[0, 0] == pytest.approx(np.degrees(ref.alpha_rmse(1.0)), rel=1e-9)

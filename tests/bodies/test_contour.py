@@ -9,7 +9,7 @@ airfoil written in the three formats reads back the same).
 import numpy as np
 import pytest
 
-from lateralline.contour import MAX_TE_GAP, load_contour, make_contour, naca4, read_contour
+from lateralline.bodies.contour import MAX_TE_GAP, load_contour, make_contour, naca4, read_contour
 from lateralline.errors import GeometryError
 
 

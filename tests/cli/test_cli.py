@@ -10,11 +10,12 @@ from typer.testing import CliRunner
 
 from lateralline.cli import app
 from lateralline.errors import ConfigError, ModelFileError
-from lateralline.scenario import load_scenario, scenario_to_toml
-from lateralline.snapshots import SnapshotSet
+from lateralline import load_scenario
+from lateralline.scenario import scenario_to_toml
+from lateralline.io import load_snapshots, save_snapshots
 
 runner = CliRunner()
-README = Path(__file__).resolve().parent.parent / "README.md"
+README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 def invoke(*args):
@@ -131,20 +132,21 @@ def test_bad_input_is_one_line_error(tmp_path, args, pattern):
 
 
 def test_snapshot_file_round_trip(tmp_path):
-    from lateralline.pipeline import build_body, build_layout, build_library
+    from lateralline.bodies import make_body
+    from lateralline.offline import build_layout, build_library
 
     sc = load_scenario("circle", ["field.nx=21", "field.ny=11", "library.probe_step_deg=30"])
-    body = build_body(sc)
+    body = make_body(sc.body)
     snaps = build_library(sc, body, build_layout(sc, body))
     path = tmp_path / "s.nc"
-    snaps.save(path)
-    back = SnapshotSet.load(path)
+    save_snapshots(snaps, path)
+    back = load_snapshots(path)
     for name in ("speed", "alpha", "x", "y", "mask", "u", "v", "probe_theta", "probe_u", "probe_v"):
         np.testing.assert_array_equal(getattr(back, name), getattr(snaps, name))
     bad = tmp_path / "bad.nc"
     bad.write_bytes(path.read_bytes()[:1000])
     with pytest.raises(ModelFileError, match="cannot read"):
-        SnapshotSet.load(bad)
+        load_snapshots(bad)
 
 
 def test_readme_python_examples_run():
@@ -172,8 +174,9 @@ def test_control_converges_as_in_the_thesis(tmp_path):
 
 
 def test_mapping_command_writes_a_loadable_mapping(tmp_path):
-    from lateralline.mapping import load_mapping
-    from lateralline.pipeline import build_body, build_layout, build_library, build_pod
+    from lateralline.io import load_mapping
+    from lateralline.bodies import make_body
+    from lateralline.offline import build_layout, build_library, build_pod
 
     args = ["--set", "mapping.compare_hidden=[2, 10]", "--set", "mapping.restarts=2", "--set", "mapping.test_points=100"]
     res = invoke("mapping", "joukowski", "--json", "--out", str(tmp_path), *args)
@@ -183,7 +186,7 @@ def test_mapping_command_writes_a_loadable_mapping(tmp_path):
     assert s["errors"]["mlp-10"]["off_library"]["alpha_deg"] < s["errors"]["mlp-2"]["off_library"]["alpha_deg"]
     assert s["errors"]["interpolation"]["off_library"]["alpha_deg"] < 1e-4
     sc = load_scenario(tmp_path / "scenario.toml")
-    body = build_body(sc)
+    body = make_body(sc.body)
     snaps = build_library(sc, body, build_layout(sc, body))
     pod = build_pod(sc, snaps)
     m = load_mapping(tmp_path / "mapping.nc", pod=pod)

@@ -9,11 +9,14 @@ from typer.testing import CliRunner
 
 from lateralline.cli import app
 from lateralline.errors import ConfigError
-from lateralline.geometry import circle
-from lateralline.panel import panel_body
-from lateralline.pipeline import build_body, build_layout, build_library, build_pod, run_estimation_study
-from lateralline.potential import basis_fields, surface_complex_velocity
-from lateralline.scenario import load_scenario, scenario_to_toml
+from lateralline.bodies import circle
+from lateralline.bodies import panel_body
+from lateralline.bodies import make_body
+from lateralline.offline import build_layout, build_library, build_pod
+from lateralline.studies import run_estimation_study
+from lateralline.flow.potential import basis_fields, surface_complex_velocity
+from lateralline import load_scenario
+from lateralline.scenario import scenario_to_toml
 from lateralline.sensors import SensorLayout
 
 runner = CliRunner()
@@ -48,7 +51,7 @@ def test_scenario_contour_file_relative_to_scenario(tmp_path):
         "[field]\nnx = 41\nny = 21\n"
     )
     sc = load_scenario(tmp_path / "egg.toml")
-    body = build_body(sc)
+    body = make_body(sc.body)
     assert not body.kutta and body.length == pytest.approx(0.1) and body.name == "egg"
     assert sc.field.x_max_m == pytest.approx(0.2)  # blunt body: +-2 L like the circle
     assert load_scenario(tmp_path / "egg.toml").body.contour == str((tmp_path / "shapes" / "egg.csv").resolve())
@@ -62,7 +65,7 @@ def test_scenario_contour_file_relative_to_scenario(tmp_path):
 
 def test_naca_library_spans_two_modes():
     sc = load_scenario("naca0012", ["field.nx=41", "field.ny=21"])
-    body = build_body(sc)
+    body = make_body(sc.body)
     assert body.kutta and body.name == "NACA 0012" and body.length == pytest.approx(0.192)
     snaps = build_library(sc, body, build_layout(sc, body))
     assert snaps.n_snapshots == 231 and snaps.attrs["body"] == "NACA 0012"

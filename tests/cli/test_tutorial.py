@@ -8,10 +8,11 @@ import tomllib
 import warnings
 from pathlib import Path
 
-from lateralline.cli_docs import cli_reference
-from lateralline.scenario import _literal, load_scenario
+from lateralline.cli.docs import cli_reference
+from lateralline import load_scenario
+from lateralline.scenario.template import _literal
 
-DOCS = Path(__file__).resolve().parent.parent / "docs"
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 BLOCK = re.compile(r"(?:<!-- tutorial: (?P<marker>[^>]*?) -->\n)?```(?P<lang>\w+)\n(?P<code>.*?)```", re.S)
 BIN = Path(sys.executable).parent
 
@@ -81,15 +82,15 @@ def test_tutorial_runs_as_written(tmp_path, monkeypatch):
 
 
 def test_readme_cli_synopsis_is_up_to_date():
-    from lateralline.cli_docs import cli_synopsis, update_readme
+    from lateralline.cli.docs import cli_synopsis, update_readme
 
     readme = (DOCS.parent / "README.md").read_text()
-    assert readme == update_readme(readme), "README command synopsis is out of date: run python -m lateralline.cli_docs docs/cli.md"
+    assert readme == update_readme(readme), "README command synopsis is out of date: run python -m lateralline.cli.docs docs/cli.md"
     assert "lateralline place-sensors SCENARIO" in cli_synopsis()
 
 
 def test_cli_reference_is_up_to_date():
     committed = (DOCS / "cli.md").read_text()
-    assert committed == cli_reference(), "docs/cli.md is out of date: run python -m lateralline.cli_docs docs/cli.md"
+    assert committed == cli_reference(), "docs/cli.md is out of date: run python -m lateralline.cli.docs docs/cli.md"
     for command in ("init", "build", "track", "estimate", "config show"):
         assert f"## `lateralline {command}`" in committed

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete
 
-from lateralline.control import PIDController, RotationDynamics, check_stability, closed_loop_poles, foil_inertia
+from lateralline.bodies import prism_inertia as foil_inertia
+from lateralline.control import PIDController, RotationDynamics, check_stability, closed_loop_poles
 from lateralline.errors import ConfigError
 
 
@@ -200,7 +201,7 @@ def test_stability_margin_is_the_pole_of_the_sampled_first_order_loop():
 def test_derived_inertia_of_a_thin_foil_is_the_flat_plate_value():
     # a 1 mm thick foil of chord 0.192 m: rigid part negligible, added inertia of a flat plate of
     # half-chord a about its centre, pi rho a^4 / 8 per unit span (Newman, Marine Hydrodynamics, 4.13)
-    from lateralline.scenario import load_scenario
+    from lateralline import load_scenario
 
     sc = load_scenario("joukowski", ["body.thickness_m=0.001"])
     assert sc.control.inertia_kg_m2 == pytest.approx(np.pi * 1000.0 * 0.096**4 / 8 * 0.10, rel=0.02)
@@ -224,12 +225,9 @@ class _ScriptedFilter:
     """Stands in for GridBayesFilter: scripted MAP estimates, with a posterior mean deliberately 0.05 rad off."""
 
     def __init__(self, alphas):
-        from types import SimpleNamespace
-
         self.alphas = np.asarray(alphas, dtype=float)
-        self.model = SimpleNamespace(n_modes=2)
         self.posterior_ = np.full(4, 0.25)
-        self._ns = SimpleNamespace
+        self.reset()
 
     def reset(self):
         self.k, self.dts, self.z = 0, [], []
@@ -241,13 +239,18 @@ class _ScriptedFilter:
         self.z.append(np.array(z, dtype=float))
         a = self.alphas[self.k]
         self.k += 1
-        return self._ns(map=np.array([0.3, a]), mean=np.array([0.3, a + 0.05]))
+        from lateralline.estimation import FilterEstimate
+
+        m = np.array([0.3, a])
+        return FilterEstimate(map=m, map_node=m, mean=m + [0.0, 0.05], cov=np.eye(2), misfit=1.0, dof=3)
 
 
 def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
-    from lateralline.closed_loop import simulate_closed_loop
+    from types import SimpleNamespace
+
+    from lateralline.studies.closed_loop import simulate_closed_loop
     from lateralline.estimation.parameters import ParameterPosterior
-    from lateralline.geometry import circle
+    from lateralline.bodies import circle
     from lateralline.sensors import SensorLayout
 
     body = circle(0.058)
@@ -257,12 +260,19 @@ def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
     script = 0.03 * np.cos(np.arange(n))  # the "estimates" [rad], unrelated to the true angle
     filt = _ScriptedFilter(script)
     nodes = np.array([[0.3, -0.1], [0.3, 0.0], [0.3, 0.1], [0.3, 0.2]])
-    params = ParameterPosterior(nodes, _Identity(), np.linspace(-0.3, 0.3, 13), np.linspace(0.2, 0.4, 5))
+    edges = np.linspace(-0.3, 0.3, 13)
+    params = ParameterPosterior(nodes, _Identity(), edges, np.linspace(0.2, 0.4, 5))
+    # an offline model made of stand-ins: the loop may use only what the Estimator and the truth need
+    model = SimpleNamespace(
+        body=body, layout=layout, noise=_NoNoise(), mapping=_Identity(), circulation=0.0, n_modes=2, alpha_edges=edges,
+        scenario=SimpleNamespace(name="stand-in", fluid=SimpleNamespace(density_kg_m3=1000.0)),
+        make_filter=lambda: filt, make_parameters=lambda f: params,
+    )
     run = simulate_closed_loop(
-        body, layout, _NoNoise(), filt, _Identity(), params, RotationDynamics(j), PIDController(kp, ki, kd, dt=dt),
+        model, RotationDynamics(j), PIDController(kp, ki, kd, dt=dt),
         speed=q, alpha0=np.radians(5.0), alpha_desired=alpha_des, duration=1.0, rng=np.random.default_rng(0),
     )
-    assert run.times.size == n and filt.dts == [dt] * (n - 1)  # the filter predicts between samples only
+    assert run.times.size == n and np.allclose(filt.dts, [dt] * (n - 1), rtol=1e-12)  # the filter predicts between samples only
     np.testing.assert_array_equal(run.alpha_est, script)  # the MAP, not the posterior mean
     # eq. 5.4 by hand on e_k = alpha_des - alpha_est_k, no derivative on the first sample
     e = alpha_des - script
@@ -285,7 +295,7 @@ def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
 
 
 def test_settling_time_and_error_after_by_hand():
-    from lateralline.closed_loop import ClosedLoopRun
+    from lateralline.studies.closed_loop import ClosedLoopRun
 
     t = np.arange(9) * 0.25  # exact binary fractions
     err_deg = np.array([5.0, -3.0, 2.0, -0.6, 0.4, 0.45, -0.2, 0.1, 0.05])

@@ -10,7 +10,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from lateralline.errors import GeometryError, LateralLineError
-from lateralline.geometry import circle, joukowski_foil, solve_joukowski_parameters
+from lateralline.bodies import circle, joukowski_foil, solve_joukowski_parameters
 
 CHORD = 0.192
 THICKNESS = 0.038

@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lateralline.contour import from_conformal, naca4
+from lateralline.bodies import from_conformal, naca4
 from lateralline.errors import GeometryError
-from lateralline.geometry import circle, joukowski_foil
-from lateralline.panel import panel_body
-from lateralline.potential import basis_fields, combine_basis, surface_complex_velocity
-from lateralline.snapshots import default_field_grid
+from lateralline.bodies import circle, joukowski_foil
+from lateralline.bodies import panel_body
+from lateralline.flow.potential import basis_fields, combine_basis, surface_complex_velocity
+from lateralline.flow import default_field_grid
 
-XFOIL = Path(__file__).resolve().parent / "data" / "xfoil"
+XFOIL = Path(__file__).resolve().parents[1] / "data" / "xfoil"
 
 
 def joukowski_errors(n_panels, alpha):

@@ -12,10 +12,11 @@ from scipy.stats import norm
 
 from lateralline.errors import ConfigError, ModelFileError
 from lateralline.estimation.parameters import ParameterPosterior
-from lateralline.geometry import joukowski_foil
-from lateralline.mapping import InterpolationMapping, MLPMapping, load_mapping
+from lateralline.bodies import joukowski_foil
+from lateralline.estimation import InterpolationMapping, MLPMapping
+from lateralline.io import load_mapping, save_mapping
 from lateralline.pod import POD
-from lateralline.snapshots import FieldGrid, generate_library, parameter_grid
+from lateralline.flow import FieldGrid, generate_library, parameter_grid
 
 ROT = np.array([[0.8, -0.3], [0.25, 1.1]])  # an arbitrary invertible linear map, like the POD's
 
@@ -207,7 +208,7 @@ def test_save_load_round_trip(tmp_path, foil_pods, kind):
     c = comp.coefficients_[:, :2]
     m = (MLPMapping(5, restarts=1) if kind == "mlp" else InterpolationMapping()).fit(c, lib.alpha, lib.speed)
     path = tmp_path / "m.nc"
-    m.save(path, pod=comp)
+    save_mapping(m, path, pod=comp)
     back = load_mapping(path, pod=comp)
     np.testing.assert_allclose(np.stack(back.predict(c)), np.stack(m.predict(c)), rtol=1e-12, atol=1e-15)
     assert not (tmp_path / "m.nc.part").exists()
@@ -217,7 +218,7 @@ def test_mapping_file_must_match_model(tmp_path, foil_pods):
     lib, comp, spd = foil_pods
     m = MLPMapping(3, restarts=1).fit(comp.coefficients_[:, :2], lib.alpha, lib.speed)
     path = tmp_path / "m.nc"
-    m.save(path, pod=comp)
+    save_mapping(m, path, pod=comp)
     with pytest.raises(ModelFileError, match="'speed'|speed"):
         load_mapping(path, pod=spd)
     other = POD("components").fit(generate_library(
@@ -231,7 +232,7 @@ def test_bad_mapping_files(tmp_path, foil_pods):
     lib, comp, _ = foil_pods
     m = MLPMapping(3, restarts=1).fit(comp.coefficients_[:, :2], lib.alpha, lib.speed)
     path = tmp_path / "m.nc"
-    m.save(path)
+    save_mapping(m, path)
     data = path.read_bytes()
     (tmp_path / "cut.nc").write_bytes(data[: len(data) // 2])
     with pytest.raises(ModelFileError, match="cannot read"):
@@ -268,7 +269,7 @@ def test_early_stopping_keeps_the_epoch_of_lowest_validation_error(monkeypatch):
     # noisy targets and a large network overfit: the validation error rises after a few epochs.  One
     # uninterrupted least_squares(method="lm") run per restart; an epoch is an evaluation that lowers the
     # training cost below its best so far (an accepted LM step).  Record every evaluated weight vector.
-    import lateralline.mapping as lm
+    import lateralline.estimation.mlp as lm
 
     evaluated = []
     real = lm.least_squares
@@ -367,7 +368,7 @@ def test_mapping_file_refuses_a_flipped_or_rescaled_mode(tmp_path, foil_pods):
     lib, comp, _ = foil_pods
     m = InterpolationMapping().fit(comp.coefficients_[:, :2], lib.alpha, lib.speed)
     path = tmp_path / "m.nc"
-    m.save(path, pod=comp)
+    save_mapping(m, path, pod=comp)
     # POD modes are defined up to sign; with mode 2 flipped the same flows get c2 -> -c2 and the mapping
     # would report about -alpha for a symmetric foil
     sign = np.ones(comp.n_available)
@@ -391,7 +392,7 @@ def test_mapping_file_refuses_a_flipped_or_rescaled_mode(tmp_path, foil_pods):
 # ------------------------------------------------- the mapping study (lateralline.studies)
 @pytest.fixture(scope="module")
 def small_joukowski():
-    from lateralline.scenario import load_scenario
+    from lateralline import load_scenario
 
     return load_scenario("joukowski", ["field.nx=25", "field.ny=13", "library.probe_step_deg=10", "mapping.compare_hidden=[2]",
                                        "mapping.hidden=2", "mapping.restarts=1", "mapping.test_points=50"])
@@ -400,11 +401,12 @@ def small_joukowski():
 def test_off_library_conditions_fill_the_library_box(small_joukowski):
     # the (u, v) POD coefficients of potential flow are linear in (Q cos a, Q sin a): fit that map on the
     # library, then the off-library coefficients must obey it at their own (Q, alpha)
-    from lateralline.pipeline import build_body, build_layout, build_library, build_pod
+    from lateralline.bodies import make_body
+    from lateralline.offline import build_layout, build_library, build_pod
     from lateralline.studies import off_library_set
 
     sc = small_joukowski
-    body = build_body(sc)
+    body = make_body(sc.body)
     layout = build_layout(sc, body)
     snaps = build_library(sc, body, layout)
     pod = build_pod(sc, snaps)

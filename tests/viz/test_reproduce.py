@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from lateralline.cli import app
-from lateralline.report import Figure, Report, Section, Table
+from lateralline.viz.report import Figure, Report, Section, Table
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from lateralline.errors import ConfigError
-from lateralline.estimation import DiffusionMotion, GridBayesFilter, StaticMotion
-from lateralline.geometry import joukowski_foil
+from lateralline.estimation import GridBayesFilter, RandomWalk, Static
+from lateralline.bodies import joukowski_foil
 from lateralline.pod import POD
 from lateralline.sensors import MeasurementModel, NoiseModel, SensorLayout, difference_matrix, pair_indices
-from lateralline.snapshots import FieldGrid, generate_library, parameter_grid
+from lateralline.flow import FieldGrid, generate_library, parameter_grid
 
 
 # ===================================================================== motion
@@ -44,7 +44,7 @@ def propagate_delta(sigma_cells, dt=0.25):
     std = np.asarray(sigma_cells) * SPACING / np.sqrt(dt)  # coefficient units / sqrt(s)
     d = delta_on_grid()
     axes = [np.arange(k) * h for k, h in zip(d.shape, SPACING)]
-    out = DiffusionMotion(std).propagate(d, SPACING, dt)
+    out = RandomWalk(std).propagate(d, SPACING, dt)
     _, mean0, _ = grid_moments(d, axes)
     mass, mean, var = grid_moments(out, axes)
     return out, mass, mean - mean0, var, (std * np.sqrt(dt)) ** 2
@@ -89,21 +89,21 @@ def test_diffusion_conserves_mass_of_interior_density():
     d[90:110, 80:100] = rng.uniform(size=(20, 20))  # 80 cells from every edge
     spacing = np.array([0.02, 0.04])
     for std in ([0.01, 0.02], [0.05, 0.1], [0.1, 0.0]):
-        out = DiffusionMotion(np.array(std)).propagate(d, spacing, 0.5)
+        out = RandomWalk(np.array(std)).propagate(d, spacing, 0.5)
         # sigma <= 3.6 cells: the edges are > 20 sigma away, where a Gaussian
         # tail is ~1e-90, so no mass may be lost (rounding only)
         assert out.sum() == pytest.approx(d.sum(), rel=1e-12)
         assert np.all(out >= -1e-15)
     # zero diffusion or zero time: unchanged (and a copy)
-    out = DiffusionMotion(np.array([0.0, 0.0])).propagate(d, spacing, 1.0)
+    out = RandomWalk(np.array([0.0, 0.0])).propagate(d, spacing, 1.0)
     np.testing.assert_array_equal(out, d)
     assert out is not d
-    np.testing.assert_array_equal(DiffusionMotion(np.array([1.0, 1.0])).propagate(d, spacing, 0.0), d)
+    np.testing.assert_array_equal(RandomWalk(np.array([1.0, 1.0])).propagate(d, spacing, 0.0), d)
 
 
 def test_static_motion_copies():
     d = np.random.default_rng(21).uniform(size=(5, 6))
-    out = StaticMotion().propagate(d, np.array([1.0, 1.0]), 3.0)
+    out = Static().propagate(d, np.array([1.0, 1.0]), 3.0)
     np.testing.assert_array_equal(out, d)
     assert out is not d
 
@@ -111,7 +111,7 @@ def test_static_motion_copies():
 def test_diffusion_rejects_bad_std():
     for bad in ([-1.0, 1.0], [np.nan, 1.0], [[1.0]]):
         with pytest.raises(ConfigError):
-            DiffusionMotion(np.array(bad))
+            RandomWalk(np.array(bad))
 
 
 # ============================================================ linear toy model
@@ -160,7 +160,7 @@ def gaussian_on_nodes(nodes, mean, cov, shape):
 
 def toy_filter(correlated=True, n=(153, 137), lower=(-1.5, -2.0), upper=(2.3, 1.4)):
     model = LinearModel(H3, B3, 3)
-    return GridBayesFilter(model, NoiseModel(SIGMA3), np.array(lower), np.array(upper), n, StaticMotion(),
+    return GridBayesFilter(model, NoiseModel(SIGMA3), np.array(lower), np.array(upper), n, Static(),
                            correlated_noise=correlated), model
 
 
@@ -227,7 +227,7 @@ def test_update_none_leaves_prior():
     filt.update(np.full(3, np.nan))
     np.testing.assert_allclose(filt.posterior_, prior / prior.sum(), rtol=1e-14)
     # after a real update and a diffusion prediction, update(None) keeps the new prior
-    filt.motion = DiffusionMotion(np.array([0.1, 0.1]))
+    filt.motion = RandomWalk(np.array([0.1, 0.1]))
     filt.update(np.array([1.0, 0.0, -1.0]))
     filt.predict(0.5)
     new_prior = filt.prior_.copy()
@@ -304,7 +304,7 @@ def test_filter_converges_to_truth(foil_model):
     # solution -Lambda of D(L) = D(-L) is far outside); 81 nodes keep the
     # spacing at half the 64-measurement sd
     half = 5 * sd1 / 2
-    filt = GridBayesFilter(m, noise, truth - half, truth + half, 81, StaticMotion())
+    filt = GridBayesFilter(m, noise, truth - half, truth + half, 81, Static())
     rng = np.random.default_rng(24)
     b = difference_matrix(4)
     results = {}
@@ -346,22 +346,22 @@ def test_missing_sensor_equals_reduced_layout(foil_model):
     noise3 = NoiseModel(fm.noise.sigma[keep])
     lo, hi = fm.truth - 0.5, fm.truth + 0.5
     for correlated in (True, False):
-        f4 = GridBayesFilter(fm.model, fm.noise, lo, hi, 41, StaticMotion(), correlated_noise=correlated)
-        f3 = GridBayesFilter(model3, noise3, lo, hi, 41, StaticMotion(), correlated_noise=correlated)
+        f4 = GridBayesFilter(fm.model, fm.noise, lo, hi, 41, Static(), correlated_noise=correlated)
+        f3 = GridBayesFilter(model3, noise3, lo, hi, 41, Static(), correlated_noise=correlated)
         e4 = f4.update(z_nan)
         e3 = f3.update(z[~touching])
         # same information, same posterior (rounding only)
         np.testing.assert_allclose(f4.posterior_, f3.posterior_, rtol=0, atol=1e-12 * f3.posterior_.max())
         np.testing.assert_allclose(e4.mean, e3.mean, atol=1e-12)
         # and it differs from using all four sensors
-        full = GridBayesFilter(fm.model, fm.noise, lo, hi, 41, StaticMotion(), correlated_noise=correlated)
+        full = GridBayesFilter(fm.model, fm.noise, lo, hi, 41, Static(), correlated_noise=correlated)
         full.update(z)
         assert np.max(np.abs(full.posterior_ - f3.posterior_)) > 1e-3 * f3.posterior_.max()
 
 
 def test_single_missing_difference_is_rejected(foil_model):
     fm = foil_model
-    filt = GridBayesFilter(fm.model, fm.noise, fm.truth - 0.5, fm.truth + 0.5, 11, StaticMotion())
+    filt = GridBayesFilter(fm.model, fm.noise, fm.truth - 0.5, fm.truth + 0.5, 11, Static())
     z = fm.model.predict(fm.truth)
     z[0] = np.nan  # pair 12 missing although sensors 1 and 2 report in other pairs
     with pytest.raises(ConfigError):
@@ -374,18 +374,18 @@ def test_filter_config_errors(foil_model):
     m, noise = fm.model, fm.noise
     lo, hi = np.array([0.0, -1.0]), np.array([1.0, 1.0])
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, np.array([0.0]), np.array([1.0]), 11, StaticMotion())  # wrong length
+        GridBayesFilter(m, noise, np.array([0.0]), np.array([1.0]), 11, Static())  # wrong length
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, lo, np.array([1.0, -1.0]), 11, StaticMotion())  # upper == lower
+        GridBayesFilter(m, noise, lo, np.array([1.0, -1.0]), 11, Static())  # upper == lower
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, hi, lo, 11, StaticMotion())  # upper < lower
+        GridBayesFilter(m, noise, hi, lo, 11, Static())  # upper < lower
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, lo, hi, 2, StaticMotion())
+        GridBayesFilter(m, noise, lo, hi, 2, Static())
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, lo, hi, [11, 1], StaticMotion())
+        GridBayesFilter(m, noise, lo, hi, [11, 1], Static())
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, NoiseModel.absolute(1.0, 3), lo, hi, 11, StaticMotion())  # 3 sigmas, 4 sensors
-    filt = GridBayesFilter(m, noise, lo, hi, [11, 9], StaticMotion())
+        GridBayesFilter(m, NoiseModel.absolute(1.0, 3), lo, hi, 11, Static())  # 3 sigmas, 4 sensors
+    filt = GridBayesFilter(m, noise, lo, hi, [11, 9], Static())
     assert filt.shape_ == (11, 9) and filt.nodes.shape == (99, 2)
     for bad in (np.zeros(5), np.zeros(7), np.zeros((2, 6))):
         with pytest.raises(ConfigError):

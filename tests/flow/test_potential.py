@@ -12,13 +12,12 @@ clockwise, Gamma = 4 pi Q R sin(alpha) for the symmetric foil.
 import numpy as np
 import pytest
 
-from lateralline.geometry import circle, joukowski_foil
-from lateralline.potential import (
-    WATER_DENSITY,
+from lateralline.bodies import circle, joukowski_foil, kutta_circulation
+from lateralline.constants import WATER_DENSITY
+from lateralline.flow.potential import (
     basis_fields,
     complex_velocity,
     gauge_pressure,
-    kutta_circulation,
     pressure_coefficient,
     surface_complex_velocity,
 )

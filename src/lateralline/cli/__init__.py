@@ -1,0 +1,7 @@
+"""The ``lateralline`` command: a thin typer app over the workflow API (``lateralline --help``)."""
+
+from .app import app, config_app, main
+from . import studies  # noqa: E402,F401  (registers the study commands, in the order --help lists them)
+from . import live  # noqa: E402,F401  (then the live-stage commands)
+
+__all__ = ["app", "config_app", "main"]

@@ -1,0 +1,147 @@
+"""The live-stage commands: config show, init, build (the offline stage, once) and track (one JSON line per sample)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import json
+
+import numpy as np
+import typer
+
+from ..errors import ConfigError, StreamError
+from ..io.files import write_text
+from .app import SCENARIO_HELP, SET_HELP, _emit, _friendly, _progress, app, config_app
+
+__all__ = []
+
+
+@config_app.command("show")
+@_friendly
+def config_show(
+    scenario: str = typer.Argument(..., help=SCENARIO_HELP),
+    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+):
+    """Print the fully resolved scenario as TOML."""
+    from ..offline import load_scenario
+    from ..scenario import scenario_to_toml
+
+    typer.echo(scenario_to_toml(load_scenario(scenario, set_)), nl=False)
+
+
+@app.command()
+@_friendly
+def init(
+    directory: Path = typer.Argument(..., metavar="DIR", help="Directory for scenario.toml (created if needed)."),
+):
+    """Write DIR/scenario.toml: every scenario key with its unit, meaning and default, to describe your robot."""
+    from ..scenario import scenario_template
+
+    path = directory / "scenario.toml"
+    if path.exists():
+        raise ConfigError(f"{str(path)!r} already exists; remove it or choose another directory")
+    if directory.exists() and not directory.is_dir():
+        raise ConfigError(f"{str(directory)!r} exists and is not a directory")
+    directory.mkdir(parents=True, exist_ok=True)
+    write_text(path, scenario_template())
+    typer.echo(f"wrote {path}: describe your robot in it, then run: lateralline build {path} --out model.nc")
+
+
+@app.command()
+@_friendly
+def build(
+    scenario: str = typer.Argument(..., help=SCENARIO_HELP),
+    out: Path = typer.Option(..., "--out", metavar="FILE", help="The model file to write (netCDF-4, e.g. model.nc)."),
+    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+):
+    """Offline stage, once per robot: snapshot library, POD, mode selection, mapping; saves one model file for `track`."""
+    import time
+
+    from ..io.model_file import load_model, save_model
+    from ..offline import build_model, load_scenario
+
+    sc = load_scenario(scenario, set_)
+    if out.is_dir():
+        raise ConfigError(f"--out {str(out)!r} is a directory; give the model file name, e.g. {str(out / 'model.nc')!r}")
+    if not out.parent.is_dir():
+        raise ConfigError(f"--out {str(out)!r}: directory {str(out.parent)!r} does not exist")
+    tic = time.perf_counter()
+    model = build_model(sc, progress=_progress("training the mapping"))
+    save_model(model, out)
+    load_model(out, sc)  # the file just written must pass every check of `track`
+    seconds = time.perf_counter() - tic
+    energy = float(np.sum(model.singular_values[: model.n_modes] ** 2) / np.sum(model.singular_values**2))
+    errors = getattr(model.mapping, "errors_", {})
+    summary = {
+        "scenario": sc.name, "model_file": str(out), "bytes": out.stat().st_size, "seconds": seconds,
+        "formulation": sc.pod.formulation, "n_modes": model.n_modes, "energy_fraction": energy,
+        "n_sensors": model.n_sensors, "sensor_xy_m": [[float(z.real), float(z.imag)] for z in model.layout.z],
+        "noise_pa": model.noise.sigma.tolist(), "filter_points": model.filter_points.tolist(),
+        "mapping": model.mapping.kind, "mapping_errors": errors, "lateralline_version": model.version,
+    }
+    lines = [
+        f"{sc.name}: {sc.pod.formulation} POD of {model.library_alpha.size} snapshots, {model.n_modes} modes "
+        f"({energy * 100:.6g} % of the energy), {model.n_sensors} sensors, noise {model.noise.sigma[0]:.3g} Pa, "
+        f"filter grid {' x '.join(str(n) for n in model.filter_points)}, {model.mapping.kind} mapping",
+    ]
+    if "validation" in errors:
+        lines.append(f"mapping RMS error on held-out library samples: {errors['validation']['alpha_deg']:.3g} deg, "
+                     f"{errors['validation']['speed_m_s']:.3g} m/s")
+    lines.append(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB) in {seconds:.1f} s; next: lateralline track {out} --input pressures.csv")
+    _emit(summary, as_json, None, lines)
+
+
+@app.command()
+@_friendly
+def track(
+    model_file: Path = typer.Argument(..., metavar="MODEL", help="A model file written by `lateralline build`."),
+    input_: str = typer.Option("-", "--input", metavar="FILE", help="CSV lines 't, p1, ..., pN' (time in seconds, gauge pressures [Pa]); '-' is stdin."),
+    output: Optional[Path] = typer.Option(None, "--output", metavar="FILE", help="Write the JSON lines to this file instead of stdout."),
+    scenario: Optional[str] = typer.Option(None, "--scenario", metavar="SCENARIO", help="Refuse the model unless it was built from this scenario."),
+):
+    """Live estimation: one JSON line per pressure sample (time, POD coefficients, alpha and Q with credible intervals, health).
+
+    Input: CSV lines 't, p1, ..., pN' with the time in seconds and the N sensors' gauge pressures [Pa] in the order of the scenario's sensors. Empty fields and NaN are missing readings (that sensor's pairs are left out); blank lines, lines starting with '#' and a header line before the first sample are skipped; a line with the wrong number of fields, a field that is not a number, or a time not after the previous one stops with an error naming the line.
+
+    Output, one JSON object per sample: t_s, coefficients (MAP), coefficients_mean, alpha_deg and speed_m_s (the mapping of the MAP), alpha_median_deg, alpha_interval_deg, speed_median_m_s, speed_interval_m_s (credible intervals at the scenario's mapping.credibility), credibility, health ("ok", "missing:<sensor numbers>", "outside-envelope": MAP on the edge of the filter grid or readings no flow of the model explains, "no-data": fewer than two readings), misfit (chi-square of the best grid node) and dof, latency_ms. At the end of the stream the per-sample latency (median, 95th percentile, max) is printed on stderr.
+    """
+    import time
+
+    from ..estimation import Estimator
+    from ..io.model_file import load_model
+    from ..io.stream import read_samples
+    from ..offline import load_scenario
+
+    expected = load_scenario(scenario) if scenario is not None else None
+    est = Estimator(load_model(model_file, expected), source=f"model file {str(model_file)!r}")
+    n = est.n_sensors
+    latencies = []
+    src = sys.stdin if input_ == "-" else open(input_, encoding="utf-8")
+    dst = sys.stdout if output is None else open(output, "w", encoding="utf-8")
+    try:
+        tic = time.perf_counter()
+        for lineno, t, pressures in read_samples(iter(src.readline, ""), n):
+            try:
+                result = est.update(t, pressures)
+            except StreamError as exc:
+                raise StreamError(f"line {lineno}: {exc}") from None
+            dst.write(json.dumps(result.to_dict()) + "\n")
+            dst.flush()
+            latencies.append(time.perf_counter() - tic)
+            tic = time.perf_counter()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if src is not sys.stdin:
+            src.close()
+        if dst is not sys.stdout:
+            dst.close()
+    if latencies:
+        ms = np.array(latencies) * 1e3
+        typer.echo(f"track: {ms.size} samples; per-sample latency (parse, filter, posterior, JSON) median {np.median(ms):.2f} ms, "
+                   f"95th percentile {np.percentile(ms, 95):.2f} ms, max {ms.max():.2f} ms", err=True)
+    else:
+        typer.echo("track: no samples in the input", err=True)

@@ -1,0 +1,164 @@
+"""What is pluggable in the estimation stage, as structural protocols, and what a filter reports.
+
+A filter (:class:`Filter`) assimilates one vector of pairwise pressure
+differences at a time; a transition model (:class:`TransitionModel`) is its
+prior over one time step; a mapping (:class:`Mapping`) turns POD
+coefficients into the flow parameters (alpha, Q).  Implementations satisfy
+the protocols by their methods; nothing inherits from them, and no stage
+branches on the type of the object it is given.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["FilterEstimate", "Filter", "TransitionModel", "Mapping"]
+
+
+@dataclass(frozen=True, eq=False)
+class FilterEstimate:
+    """Point estimates, spread and consistency of a filter's posterior at one instant.
+
+    Parameters
+    ----------
+    map : numpy.ndarray, shape (O,)
+        Maximum a posteriori coefficients (the thesis' estimate).
+    map_node : numpy.ndarray, shape (O,)
+        For a grid filter the node with the largest posterior (else ``map``).
+    mean : numpy.ndarray, shape (O,)
+        Posterior mean.
+    cov : numpy.ndarray, shape (O, O)
+        Posterior covariance.
+    misfit : float
+        Smallest chi-square of the whitened residual of the last assimilated
+        measurement over the filter's hypotheses; about ``dof`` when the model
+        explains the readings, NaN when the last update had no data.
+    dof : int
+        Independent pressure differences in the last measurement (0 without data).
+    on_boundary : bool
+        The MAP lies on the boundary of the filter's domain (the flow is
+        probably outside the library).
+    """
+
+    map: np.ndarray
+    map_node: np.ndarray
+    mean: np.ndarray
+    cov: np.ndarray
+    misfit: float = float("nan")
+    dof: int = 0
+    on_boundary: bool = False
+
+
+@runtime_checkable
+class Filter(Protocol):
+    """A recursive Bayesian filter over O POD coefficients."""
+
+    def reset(self, prior=None):
+        """Start again from ``prior`` (the filter's own default if None)."""
+
+    def predict(self, dt):
+        """Propagate the posterior over ``dt`` seconds (``dt >= 0``)."""
+
+    def update(self, z) -> FilterEstimate:
+        """Assimilate pairwise differences ``z`` [Pa] (shape (K,), NaN missing; None skips the update)."""
+
+    def estimate(self) -> FilterEstimate:
+        """The current posterior's summary."""
+
+
+@runtime_checkable
+class TransitionModel(Protocol):
+    """The prior of the coefficients over one step, ``Pr(Lambda(t) | Lambda(t - dt))`` (eq. 2.12)."""
+
+    def propagate(self, density, spacing, dt):
+        """Predicted density on the same grid.
+
+        Parameters
+        ----------
+        density : numpy.ndarray, shape (n_1, ..., n_O)
+            Posterior on the grid.
+        spacing : numpy.ndarray, shape (O,)
+            Grid spacing per coefficient.
+        dt : float
+            Time step [s].
+
+        Returns
+        -------
+        numpy.ndarray, same shape
+            The prior for the next update (need not sum to one).
+        """
+
+
+@runtime_checkable
+class Mapping(Protocol):
+    """POD coefficients to flow parameters, fitted on a library; stored as plain arrays.
+
+    Attributes
+    ----------
+    kind : str
+        The registry name (:data:`lateralline.estimation.MAPPINGS`).
+    n_inputs_ : int
+        Number of coefficients O it takes (after ``fit``).
+    """
+
+    kind: str
+
+    @classmethod
+    def from_settings(cls, section, hidden=None):
+        """An unfitted mapping for a scenario's ``mapping`` section.
+
+        Parameters
+        ----------
+        section : lateralline.scenario.sections.MappingSection
+            The training settings.
+        hidden : int, optional
+            Replaces ``section.hidden`` (networks only).
+
+        Returns
+        -------
+        Mapping
+        """
+
+    def fit(self, coefficients, alpha, speed, progress=None):
+        """Train on a library; returns ``self``.
+
+        Parameters
+        ----------
+        coefficients : numpy.ndarray, shape (M, O)
+            POD coefficients of the library snapshots.
+        alpha : numpy.ndarray, shape (M,)
+            Their angles of attack [rad].
+        speed : numpy.ndarray, shape (M,)
+            Their flow speeds [m/s].
+        progress : callable, optional
+            ``progress(k, n)`` during training.
+
+        Returns
+        -------
+        Mapping
+        """
+
+    def predict(self, coefficients):
+        """``(alpha [rad], speed [m/s])`` of coefficients of shape (..., O), each shape (...)."""
+
+    def to_arrays(self):
+        """``(arrays, attrs)``: float arrays and number/string attributes that :meth:`from_arrays` restores."""
+
+    @classmethod
+    def from_arrays(cls, arrays, attrs):
+        """The fitted mapping back from :meth:`to_arrays`.
+
+        Parameters
+        ----------
+        arrays : dict of numpy.ndarray
+            As :meth:`to_arrays` returns them.
+        attrs : dict
+            As :meth:`to_arrays` returns them.
+
+        Returns
+        -------
+        Mapping
+        """

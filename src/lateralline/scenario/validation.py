@@ -1,0 +1,135 @@
+"""Checks of a scenario's settings that need neither the body nor the POD (those are made where they are built)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from ..errors import ConfigError
+from .sections import CHOICES, SECTIONS, PlacementSection, Scenario
+
+__all__ = ["validate", "check_within_library"]
+
+
+def validate(scenario: Scenario):
+    """Check every setting that needs neither the body nor the POD.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Read but not necessarily resolved.
+
+    Raises
+    ------
+    ConfigError
+        Naming the first key whose value is non-finite, out of range or not
+        one of its choices (:data:`~lateralline.scenario.CHOICES`).
+    """
+    for (sec, key), options in CHOICES.items():
+        value = getattr(getattr(scenario, sec), key)
+        if value not in options:
+            raise ConfigError(f"{sec}.{key} must be {_one_of(options)}, got {value!r}")
+    for sec in SECTIONS:
+        if sec == "field":
+            continue  # NaN there means "derive from the body"
+        for key, value in dataclasses.asdict(getattr(scenario, sec)).items():
+            if (sec, key) == ("control", "inertia_kg_m2") and value != value:
+                continue  # NaN: derive from the body
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(f"{sec}.{key} must be a finite number, got {value!r}")
+    if scenario.run.seed < 0:
+        raise ConfigError(f"run.seed must be a non-negative integer, got {scenario.run.seed}")
+    c = scenario.control
+    if c.inertia_kg_m2 == c.inertia_kg_m2 and not c.inertia_kg_m2 > 0:
+        raise ConfigError(f"control.inertia_kg_m2 must be positive (or nan to derive it from the body), got {c.inertia_kg_m2!r}")
+    for key in ("span_m", "duration_s", "tolerance_deg"):
+        if not getattr(c, key) > 0:
+            raise ConfigError(f"control.{key} must be positive, got {getattr(c, key)!r}")
+    if c.torque_limit_n_m < 0:
+        raise ConfigError(f"control.torque_limit_n_m must be positive, or 0 for no limit, got {c.torque_limit_n_m!r}")
+    mp = scenario.mapping
+    for key in ("hidden", "restarts", "max_epochs", "patience", "test_points"):
+        if getattr(mp, key) < 1:
+            raise ConfigError(f"mapping.{key} must be at least 1, got {getattr(mp, key)!r}")
+    if mp.seed < 0:
+        raise ConfigError(f"mapping.seed must be a non-negative integer, got {mp.seed}")
+    if any(not (isinstance(h, int) and not isinstance(h, bool) and h >= 1) for h in mp.compare_hidden) or not mp.compare_hidden:
+        raise ConfigError(f"mapping.compare_hidden must be a non-empty list of positive integers, got {mp.compare_hidden!r}")
+    if not mp.alpha_bin_deg > 0 or not 0 < mp.credibility < 1:
+        raise ConfigError(
+            f"mapping.alpha_bin_deg must be positive and mapping.credibility in (0, 1), got {mp.alpha_bin_deg!r}, {mp.credibility!r}"
+        )
+    if scenario.pod.max_modes_report < 1:
+        raise ConfigError(f"pod.max_modes_report must be at least 1, got {scenario.pod.max_modes_report}")
+    if scenario.sensors.noise_pa < 0:
+        raise ConfigError(f"sensors.noise_pa must be non-negative, got {scenario.sensors.noise_pa!r}")
+    m = scenario.motion
+    if m.duration_s * m.sample_rate_hz > 1e6:
+        raise ConfigError(
+            f"motion.duration_s x motion.sample_rate_hz = {m.duration_s * m.sample_rate_hz:.3g} samples; at most 1e6 are allowed"
+        )
+    _validate_placement(scenario.placement)
+
+
+def _validate_placement(p: PlacementSection):
+    checks = [
+        (p.nominal_speed_m_s > 0, f"placement.nominal_speed_m_s must be positive, got {p.nominal_speed_m_s!r}"),
+        (0 < p.epsilon_fraction <= 0.5, f"placement.epsilon_fraction must be in (0, 0.5], got {p.epsilon_fraction!r}"),
+        (0 <= p.min_separation_deg < 90, f"placement.min_separation_deg must be in [0, 90), got {p.min_separation_deg!r}"),
+        (0.05 <= p.angle_step_deg <= 30, f"placement.angle_step_deg must be in [0.05, 30], got {p.angle_step_deg!r}"),
+        (0 <= p.gamma_min_deg < p.gamma_max_deg <= 180,
+         f"placement needs 0 <= gamma_min_deg < gamma_max_deg <= 180, got {p.gamma_min_deg!r}, {p.gamma_max_deg!r}"),
+        (p.arc_min_deg < p.arc_max_deg <= p.arc_min_deg + 360,
+         f"placement needs arc_min_deg < arc_max_deg <= arc_min_deg + 360, got {p.arc_min_deg!r}, {p.arc_max_deg!r}"),
+        (len(p.weights) == 3 and all(w >= 0 for w in p.weights),
+         f"placement.weights must be three non-negative numbers l1, l2, l3, got {p.weights!r}"),
+        (p.n_sensors >= 2, f"placement.n_sensors must be at least 2, got {p.n_sensors}"),
+        (p.envelope_stride >= 1, f"placement.envelope_stride must be at least 1, got {p.envelope_stride}"),
+        (p.mc_seeds >= 0 and p.mc_random >= 0,
+         f"placement.mc_seeds and mc_random must be non-negative, got {p.mc_seeds}, {p.mc_random}"),
+    ]
+    for ok, message in checks:
+        if not ok:
+            raise ConfigError(message)
+
+
+
+
+def _one_of(options):
+    quoted = [repr(o) for o in options]
+    return " or ".join(quoted) if len(quoted) <= 2 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
+
+
+def check_within_library(scenario: Scenario, speed, alpha_lo_deg, alpha_hi_deg, what):
+    """Refuse flow conditions outside the library's (Q, alpha) range (the filter grid only covers the library).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Supplies the ``library`` range.
+    speed : float
+        Flow speed of the study [m/s].
+    alpha_lo_deg, alpha_hi_deg : float
+        Range of angles of attack the study visits [deg].
+    what : str
+        What visits the angles, for the message: a key such as
+        ``"control.alpha0_deg"`` (a single angle) or ``"the motion"``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the setting, its value and the library's range.
+    """
+    lib = scenario.library
+    if not lib.speed_min_m_s - 1e-12 <= speed <= lib.speed_max_m_s + 1e-12:
+        raise ConfigError(
+            f"motion.speed_m_s = {speed} m/s is outside the library range "
+            f"[{lib.speed_min_m_s}, {lib.speed_max_m_s}] m/s: widen library.speed_min_m_s/speed_max_m_s"
+        )
+    if alpha_lo_deg < lib.alpha_min_deg - 1e-9 or alpha_hi_deg > lib.alpha_max_deg + 1e-9:
+        where = (f"{what} = {alpha_lo_deg:g} deg is" if alpha_lo_deg == alpha_hi_deg
+                 else f"{what} sweeps alpha over [{alpha_lo_deg:g}, {alpha_hi_deg:g}] deg,")
+        raise ConfigError(
+            f"{where} outside the library range [{lib.alpha_min_deg:g}, {lib.alpha_max_deg:g}] deg: "
+            "widen library.alpha_min_deg/alpha_max_deg"
+        )
