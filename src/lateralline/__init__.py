@@ -23,8 +23,7 @@ command-line library::
 from importlib import import_module
 
 from .errors import ConfigError, GeometryError, LateralLineError, ModelFileError, StreamError
-
-__version__ = "0.1.0"
+from .version import __version__
 
 #: public name -> module that defines it (imported on first access)
 _API = {

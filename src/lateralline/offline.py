@@ -24,6 +24,7 @@ from .io.netcdf import load_mapping
 from .pod import POD
 from .scenario import Scenario, read_scenario
 from .sensors import MeasurementModel, NoiseModel, SensorLayout
+from .version import __version__
 
 __all__ = [
     "OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout",
@@ -439,8 +440,6 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
     ConfigError
         If a setting is invalid.
     """
-    from . import __version__
-
     sc = resolve_scenario(sc)
     body, layout, snaps, pod = build_reduced_model(sc)
     o = sc.pod.n_modes

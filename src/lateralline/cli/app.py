@@ -14,7 +14,7 @@ import functools
 import json
 import sys
 from pathlib import Path
-from typing import Optional
+from typing import Annotated, List, Optional
 
 import numpy as np
 import typer
@@ -29,6 +29,12 @@ app.add_typer(config_app, name="config")
 SCENARIO_HELP = "'circle', 'joukowski', 'naca0012', 'fish' or a scenario TOML file."
 CONTOUR_HELP = "Coordinate file (Selig, Lednicer or CSV x,y), NACA 4-digit code (NACA0012, naca2412), 'circle', 'joukowski' or 'fish'."
 SET_HELP = "Override a scenario value, e.g. --set sensors.noise_fraction=0.05 (repeatable)."
+
+#: The arguments every study command takes.
+ScenarioArg = Annotated[str, typer.Argument(help=SCENARIO_HELP)]
+SetOpt = Annotated[List[str], typer.Option("--set", help=SET_HELP)]
+OutOpt = Annotated[Optional[Path], typer.Option("--out", help="Directory for figures and results.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print a JSON summary on stdout.")]
 
 
 def _friendly(func):
@@ -93,6 +99,36 @@ def _emit(summary, as_json: bool, out: Optional[Path], lines):
     else:
         for line in lines:
             typer.echo(line)
+
+
+def _study(scenario, set_, out, as_json, run, write, describe, wrote="figures and results"):
+    """What every study command does: load, run, write ``--out`` (scenario, results, figures), print.
+
+    ``run(sc)`` returns the study; ``write(study, out)`` writes its results and
+    figures; ``describe(study)`` gives the text lines; the JSON summary is
+    ``study.summary()``.
+    """
+    from ..offline import load_scenario
+
+    sc = load_scenario(scenario, set_)
+    out = _prepare_out(out)
+    study = run(sc)
+    if out is not None:
+        _write_scenario(out, sc)
+        write(study, out)
+    lines = describe(study)
+    wrote = wrote(study) if callable(wrote) else wrote
+    if out is not None and wrote:
+        lines.append(f"wrote {wrote} to {out}")
+    _emit(study.summary(), as_json, out, lines)
+
+
+def _at_times(times, wanted):
+    """``(t, k)`` for each wanted time that is a sample time (within 1e-9 s)."""
+    for t in wanted:
+        k = int(np.argmin(np.abs(times - t)))
+        if abs(times[k] - t) < 1e-9:
+            yield t, k
 
 
 def _json_default(value):

@@ -159,9 +159,9 @@ class InterpolationMapping(FittedMapping):
         Parameters
         ----------
         arrays : dict of numpy.ndarray
-            As :meth:`to_arrays` returns them.
+            ``speed_axis`` (nQ,), ``alpha_axis`` (nA,), ``grid_coefficients`` (nQ, nA, O).
         attrs : dict
-            As :meth:`to_arrays` returns them.
+            ``iterations``.
 
         Returns
         -------

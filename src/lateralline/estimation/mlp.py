@@ -275,9 +275,9 @@ class MLPMapping(FittedMapping):
         Parameters
         ----------
         arrays : dict of numpy.ndarray
-            As :meth:`to_arrays` returns them.
+            ``theta`` (H (O + 3) + 2,), ``input_range`` (2, O), ``output_range`` (2, 2).
         attrs : dict
-            As :meth:`to_arrays` returns them.
+            ``hidden`` (H), ``epochs``, ``seed``.
 
         Returns
         -------

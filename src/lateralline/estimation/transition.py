@@ -44,11 +44,11 @@ class RandomWalk:
         Parameters
         ----------
         density : numpy.ndarray, shape (n_1, ..., n_O)
-            Posterior on the grid.
+            Posterior on the grid (axes in the order of the coefficients).
         spacing : numpy.ndarray, shape (O,)
-            Grid spacing per axis.
+            Grid spacing along each axis, in coefficient units.
         dt : float
-            Time step [s].
+            Time step [s]; the increment's standard deviation is ``std * sqrt(dt)``.
 
         Returns
         -------
@@ -89,10 +89,8 @@ class Static:
         ----------
         density : numpy.ndarray, shape (n_1, ..., n_O)
             Posterior on the grid.
-        spacing : numpy.ndarray, shape (O,)
-            Grid spacing per axis (unused).
-        dt : float
-            Time step [s] (unused).
+        spacing, dt : numpy.ndarray, float
+            Unused (nothing moves).
 
         Returns
         -------

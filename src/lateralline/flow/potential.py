@@ -93,7 +93,8 @@ def complex_velocity(body: Body, z, speed, alpha, circulation=0.0):
 
     Parameters
     ----------
-    body : ConformalBody
+    body : Body
+        Any body.
     z : array_like of complex, shape (...)
         Physical points [m].
     speed : float or array_like, shape (m,)
@@ -122,18 +123,13 @@ def surface_complex_velocity(body: Body, theta, speed, alpha, circulation=0.0):
 
     Parameters
     ----------
-    body : ConformalBody or PanelBody
+    body : Body
+        Any body.
     theta : array_like of float, shape (...)
         Surface parameters [rad]: circle-plane polar angles of a
         :class:`ConformalBody`, ``2 pi`` x arc-length fraction of a panel body.
-    speed : float or array_like, shape (m,)
-        Free-stream speed ``Q`` [m/s].
-    alpha : float or array_like, shape (m,)
-        Angle of attack [rad], counter-clockwise from the body x axis.
-    circulation : float
-        Circulation [m^2/s] (clockwise positive) for a body without a trailing
-        edge; ignored for a Kutta body, whose circulation is set by the Kutta
-        condition.
+    speed, alpha, circulation : float or array_like
+        The flow conditions, as in :func:`complex_velocity` [m/s, rad, m^2/s].
 
     Returns
     -------

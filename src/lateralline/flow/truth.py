@@ -64,10 +64,8 @@ class TrueFlow:
 
         Parameters
         ----------
-        speed : float
-            Free-stream speed Q [m/s].
-        alpha : float
-            Angle of attack [rad].
+        speed, alpha : float
+            Flow condition: free-stream speed Q [m/s] and angle of attack [rad].
         density : float
             Fluid density [kg/m^3].
 

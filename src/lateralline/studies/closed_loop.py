@@ -194,12 +194,12 @@ class ControlStudy:
     model: OfflineModel
 
     def summary(self):
-        """The study as a JSON-ready dict (what ``lateralline control --json`` prints).
+        """What ``lateralline control --json`` prints: the run's time series and verdict, JSON-ready.
 
         Returns
         -------
         dict
-            ``times_s``, ``alpha_true_deg``, ``alpha_est_deg``,
+            The settings (scenario, formulation, gains, inertia), ``times_s``, ``alpha_true_deg``, ``alpha_est_deg``,
             ``alpha_interval_deg``, ``speed_est``, ``torque_n_m``,
             ``max_abs_alpha_error_after_deg``, ``settling_time_s``,
             ``within_tolerance``, ``pole_radius``, ``update_ms`` and the settings used.

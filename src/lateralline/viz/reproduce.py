@@ -22,6 +22,7 @@ from ..offline import load_scenario
 from ..scenario import scenario_to_toml
 from ..studies import run_control_study, run_estimation_study, run_mapping_study, run_placement_study, run_pod_study
 from ..studies.thesis import THESIS
+from ..version import __version__
 from .report import Figure, Report, Section, Table, figure_png
 
 __all__ = ["Reproduction", "run_reproduction"]
@@ -67,8 +68,6 @@ def _versions():
     import matplotlib
     import scipy
     import xarray
-
-    from .. import __version__
 
     return {
         "lateralline": __version__, "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
