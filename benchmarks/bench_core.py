@@ -13,11 +13,10 @@ import time
 
 import numpy as np
 
+from lateralline import load_scenario
+from lateralline.bodies import make_body
 from lateralline.control import PIDController, RotationDynamics
-from lateralline.pipeline import (
-    build_body, build_filter, build_layout, build_library, build_mapping, build_noise, build_parameter_posterior, build_pod,
-)
-from lateralline.scenario import load_scenario
+from lateralline.offline import build_layout, build_library, build_mapping, build_model, build_pod
 from lateralline.sensors import difference_matrix
 
 
@@ -38,15 +37,15 @@ def main():
         (["pod.formulation=speed", "pod.n_modes=4", "filter.grid_points=31"], "speed, 4 modes, 31^4 grid"),
     ):
         sc = load_scenario("joukowski", overrides)
-        body = build_body(sc)
+        body = make_body(sc.body)
         layout = build_layout(sc, body)
         t_lib = _median_time(lambda: build_library(sc, body, layout), 5)
         snaps = build_library(sc, body, layout)
         t_pod = _median_time(lambda: build_pod(sc, snaps), 5)
         pod = build_pod(sc, snaps)
-        noise = build_noise(sc, layout.n_sensors)
+        model = build_model(sc)
         tic = time.perf_counter()
-        filt = build_filter(sc, pod, layout, noise)
+        filt = model.make_filter()
         t_build = time.perf_counter() - tic
         rng = np.random.default_rng(0)
         z = difference_matrix(layout.n_sensors) @ rng.normal(0, 5, layout.n_sensors)
@@ -62,7 +61,7 @@ def main():
         t_map = _median_time(lambda: build_mapping(sc, pod, snaps), 3)
         mapping = build_mapping(sc, pod, snaps)
         tic = time.perf_counter()
-        params = build_parameter_posterior(sc, filt, mapping)
+        params = model.make_parameters(filt)
         t_params = time.perf_counter() - tic
         est = filt.estimate()
         t_pred = _median_time(lambda: mapping.predict(est.map), 50)
@@ -79,12 +78,11 @@ def main():
 
 def bench_placement():
     """Symmetric four-sensor sweeps on a 1 deg grid (nominal point and 231-point envelope) and the free optimiser."""
-    from lateralline.placement import COSTS, placement_costs, sweep_symmetric
-    from lateralline.placement_search import optimise_placement
-    from lateralline.placement_study import nominal_coefficients, placement_sensitivities
+    from lateralline.placement import COSTS, optimise_placement, placement_costs, sweep_symmetric
+    from lateralline.studies.placement import nominal_coefficients, placement_sensitivities
 
     sc = load_scenario("joukowski")
-    body = build_body(sc)
+    body = make_body(sc.body)
     snaps = build_library(sc, body, build_layout(sc, body))
     pod = build_pod(sc, snaps)
     coeffs = nominal_coefficients(sc, body, snaps, pod)

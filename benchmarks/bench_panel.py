@@ -15,9 +15,8 @@ import time
 
 import numpy as np
 
-from lateralline.contour import naca4
-from lateralline.panel import panel_body
-from lateralline.snapshots import FieldGrid, generate_library, parameter_grid
+from lateralline.bodies import naca4, panel_body
+from lateralline.flow import FieldGrid, generate_library, parameter_grid
 
 
 def _median_time(fn, repeat=5):

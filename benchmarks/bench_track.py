@@ -3,7 +3,7 @@
 Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_track.py
 For the default Joukowski robot (4 sensors) and the tutorial's six-sensor 25 cm foil: builds the model
 file, records the 10 s chapter-4 stream (201 samples at 20 Hz) with `run_estimation_study`, then times
-(a) `Estimator.from_file`, (b) `Estimator.update` per sample, (c) `lateralline track` on the recorded CSV
+(a) `Estimator(load_model(path))`, (b) `Estimator.update` per sample, (c) `lateralline track` on the recorded CSV
 in a subprocess: the per-sample latency it reports (parse, filter, posterior, JSON) and the wall time of
 the whole command (start-up and model loading included). Prints a Markdown table and the largest
 difference between the live and the batch MAP coefficients and alpha.
@@ -23,10 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lateralline.estimator import Estimator
-from lateralline.model_file import build_model, save_model
-from lateralline.pipeline import run_estimation_study
-from lateralline.scenario import load_scenario
+from lateralline import Estimator, build_model, load_model, load_scenario, run_estimation_study, save_model
 
 ROBOTS = {
     "joukowski (4 sensors)": ("joukowski", []),
@@ -53,7 +50,7 @@ def main():
             study = run_estimation_study(sc)
             run = study.run
             tic = time.perf_counter()
-            est = Estimator.from_file(path)
+            est = Estimator(load_model(path))
             t_load = time.perf_counter() - tic
             lat, d_map, d_alpha = [], 0.0, 0.0
             for rep in range(3):

@@ -11,10 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lateralline import plotting
-from lateralline.pipeline import run_estimation_study
-from lateralline.scenario import load_scenario
-from lateralline.studies import run_control_study, run_mapping_study
+from lateralline import load_scenario
+from lateralline import viz as plotting
+from lateralline.studies import run_control_study, run_estimation_study, run_mapping_study
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.grid_points=31", "filter.diffusion=[0.002,0.04,0.04,0.04]"]

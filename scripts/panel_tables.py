@@ -10,14 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lateralline import plotting
-from lateralline.contour import from_conformal, load_contour, naca4
-from lateralline.geometry import joukowski_foil
-from lateralline.panel import panel_body
-from lateralline.pipeline import run_estimation_study
-from lateralline.potential import basis_fields, combine_basis, surface_complex_velocity
-from lateralline.scenario import load_scenario
-from lateralline.snapshots import default_field_grid
+from lateralline import load_scenario
+from lateralline import viz as plotting
+from lateralline.bodies import from_conformal, joukowski_foil, load_contour, naca4, panel_body
+from lateralline.flow import basis_fields, combine_basis, default_field_grid, surface_complex_velocity
+from lateralline.studies import run_estimation_study
 
 ROOT = Path(__file__).resolve().parent.parent
 IMG = ROOT / "docs" / "img"

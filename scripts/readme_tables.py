@@ -11,13 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
-from lateralline import plotting
-from lateralline.pipeline import (
-    build_body, build_layout, build_library, build_noise, build_pod, run_estimation_study, run_pod_study,
-)
-from lateralline.scenario import load_scenario
-from lateralline.sensors import MeasurementModel
-from lateralline.study import TrueFlow
+from lateralline import load_scenario
+from lateralline import viz as plotting
+from lateralline.bodies import make_body
+from lateralline.flow import TrueFlow
+from lateralline.offline import build_layout, build_library, build_noise, build_pod
+from lateralline.sensors import PressureDifferences
+from lateralline.studies import run_estimation_study, run_pod_study
+from lateralline.studies.thesis import FIG_3_4_OPTIMA_DEG as THESIS_OPTIMA_DEG, TABLE_3_1, TABLE_4_1, TABLE_4_2
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 
@@ -28,7 +29,7 @@ def table_3_1():
     comp, speed = run_pod_study(sc, "components"), run_pod_study(sc, "speed")
     print("| modes | thesis | `speed` (ours) | `components` (ours) | `speed` energy fraction |")
     print("|---|---|---|---|---|")
-    thesis = [2.57, 0.18, 0.16, 0.07]
+    thesis = list(TABLE_3_1.values())
     for k in range(4):
         print(f"| {k + 1} | {thesis[k]:.2f} % | {speed.ebar_mean[k]:.3f} % | {comp.ebar_mean[min(k, comp.ebar_mean.size - 1)]:.2g} % | {speed.energy_fraction[k]:.3g} |")
     IMG.mkdir(parents=True, exist_ok=True)
@@ -46,10 +47,7 @@ def table_3_1():
 
 
 def estimation_tables():
-    thesis = {
-        "circle": {0: 3.53, 1.25: 0.90, 2.5: 1.02, 3.75: 1.03, 5: 1.02},
-        "joukowski": {0: 26.9, 0.5: 1, 1: 0.94, 1.5: 0.94, 2: 1.15, 2.5: 1.15, 3: 3.44, 3.5: 2.86, 4: 0.87, 4.5: 0.98, 5: 1.02},
-    }
+    thesis = {"circle": TABLE_4_1, "joukowski": TABLE_4_2}
     for kind, label in (("circle", "4.1"), ("joukowski", "4.2")):
         st = run_estimation_study(load_scenario(kind))
         run = st.run
@@ -72,12 +70,12 @@ def information_bound():
     print("|---|---|---|---|")
     for kind in ("circle", "joukowski"):
         sc = load_scenario(kind)
-        body = build_body(sc)
+        body = make_body(sc.body)
         layout = build_layout(sc, body)
         snaps = build_library(sc, body, layout)
         pod = build_pod(sc, snaps)
-        model = MeasurementModel(pod, layout, 2)
-        w = build_noise(sc, layout.n_sensors).whitener()
+        model = PressureDifferences(pod, layout, 2, build_noise(sc, layout.n_sensors))
+        w = model.whitener()
         u, v = TrueFlow(body, snaps.points(), layout.theta).field(0.3, 0.0)
         c = pod.transform(pod.field_vectors(u, v), 2)
         jac = w @ model.jacobian(c)
@@ -106,8 +104,8 @@ def sweeps():
 
 def placement_tables():
     """Sensor placement (thesis sec. 3.3): optimal angles, epsilon, formulation, Monte Carlo, rank correlations."""
-    from lateralline.placement import THESIS_OPTIMA_DEG, sweep_symmetric
-    from lateralline.placement_study import candidate_indices, placement_sensitivities, run_placement_study
+    from lateralline.placement import sweep_symmetric
+    from lateralline.studies.placement import candidate_indices, placement_sensitivities, run_placement_study
 
     sc = load_scenario("joukowski")
     st = run_placement_study(sc)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lateralline.contour import naca4
+from lateralline.bodies import naca4
 
 OUT = Path(__file__).resolve().parent.parent / "tests" / "data" / "xfoil"
 ALPHAS = (0, 5, 10)

@@ -13,7 +13,9 @@ from scipy import stats
 from lateralline.errors import ConfigError, GeometryError
 from lateralline.bodies import circle, joukowski_foil
 from lateralline.pod import POD
-from lateralline.sensors import MeasurementModel, NoiseModel, SensorLayout, difference_matrix, pair_indices
+from lateralline.sensors import NoiseModel, PressureDifferences, SensorLayout, difference_matrix, pair_indices
+
+NOISE4 = NoiseModel.absolute(1.0, 4)
 from lateralline.flow import FieldGrid, generate_library, parameter_grid
 
 RHO = 1000.0
@@ -44,7 +46,7 @@ def layout(foil):
 
 @pytest.fixture(scope="module")
 def model(comp, layout):
-    return MeasurementModel(comp, layout, 2)
+    return PressureDifferences(comp, layout, 2, NOISE4)
 
 
 def bernoulli_pressures(body, theta, q, alpha):
@@ -117,7 +119,7 @@ def test_predict_symmetric_in_sign(model):
 def test_predict_not_symmetric_with_mean(lib, layout):
     """With a subtracted mean the forms gain linear terms, so D(L) != D(-L)."""
     pod = POD("components", subtract_mean=True).fit(lib)
-    m = MeasurementModel(pod, layout, 2)
+    m = PressureDifferences(pod, layout, 2, NOISE4)
     lam = pod.coefficients_[200, :2]
     assert np.max(np.abs(m.predict(lam) - m.predict(-lam))) > 1.0  # Pa
     # and still exact for a library snapshot
@@ -147,7 +149,7 @@ def test_speed_formulation_model_at_probe(lib, layout, foil):
     energy ranks below 1e-10; measured 0.27 Pa of 45 Pa dynamic pressure.
     """
     pod = POD("speed").fit(lib)
-    m = MeasurementModel(pod, layout, pod.n_available)
+    m = PressureDifferences(pod, layout, pod.n_available, NOISE4)
     lam = pod.coefficients_[50]
     p = bernoulli_pressures(foil, np.radians(SENSORS_DEG), lib.speed[50], lib.alpha[50])
     np.testing.assert_allclose(m.predict(lam), difference_matrix(4) @ p, atol=1e-2 * 0.5 * RHO * lib.speed[50] ** 2)

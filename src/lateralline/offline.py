@@ -23,12 +23,12 @@ from .flow.snapshots import FieldGrid, SnapshotSet, default_field_grid, generate
 from .io.netcdf import load_mapping
 from .pod import POD
 from .scenario import Scenario, read_scenario
-from .sensors import MeasurementModel, NoiseModel, SensorLayout
+from .sensors import NoiseModel, PressureDifferences, SensorLayout
 from .version import __version__
 
 __all__ = [
     "OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout",
-    "circulation_of", "build_grid", "build_layout", "build_library", "build_pod", "build_noise", "filter_grid",
+    "circulation_of", "build_grid", "build_layout", "build_library", "build_pod", "build_noise", "build_measurement", "filter_grid",
     "build_mapping", "parameter_bins",
 ]
 
@@ -251,6 +251,27 @@ def build_noise(sc: Scenario, n_sensors) -> NoiseModel:
     return NoiseModel.from_fraction(sc.sensors.noise_fraction, sc.motion.speed_m_s, n_sensors, sc.fluid.density_kg_m3)
 
 
+def build_measurement(sc: Scenario, pod: POD, layout: SensorLayout, noise: NoiseModel) -> PressureDifferences:
+    """The measurement model of the filter: pairwise pressure differences of the first ``pod.n_modes`` modes.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses ``pod.n_modes``, ``fluid.density_kg_m3`` [kg/m^3] and ``filter.likelihood``.
+    pod : POD
+        Fitted model with probes at (or around) the sensors.
+    layout : SensorLayout
+        The sensors.
+    noise : NoiseModel
+        Their noise [Pa].
+
+    Returns
+    -------
+    PressureDifferences
+    """
+    return PressureDifferences(pod, layout, sc.pod.n_modes, noise, sc.fluid.density_kg_m3, sc.filter.likelihood == "correlated")
+
+
 def filter_grid(sc: Scenario, pod: POD):
     """The grid filter's domain and random walk over the first ``pod.n_modes`` coefficients, bounds from the library.
 
@@ -271,7 +292,7 @@ def filter_grid(sc: Scenario, pod: POD):
         ``filter_lower``, ``filter_upper`` (O,), ``filter_points`` (O,) of
         int, ``filter_diffusion`` (O,): the standard deviation per sqrt(s) of
         the :class:`~lateralline.estimation.RandomWalk`, ``filter.diffusion``
-        times each coefficient's grid range; ``correlated``: the likelihood.
+        times each coefficient's grid range.
 
     Raises
     ------
@@ -300,7 +321,7 @@ def filter_grid(sc: Scenario, pod: POD):
     diff = np.array([fs.diffusion[min(i, len(fs.diffusion) - 1)] for i in range(o)], dtype=float)
     return {
         "filter_lower": lo, "filter_upper": hi, "filter_points": np.full(o, int(fs.grid_points)),
-        "filter_diffusion": diff * (hi - lo), "correlated": fs.likelihood == "correlated",
+        "filter_diffusion": diff * (hi - lo),
     }
 
 
@@ -413,10 +434,10 @@ def with_layout(model: OfflineModel, layout: SensorLayout, scenario: Scenario | 
     OfflineModel
     """
     sc = scenario or model.scenario
-    o = sc.pod.n_modes
+    noise = build_noise(sc, layout.n_sensors)
     return replace(
-        model, scenario=sc, layout=layout, noise=build_noise(sc, layout.n_sensors),
-        measurement=MeasurementModel(model.pod, layout, o, sc.fluid.density_kg_m3), **filter_grid(sc, model.pod),
+        model, scenario=sc, layout=layout, noise=noise, measurement=build_measurement(sc, model.pod, layout, noise),
+        **filter_grid(sc, model.pod),
     )
 
 
@@ -445,9 +466,10 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
     o = sc.pod.n_modes
     mapping = build_mapping(sc, pod, snaps, progress=progress)
     a_edges, q_edges = parameter_bins(sc)
+    noise = build_noise(sc, layout.n_sensors)
     return OfflineModel(
-        scenario=sc, layout=layout, measurement=MeasurementModel(pod, layout, o, sc.fluid.density_kg_m3),
-        noise=build_noise(sc, layout.n_sensors), **filter_grid(sc, pod), mapping=mapping,
+        scenario=sc, layout=layout, measurement=build_measurement(sc, pod, layout, noise), noise=noise, **filter_grid(sc, pod),
+        mapping=mapping,
         alpha_edges=a_edges, speed_edges=q_edges, credibility=sc.mapping.credibility,
         field_x=snaps.x, field_y=snaps.y, field_mask=snaps.mask, field_modes=pod.modes_[:, :o], field_mean=pod.mean_,
         singular_values=pod.singular_values_, library_coefficients=pod.coefficients_[:, :o],

@@ -9,13 +9,15 @@ POD coefficients ``Lambda``, so with ``L = [1, Lambda]``
 
     p_i - p_j = rho/2 (|w_j|^2 - |w_i|^2) = L^T A_ij L,
 
-a quadratic form evaluated exactly (:class:`MeasurementModel`).  Without a
+a quadratic form evaluated exactly (:class:`PressureDifferences`, one
+:class:`MeasurementModel`: what every filter uses of a measurement).  Without a
 subtracted mean the forms are homogeneous, hence ``D(Lambda) = D(-Lambda)``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -24,7 +26,7 @@ from .constants import WATER_DENSITY
 from .errors import ConfigError
 from .pod import POD
 
-__all__ = ["SensorLayout", "NoiseModel", "MeasurementModel", "pair_indices", "difference_matrix"]
+__all__ = ["SensorLayout", "NoiseModel", "MeasurementModel", "PressureDifferences", "pair_indices", "difference_matrix"]
 
 
 def pair_indices(n):
@@ -176,7 +178,7 @@ class NoiseModel:
         return pressures + rng.normal(size=np.shape(pressures)) * self.sigma
 
     def whitener(self, available=None, correlated=True):
-        """Matrix ``W`` with ``||W r||^2`` the Mahalanobis norm of a difference residual.
+        """Matrix ``W`` with ``||W r||^2`` the Mahalanobis norm of a residual of the pairwise differences.
 
         Parameters
         ----------
@@ -214,18 +216,62 @@ class NoiseModel:
         return w
 
 
-class MeasurementModel:
-    """Pairwise pressure differences predicted from POD coefficients.
+@runtime_checkable
+class MeasurementModel(Protocol):
+    """What a filter uses of a measurement: readings -> outputs, their prediction from coefficients, their noise.
+
+    A filter never asks which kind of sensor it has: it calls
+    :meth:`observe` on the N readings of a sample, compares the K outputs with
+    :meth:`predict` of its hypotheses, linearises with :meth:`jacobian` and
+    weighs residuals with :meth:`whitener`.
+
+    Attributes
+    ----------
+    n_modes : int
+        Number of POD coefficients O.
+    n_sensors : int
+        Readings per sample N.
+    n_outputs : int
+        Outputs per sample K.
+    """
+
+    n_modes: int
+    n_sensors: int
+    n_outputs: int
+
+    def observe(self, readings):
+        """Outputs ``z`` (shape (K,), NaN where a reading is missing) of one sample's readings (shape (N,))."""
+
+    def predict(self, coefficients):
+        """Predicted outputs of coefficients, shape (..., O) -> (..., K)."""
+
+    def jacobian(self, coefficients):
+        """``dz / dLambda`` at one point, shape (O,) -> (K, O)."""
+
+    def whitener(self, available=None):
+        """Matrix ``W`` (R, K) with ``||W r||^2`` the Mahalanobis norm of a residual of the available outputs."""
+
+
+class PressureDifferences:
+    """Pairwise differences of Bernoulli pressures predicted from a velocity POD (the thesis' measurement model).
 
     Parameters
     ----------
     pod : POD
         Fitted POD model with probes at (or around) the sensor angles.
     layout : SensorLayout
+        The N sensors.
     n_modes : int
         Number of POD coefficients O in the state.
+    noise : NoiseModel
+        Noise on each sensor's pressure [Pa].
     density : float
         Fluid density [kg/m^3].
+    correlated : bool
+        True: the exact covariance ``B Sigma B^T`` of the differences (they
+        share sensors, so only N-1 of them are independent; pseudo-inverse).
+        False: the thesis' eq. 2.11, every pair independent with variance
+        ``sigma_i^2 + sigma_j^2`` (over-counts the information).
 
     Attributes
     ----------
@@ -237,11 +283,12 @@ class MeasurementModel:
         ``|w_i|^2`` as quadratic forms [m^2/s^2].
     """
 
-    def __init__(self, pod: POD, layout: SensorLayout, n_modes, density=WATER_DENSITY):
-        self._set(layout, pod.modes_at(layout.theta, int(n_modes)), density, pod.formulation)
+    def __init__(self, pod: POD, layout: SensorLayout, n_modes, noise: NoiseModel, density=WATER_DENSITY, correlated=True):
+        self._set(layout, pod.modes_at(layout.theta, int(n_modes)), noise, density, pod.formulation, correlated)
 
     @classmethod
-    def from_sensor_modes(cls, sensor_modes, layout: SensorLayout, density=WATER_DENSITY, formulation="components"):
+    def from_sensor_modes(cls, sensor_modes, layout: SensorLayout, noise: NoiseModel, density=WATER_DENSITY, formulation="components",
+                          correlated=True):
         """The model from stored modes at the sensors, without the POD (for a saved model file).
 
         Parameters
@@ -251,14 +298,18 @@ class MeasurementModel:
             velocity channel, the row ``[mean, mode_1, ..., mode_O]``.
         layout : SensorLayout
             The N sensors.
+        noise : NoiseModel
+            Noise on each sensor's pressure [Pa].
         density : float
             Fluid density [kg/m^3].
         formulation : {"components", "speed"}
             The POD formulation the rows come from (C = 2 or 1).
+        correlated : bool
+            The exact covariance of the differences, or eq. 2.11.
 
         Returns
         -------
-        MeasurementModel
+        PressureDifferences
 
         Raises
         ------
@@ -273,11 +324,19 @@ class MeasurementModel:
                 f"and the {formulation!r} formulation, got {rows.shape}"
             )
         obj = cls.__new__(cls)
-        obj._set(layout, rows, density, formulation)
+        obj._set(layout, rows, noise, density, formulation, correlated)
         return obj
 
-    def _set(self, layout, rows, density, formulation):
+    def _set(self, layout, rows, noise, density, formulation, correlated):
+        if noise.sigma.size != layout.n_sensors:
+            raise ConfigError(f"noise model has {noise.sigma.size} sensors, layout has {layout.n_sensors}")
         self.layout = layout
+        self.noise = noise
+        self.correlated = bool(correlated)
+        self.n_sensors = layout.n_sensors
+        self.n_outputs = layout.n_pairs
+        self._pairs = pair_indices(layout.n_sensors)
+        self._whiteners = {}
         self.n_modes = rows.shape[2] - 1
         self.density = float(density)
         self.formulation = formulation
@@ -285,6 +344,58 @@ class MeasurementModel:
         self.speed_forms_ = np.einsum("nca,ncb->nab", rows, rows)
         pairs = pair_indices(layout.n_sensors)
         self.forms_ = 0.5 * self.density * (self.speed_forms_[pairs[:, 1]] - self.speed_forms_[pairs[:, 0]])
+
+    def observe(self, readings):
+        """Pairwise differences of one sample's pressures.
+
+        Parameters
+        ----------
+        readings : array_like, shape (N,)
+            Gauge pressures [Pa]; NaN (or any non-finite value) is a missing reading.
+
+        Returns
+        -------
+        numpy.ndarray, shape (K,)
+            ``p_i - p_j`` for the pairs of :func:`pair_indices` [Pa], NaN where either is missing.
+        """
+        p = np.asarray(readings, dtype=float).ravel()
+        p = np.where(np.isfinite(p), p, np.nan)
+        return p[self._pairs[:, 0]] - p[self._pairs[:, 1]]
+
+    def whitener(self, available=None):
+        """Matrix ``W`` with ``||W r||^2`` the Mahalanobis norm of a difference residual.
+
+        Parameters
+        ----------
+        available : numpy.ndarray of bool, shape (K,), optional
+            Outputs that are finite (all by default).  A sensor whose every
+            pair is missing gave no reading; the pairs of the others are used.
+
+        Returns
+        -------
+        numpy.ndarray, shape (R, K)
+            Rows act on the full K-vector of differences; columns of dropped
+            pairs are zero; R = N' - 1 for N' reporting sensors (all their
+            pairs for eq. 2.11).
+
+        Raises
+        ------
+        ConfigError
+            If a difference is missing although both of its sensors reported.
+        """
+        n = self.n_sensors
+        bad = np.zeros(self.n_outputs, bool) if available is None else ~np.asarray(available, bool)
+        ok = np.ones(n, bool)
+        for s in range(n):
+            touching = (self._pairs[:, 0] == s) | (self._pairs[:, 1] == s)
+            if np.all(bad[touching]):
+                ok[s] = False
+        if np.any(bad & ok[self._pairs[:, 0]] & ok[self._pairs[:, 1]]):
+            raise ConfigError("a pressure difference is missing although both of its sensors reported")
+        key = ok.tobytes()
+        if key not in self._whiteners:
+            self._whiteners[key] = self.noise.whitener(ok, self.correlated)
+        return self._whiteners[key]
 
     @staticmethod
     def _augment(coefficients):

@@ -265,6 +265,7 @@ def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
     # an offline model made of stand-ins: the loop may use only what the Estimator and the truth need
     model = SimpleNamespace(
         body=body, layout=layout, noise=_NoNoise(), mapping=_Identity(), circulation=0.0, n_modes=2, alpha_edges=edges,
+        measurement=SimpleNamespace(observe=lambda p: np.array([p[i] - p[m] for i in range(4) for m in range(i + 1, 4)])),
         scenario=SimpleNamespace(name="stand-in", fluid=SimpleNamespace(density_kg_m3=1000.0)),
         make_filter=lambda: filt, make_parameters=lambda f: params,
     )

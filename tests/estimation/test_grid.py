@@ -16,7 +16,7 @@ from lateralline.errors import ConfigError
 from lateralline.estimation import GridBayesFilter, RandomWalk, Static
 from lateralline.bodies import joukowski_foil
 from lateralline.pod import POD
-from lateralline.sensors import MeasurementModel, NoiseModel, SensorLayout, difference_matrix, pair_indices
+from lateralline.sensors import NoiseModel, PressureDifferences, SensorLayout, difference_matrix, pair_indices
 from lateralline.flow import FieldGrid, generate_library, parameter_grid
 
 
@@ -116,16 +116,24 @@ def test_diffusion_rejects_bad_std():
 
 # ============================================================ linear toy model
 class LinearModel:
-    """Stub of MeasurementModel: D = H Lambda + b (the filter only uses these attributes)."""
+    """A linear measurement model of pressure differences, D = H Lambda + b (what the filter uses of a model)."""
 
-    def __init__(self, h, b, n_sensors):
+    def __init__(self, h, b, noise, correlated=True):
         self.h = np.asarray(h, float)
         self.b = np.asarray(b, float)
+        self.noise, self.correlated = noise, correlated
         self.n_modes = self.h.shape[1]
-        self.layout = SimpleNamespace(n_sensors=n_sensors, n_pairs=n_sensors * (n_sensors - 1) // 2)
+        self.n_sensors = noise.sigma.size
+        self.n_outputs = self.n_sensors * (self.n_sensors - 1) // 2
 
     def predict(self, nodes):
         return np.asarray(nodes) @ self.h.T + self.b
+
+    def whitener(self, available=None):
+        if available is not None and not np.any(available):
+            return np.zeros((0, self.n_outputs))
+        assert available is None or np.all(available)  # the toy tests use all or none
+        return self.noise.whitener(None, self.correlated)
 
 
 SIGMA3 = np.array([1.0, 1.5, 2.0])
@@ -159,9 +167,8 @@ def gaussian_on_nodes(nodes, mean, cov, shape):
 
 
 def toy_filter(correlated=True, n=(153, 137), lower=(-1.5, -2.0), upper=(2.3, 1.4)):
-    model = LinearModel(H3, B3, 3)
-    return GridBayesFilter(model, NoiseModel(SIGMA3), np.array(lower), np.array(upper), n, Static(),
-                           correlated_noise=correlated), model
+    model = LinearModel(H3, B3, NoiseModel(SIGMA3), correlated)
+    return GridBayesFilter(model, np.array(lower), np.array(upper), n, Static()), model
 
 
 @pytest.mark.parametrize("correlated", [True, False])
@@ -286,10 +293,11 @@ def foil_model():
     lib = generate_library(foil, grid, speed, alpha, np.radians(np.arange(0.0, 360.0, 5.0)))
     pod = POD("components").fit(lib)
     layout = SensorLayout.from_angles(foil, SENSORS_DEG)
-    model = MeasurementModel(pod, layout, 2)
+    noise = NoiseModel.from_fraction(0.1, 0.3, 4)
+    model = PressureDifferences(pod, layout, 2, noise)
     k = int(np.flatnonzero(np.isclose(speed, 0.3) & np.isclose(np.degrees(alpha), 10.0))[0])
     return SimpleNamespace(pod=pod, layout=layout, model=model, truth=pod.coefficients_[k, :2].copy(),
-                           noise=NoiseModel.from_fraction(0.1, 0.3, 4), foil=foil)
+                           noise=noise, foil=foil)
 
 
 def test_filter_converges_to_truth(foil_model):
@@ -304,7 +312,7 @@ def test_filter_converges_to_truth(foil_model):
     # solution -Lambda of D(L) = D(-L) is far outside); 81 nodes keep the
     # spacing at half the 64-measurement sd
     half = 5 * sd1 / 2
-    filt = GridBayesFilter(m, noise, truth - half, truth + half, 81, Static())
+    filt = GridBayesFilter(m, truth - half, truth + half, 81, Static())
     rng = np.random.default_rng(24)
     b = difference_matrix(4)
     results = {}
@@ -342,26 +350,27 @@ def test_missing_sensor_equals_reduced_layout(foil_model):
     z_nan[touching] = np.nan
     keep = [s for s in range(4) if s != drop]
     layout3 = SensorLayout.from_angles(fm.foil, np.array(SENSORS_DEG)[keep])
-    model3 = MeasurementModel(fm.pod, layout3, 2)
     noise3 = NoiseModel(fm.noise.sigma[keep])
     lo, hi = fm.truth - 0.5, fm.truth + 0.5
     for correlated in (True, False):
-        f4 = GridBayesFilter(fm.model, fm.noise, lo, hi, 41, Static(), correlated_noise=correlated)
-        f3 = GridBayesFilter(model3, noise3, lo, hi, 41, Static(), correlated_noise=correlated)
+        model4 = PressureDifferences(fm.pod, fm.layout, 2, fm.noise, correlated=correlated)
+        model3 = PressureDifferences(fm.pod, layout3, 2, noise3, correlated=correlated)
+        f4 = GridBayesFilter(model4, lo, hi, 41, Static())
+        f3 = GridBayesFilter(model3, lo, hi, 41, Static())
         e4 = f4.update(z_nan)
         e3 = f3.update(z[~touching])
         # same information, same posterior (rounding only)
         np.testing.assert_allclose(f4.posterior_, f3.posterior_, rtol=0, atol=1e-12 * f3.posterior_.max())
         np.testing.assert_allclose(e4.mean, e3.mean, atol=1e-12)
         # and it differs from using all four sensors
-        full = GridBayesFilter(fm.model, fm.noise, lo, hi, 41, Static(), correlated_noise=correlated)
+        full = GridBayesFilter(model4, lo, hi, 41, Static())
         full.update(z)
         assert np.max(np.abs(full.posterior_ - f3.posterior_)) > 1e-3 * f3.posterior_.max()
 
 
 def test_single_missing_difference_is_rejected(foil_model):
     fm = foil_model
-    filt = GridBayesFilter(fm.model, fm.noise, fm.truth - 0.5, fm.truth + 0.5, 11, Static())
+    filt = GridBayesFilter(fm.model, fm.truth - 0.5, fm.truth + 0.5, 11, Static())
     z = fm.model.predict(fm.truth)
     z[0] = np.nan  # pair 12 missing although sensors 1 and 2 report in other pairs
     with pytest.raises(ConfigError):
@@ -374,18 +383,18 @@ def test_filter_config_errors(foil_model):
     m, noise = fm.model, fm.noise
     lo, hi = np.array([0.0, -1.0]), np.array([1.0, 1.0])
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, np.array([0.0]), np.array([1.0]), 11, Static())  # wrong length
+        GridBayesFilter(m, np.array([0.0]), np.array([1.0]), 11, Static())  # wrong length
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, lo, np.array([1.0, -1.0]), 11, Static())  # upper == lower
+        GridBayesFilter(m, lo, np.array([1.0, -1.0]), 11, Static())  # upper == lower
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, hi, lo, 11, Static())  # upper < lower
+        GridBayesFilter(m, hi, lo, 11, Static())  # upper < lower
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, lo, hi, 2, Static())
+        GridBayesFilter(m, lo, hi, 2, Static())
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, noise, lo, hi, [11, 1], Static())
+        GridBayesFilter(m, lo, hi, [11, 1], Static())
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, NoiseModel.absolute(1.0, 3), lo, hi, 11, Static())  # 3 sigmas, 4 sensors
-    filt = GridBayesFilter(m, noise, lo, hi, [11, 9], Static())
+        PressureDifferences(fm.pod, fm.layout, 2, NoiseModel.absolute(1.0, 3))  # 3 sigmas, 4 sensors
+    filt = GridBayesFilter(m, lo, hi, [11, 9], Static())
     assert filt.shape_ == (11, 9) and filt.nodes.shape == (99, 2)
     for bad in (np.zeros(5), np.zeros(7), np.zeros((2, 6))):
         with pytest.raises(ConfigError):

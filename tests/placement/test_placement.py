@@ -2,8 +2,8 @@
 
 Independent references: the analytic Gramian ``H^T R^T R H`` of a linear
 model, the rank-one Gramian of a sum of absolute values, the exact Jacobian of
-the measurement model (:meth:`MeasurementModel.jacobian`) whitened by
-:meth:`NoiseModel.whitener`, mirror symmetry of the flow past the symmetric
+the measurement model (:meth:`PressureDifferences.jacobian`) whitened by
+:meth:`PressureDifferences.whitener`, mirror symmetry of the flow past the symmetric
 foil, the closed-form optimum of a circle criterion, and brute-force
 separation checks.
 """
@@ -28,7 +28,7 @@ from lateralline.placement import feasible_combinations, optimise_placement
 from lateralline.studies.placement import Candidate, MonteCarloTable, rank_correlations, run_monte_carlo
 from lateralline.pod import POD
 from lateralline import load_scenario
-from lateralline.sensors import MeasurementModel, NoiseModel, SensorLayout
+from lateralline.sensors import NoiseModel, PressureDifferences, SensorLayout
 from lateralline.flow import FieldGrid, generate_library, parameter_grid
 from lateralline.flow import TrueFlow
 
@@ -99,8 +99,8 @@ def test_sum_of_absolute_values_gives_rank_one_gramian():
 def test_output_gramian_equals_whitened_jacobian_of_the_measurement_model(foil, pod, c0, eps):
     angles = [150.0, 165.0, 200.0, 230.0, 250.0]  # asymmetric, five sensors
     layout = SensorLayout.from_angles(foil, angles)
-    model = MeasurementModel(pod, layout, 2, RHO)
-    whiten = NoiseModel.absolute(SIGMA, 5).whitener()
+    model = PressureDifferences(pod, layout, 2, NoiseModel.absolute(SIGMA, 5), RHO)
+    whiten = model.whitener()
     jac = whiten @ model.jacobian(c0)
     direct = empirical_gramian(model.predict, c0, eps, whiten)
     np.testing.assert_allclose(direct, jac.T @ jac, rtol=1e-9)
@@ -133,7 +133,7 @@ def test_off_probe_angles_with_sensor_probes_repeating_ring_probes(foil):
 
 def test_thesis_gramian_equals_direct_sum_of_absolute_differences(foil, pod, c0, eps):
     angles = [140.0, 160.0, 175.0, 215.0]
-    model = MeasurementModel(pod, SensorLayout.from_angles(foil, angles), 2, RHO)
+    model = PressureDifferences(pod, SensorLayout.from_angles(foil, angles), 2, NoiseModel.absolute(SIGMA, len(angles)), RHO)
     direct = empirical_gramian(lambda c: np.abs(model.predict(c)).sum(-1), c0, eps)
     sens = surface_sensitivity(pod, ANGLES, c0, eps, SIGMA, RHO)
     np.testing.assert_allclose(thesis_gramians(sens, sens.index_of(angles)[None])[0], direct, rtol=1e-9)

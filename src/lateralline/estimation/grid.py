@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConfigError
-from ..sensors import MeasurementModel, NoiseModel, pair_indices
+from ..sensors import MeasurementModel
 from .base import FilterEstimate
 
 __all__ = ["GridBayesFilter"]
@@ -24,18 +24,15 @@ class GridBayesFilter:
     Parameters
     ----------
     model : MeasurementModel
-        Predicts the pairwise pressure differences from coefficients.
-    noise : NoiseModel
-        Sensor noise assumed by the likelihood.
+        Predicts the outputs (e.g. the pairwise pressure differences) from
+        coefficients and whitens their residuals (its noise is the noise the
+        likelihood assumes).
     lower, upper : array_like, shape (O,)
         Grid bounds per coefficient.
     n_points : int or array_like of int, shape (O,)
         Grid nodes per coefficient.
     transition : TransitionModel
         Prior over one step: ``propagate(density, spacing, dt)``.
-    correlated_noise : bool
-        Use the exact covariance of the differences (default) or treat pairs
-        as independent as in eq. 2.11 (see :meth:`NoiseModel.whitener`).
 
     Attributes
     ----------
@@ -49,11 +46,12 @@ class GridBayesFilter:
         Smallest chi-square ``-2 max log_likelihood_`` of the last update
         (NaN if it had no data).
     dof_ : int
-        Independent differences of the last update: N - 1 of the reporting
-        sensors for the exact likelihood, all their pairs for eq. 2.11.
+        Independent outputs of the last update (rows of the model's whitener):
+        N - 1 of the reporting sensors for the exact likelihood of the
+        differences, all their pairs for eq. 2.11.
     """
 
-    def __init__(self, model: MeasurementModel, noise: NoiseModel, lower, upper, n_points, transition, *, correlated_noise=True):
+    def __init__(self, model: MeasurementModel, lower, upper, n_points, transition):
         lower = np.asarray(lower, dtype=float)
         upper = np.asarray(upper, dtype=float)
         o = model.n_modes
@@ -64,12 +62,8 @@ class GridBayesFilter:
         n = np.broadcast_to(np.asarray(n_points, dtype=int), (o,))
         if np.any(n < 3):
             raise ConfigError(f"filter grid needs at least 3 nodes per coefficient, got {n.tolist()}")
-        if noise.sigma.size != model.layout.n_sensors:
-            raise ConfigError(f"noise model has {noise.sigma.size} sensors, layout has {model.layout.n_sensors}")
         self.model = model
-        self.noise = noise
         self.transition = transition
-        self.correlated_noise = bool(correlated_noise)
         self.axes_ = [np.linspace(lo, hi, k) for lo, hi, k in zip(lower, upper, n)]
         self.spacing_ = (upper - lower) / (n - 1)
         self.shape_ = tuple(int(k) for k in n)
@@ -109,19 +103,19 @@ class GridBayesFilter:
     def _whitened(self, available):
         key = available.tobytes()
         if key not in self._cache:
-            w = self.noise.whitener(available, correlated=self.correlated_noise)
+            w = self.model.whitener(available)
             self._cache[key] = (w, self._pred @ w.T)
         return self._cache[key]
 
     def update(self, z):
-        """Assimilate one measurement vector of pairwise differences.
+        """Assimilate one measurement vector.
 
         Parameters
         ----------
         z : numpy.ndarray, shape (K,) or None
-            Pressure differences [Pa] in the order of :func:`pair_indices`;
-            NaN entries are missing.  ``None`` (or all missing) skips the
-            update, leaving the posterior equal to the prior.
+            The model's outputs (``model.observe`` of the readings, e.g.
+            pressure differences [Pa]); NaN entries are missing.  ``None`` (or
+            all missing) skips the update, leaving the posterior equal to the prior.
 
         Returns
         -------
@@ -130,36 +124,20 @@ class GridBayesFilter:
         self.misfit_, self.dof_ = float("nan"), 0
         if z is not None:
             z = np.asarray(z, dtype=float)
-            if z.shape != (self.model.layout.n_pairs,):
-                raise ConfigError(f"measurement must have {self.model.layout.n_pairs} differences, got shape {z.shape}")
-            available = self._available_sensors(z)
-            w, pred_w = self._whitened(available)
+            if z.shape != (self.model.n_outputs,):
+                raise ConfigError(f"measurement must have {self.model.n_outputs} outputs, got shape {z.shape}")
+            w, pred_w = self._whitened(np.isfinite(z))
             if w.shape[0]:
                 resid = pred_w - w @ np.nan_to_num(z)
                 loglik = -0.5 * np.einsum("gr,gr->g", resid, resid).reshape(self.shape_)
                 self.log_likelihood_ = loglik
-                used = int(available.sum())
                 self.misfit_ = float(-2.0 * loglik.max())
-                self.dof_ = used - 1 if self.correlated_noise else used * (used - 1) // 2
+                self.dof_ = int(w.shape[0])
                 logpost = np.log(np.maximum(self.prior_, 1e-300)) + loglik
                 logpost -= logpost.max()
                 post = np.exp(logpost)
                 self.posterior_ = post / post.sum()
         return self.estimate()
-
-    def _available_sensors(self, z):
-        """Sensors whose every difference is finite (a missing sensor makes its pairs NaN)."""
-        n = self.model.layout.n_sensors
-        pairs = pair_indices(n)
-        bad = ~np.isfinite(z)
-        ok = np.ones(n, bool)
-        for s in range(n):
-            touching = (pairs[:, 0] == s) | (pairs[:, 1] == s)
-            if np.all(bad[touching]):
-                ok[s] = False
-        if np.any(bad & ok[pairs[:, 0]] & ok[pairs[:, 1]]):
-            raise ConfigError("a pressure difference is missing although both of its sensors reported")
-        return ok
 
     def estimate(self):
         """MAP, mean, covariance and misfit of the current posterior.

@@ -41,7 +41,6 @@ import numpy as np
 from scipy.special import chdtri
 
 from ..errors import ModelFileError, StreamError
-from ..sensors import pair_indices
 
 __all__ = ["MISFIT_PROBABILITY", "Estimate", "Estimator", "LiveModel"]
 
@@ -157,6 +156,8 @@ class LiveModel(Protocol):
         Its ``name`` appears in error messages.
     layout : lateralline.sensors.SensorLayout
         The N sensors, in the order of the pressures.
+    measurement : lateralline.sensors.MeasurementModel
+        Turns the N readings into the filter's outputs.
     mapping : lateralline.estimation.Mapping
         Coefficients -> (alpha, Q).
     """
@@ -193,7 +194,6 @@ class Estimator:
         self.source = source
         self.filter = model.make_filter()
         self.parameters = model.make_parameters(self.filter)
-        self._pairs = pair_indices(model.layout.n_sensors)
         self.reset()
 
     @property
@@ -205,8 +205,8 @@ class Estimator:
         self.filter.reset()
         self._t_prev = None
 
-    def differences(self, pressures):
-        """Pairwise differences of one sample's pressures, NaN where a sensor is missing.
+    def observe(self, pressures):
+        """The measurement's outputs of one sample (the pairwise differences), NaN where a sensor is missing.
 
         Parameters
         ----------
@@ -216,7 +216,8 @@ class Estimator:
         Returns
         -------
         numpy.ndarray, shape (K,)
-            ``p_i - p_j`` for the pairs of :func:`~lateralline.sensors.pair_indices` [Pa].
+            ``model.measurement.observe(pressures)``: ``p_i - p_j`` for the
+            pairs of :func:`~lateralline.sensors.pair_indices` [Pa].
 
         Raises
         ------
@@ -229,8 +230,7 @@ class Estimator:
                 f"{self.source} (scenario {self.model.scenario.name!r}) has {self.n_sensors} sensors, "
                 f"got {p.size} pressures: is it the model of this robot?"
             )
-        p = np.where(np.isfinite(p), p, np.nan)
-        return p[self._pairs[:, 0]] - p[self._pairs[:, 1]]
+        return self.model.measurement.observe(p)
 
     def update(self, t, pressures) -> Estimate:
         """Assimilate one sample.
@@ -260,7 +260,7 @@ class Estimator:
             raise StreamError(f"sample time must be a finite number of seconds, got {t!r}")
         if self._t_prev is not None and not t > self._t_prev:
             raise StreamError(f"sample time {t!r} s is not after the previous sample's {self._t_prev!r} s")
-        z = self.differences(pressures)
+        z = self.observe(pressures)
         filt = self.filter
         tic_filter = time.perf_counter()
         if self._t_prev is not None:

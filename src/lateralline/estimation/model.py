@@ -15,7 +15,7 @@ from ..bodies import Body
 from ..flow.snapshots import SnapshotSet
 from ..pod import POD
 from ..scenario import Scenario
-from ..sensors import MeasurementModel, NoiseModel, SensorLayout
+from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from .grid import GridBayesFilter
 from .parameters import ParameterPosterior
 from .transition import RandomWalk
@@ -38,18 +38,18 @@ class OfflineModel:
         The resolved scenario it was built from.
     layout : SensorLayout
         The N sensors (polar angles [rad], positions [m]).
-    measurement : MeasurementModel
-        Pairwise pressure differences as quadratic forms of the O coefficients.
+    measurement : PressureDifferences
+        Pairwise pressure differences as quadratic forms of the O coefficients,
+        with the noise the likelihood assumes.
     noise : NoiseModel
-        Standard deviation per sensor assumed by the likelihood [Pa], shape (N,).
+        Standard deviation per sensor [Pa], shape (N,) (the measurement's;
+        the studies also add it to the simulated readings).
     filter_lower, filter_upper : numpy.ndarray, shape (O,)
         Bounds of the filter grid (coefficient units).
     filter_points : numpy.ndarray of int, shape (O,)
         Grid nodes per coefficient.
     filter_diffusion : numpy.ndarray, shape (O,)
         Random-walk standard deviation per sqrt(s) of each coefficient.
-    correlated : bool
-        Exact covariance of the differences (True) or eq. 2.11 (False).
     mapping : MLPMapping or InterpolationMapping
         Coefficients -> (alpha [rad], Q [m/s]).
     alpha_edges : numpy.ndarray, shape (B + 1,)
@@ -90,13 +90,12 @@ class OfflineModel:
 
     scenario: Scenario
     layout: SensorLayout
-    measurement: MeasurementModel
+    measurement: PressureDifferences
     noise: NoiseModel
     filter_lower: np.ndarray
     filter_upper: np.ndarray
     filter_points: np.ndarray
     filter_diffusion: np.ndarray
-    correlated: bool
     mapping: object
     alpha_edges: np.ndarray
     speed_edges: np.ndarray
@@ -136,8 +135,7 @@ class OfflineModel:
             With a uniform prior over the stored grid.
         """
         return GridBayesFilter(
-            self.measurement, self.noise, self.filter_lower, self.filter_upper, self.filter_points,
-            RandomWalk(self.filter_diffusion), correlated_noise=self.correlated,
+            self.measurement, self.filter_lower, self.filter_upper, self.filter_points, RandomWalk(self.filter_diffusion),
         )
 
     def make_parameters(self, filt):

@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import ConfigError, LateralLineError, ModelFileError
 from ..estimation import MAPPINGS, OfflineModel
 from ..scenario import Scenario, scenario_from_toml, scenario_to_toml
-from ..sensors import MeasurementModel, NoiseModel, SensorLayout
+from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from .files import atomic_write
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "OFFLINE_SECTIONS", "save_model", "load_model"]
@@ -121,7 +121,7 @@ def save_model(model: OfflineModel, path):
         "format": FORMAT_NAME, "format_version": FORMAT_VERSION, "lateralline_version": model.version,
         "created": model.created, "scenario_name": model.scenario.name, "formulation": model.scenario.pod.formulation,
         "n_modes": int(model.n_modes), "n_sensors": int(model.n_sensors), "density_kg_m3": float(model.measurement.density),
-        "correlated_noise": int(bool(model.correlated)), "credibility": float(model.credibility),
+        "correlated_noise": int(bool(model.measurement.correlated)), "credibility": float(model.credibility),
         "mapping_kind": model.mapping.kind, "circulation_m2_s": float(model.circulation),
         **{f"mapping_attr_{k}": v for k, v in mapping_attrs.items()},
     }
@@ -271,8 +271,10 @@ def load_model(path, expected: Scenario | None = None) -> OfflineModel:
     v = {name: np.asarray(ds[name].values, dtype=float) for name in ds.data_vars}
     try:
         layout = SensorLayout(theta=v["sensor_theta"], z=v["sensor_x"] + 1j * v["sensor_y"])
-        measurement = MeasurementModel.from_sensor_modes(v["sensor_modes"], layout, float(ds.attrs["density_kg_m3"]), sc.pod.formulation)
         noise = NoiseModel(v["noise_sigma"])
+        measurement = PressureDifferences.from_sensor_modes(
+            v["sensor_modes"], layout, noise, float(ds.attrs["density_kg_m3"]), sc.pod.formulation, bool(ds.attrs["correlated_noise"]),
+        )
         prefix = "mapping_attr_"
         mapping = MAPPINGS[ds.attrs["mapping_kind"]].from_arrays(
             {k[len("mapping_"):]: a for k, a in v.items() if k.startswith("mapping_")},
@@ -293,7 +295,7 @@ def load_model(path, expected: Scenario | None = None) -> OfflineModel:
     return OfflineModel(
         scenario=sc, layout=layout, measurement=measurement, noise=noise,
         filter_lower=v["filter_lower"], filter_upper=v["filter_upper"], filter_points=v["filter_points"].astype(int),
-        filter_diffusion=v["filter_diffusion"], correlated=bool(ds.attrs["correlated_noise"]), mapping=mapping,
+        filter_diffusion=v["filter_diffusion"], mapping=mapping,
         alpha_edges=v["alpha_edges"], speed_edges=v["speed_edges"], credibility=float(ds.attrs["credibility"]),
         field_x=v["field_x"], field_y=v["field_y"], field_mask=v["field_mask"].astype(bool), field_modes=v["field_modes"],
         field_mean=v["field_mean"], singular_values=v["singular_values"], library_coefficients=v["library_coefficients"],

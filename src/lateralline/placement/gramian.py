@@ -118,7 +118,7 @@ def empirical_gramian(output, x0, epsilon, whitener=None):
     epsilon : array_like, shape (O,) or float
         Perturbation of each state, positive.
     whitener : numpy.ndarray, shape (R, K), optional
-        Applied to output differences (e.g. :meth:`NoiseModel.whitener`).
+        Applied to output differences (e.g. :meth:`~lateralline.sensors.PressureDifferences.whitener`).
 
     Returns
     -------
@@ -306,7 +306,7 @@ def output_gramians(sens: SurfaceSensitivity, placements):
     numpy.ndarray, shape (P, O, O)
         ``mean_r G^T (I - 11^T/N) G / sigma^2``, equal to the empirical
         Gramian of the differences whitened by their exact covariance
-        (:meth:`NoiseModel.whitener`) [per unit coefficient^2].
+        (:meth:`~lateralline.sensors.PressureDifferences.whitener`) [per unit coefficient^2].
     """
     idx = np.asarray(placements, int)
     o = sens.coefficients.shape[1]

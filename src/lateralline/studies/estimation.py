@@ -174,7 +174,7 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
         est_speed = pod.reconstruct_speed(est.coefficients)
         c_true = pod.transform(pod.field_vectors(u, v), n_modes)
         out["pressures"][k] = p
-        out["measurements"][k] = estimator.differences(p)
+        out["measurements"][k] = estimator.observe(p)
         out["coeff_true"][k] = c_true
         out["coeff_map"][k], out["coeff_mean"][k], out["coeff_cov"][k] = est.coefficients, est.coefficients_mean, est.coefficients_cov
         out["ebar"][k] = percent_error(true_speed, est_speed)
