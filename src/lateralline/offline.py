@@ -197,8 +197,9 @@ def build_pod(sc: Scenario, snapshots: SnapshotSet, formulation=None) -> POD:
     Parameters
     ----------
     sc : Scenario
-        Uses the ``pod`` section (formulation, ``subtract_mean``, method) and
-        checks ``pod.n_modes`` against the modes available.
+        Uses the ``pod`` section (formulation, ``subtract_mean``, method;
+        the truncated methods compute ``max(n_modes, max_modes_report)``
+        modes) and checks ``pod.n_modes`` against the modes available.
     snapshots : SnapshotSet
         The training library.
     formulation : {"components", "speed"}, optional
@@ -214,7 +215,9 @@ def build_pod(sc: Scenario, snapshots: SnapshotSet, formulation=None) -> POD:
     ConfigError
         If ``pod.n_modes`` is not between 1 and the number of modes computed.
     """
-    pod = POD(formulation or sc.pod.formulation, subtract_mean=sc.pod.subtract_mean, method=sc.pod.method).fit(snapshots)
+    # the modes the studies use: the truncated methods compute these, the exact ones (auto's choice here) all
+    rank = max(sc.pod.n_modes, sc.pod.max_modes_report)
+    pod = POD(formulation or sc.pod.formulation, subtract_mean=sc.pod.subtract_mean, method=sc.pod.method, rank=rank).fit(snapshots)
     if not 1 <= sc.pod.n_modes <= pod.n_available:
         raise ConfigError(
             f"pod.n_modes must be between 1 and {pod.n_available}, got {sc.pod.n_modes} "

@@ -10,9 +10,11 @@ Two formulations of the snapshot vector (thesis sec. 2.1):
     flow condition whose POD error falls gradually with the number of modes
     (our reading of the thesis' Table 3.1).
 
-The decomposition is a thin SVD of the D x M snapshot matrix (or, with
-``method="snapshots"``, an eigendecomposition of the M x M Gram matrix); the
-D x D correlation matrix of the thesis' eq. 2.1 is never formed.  Modes are
+The decomposition is a thin SVD of the D x M snapshot matrix, by one of the
+methods of :mod:`~lateralline.pod.decompose` (exact, method of snapshots,
+randomized, incremental, or on a dask cluster; ``"auto"`` picks the exact SVD
+for every built-in scenario); the D x D correlation matrix of the thesis'
+eq. 2.1 is never formed.  Modes are
 orthonormal in the Euclidean inner product, so coefficients (eq. 2.2) carry
 the units of velocity times sqrt(number of vector entries).
 """
@@ -24,7 +26,7 @@ from scipy.interpolate import CubicSpline
 
 from ..errors import ConfigError, GeometryError
 from ..flow.snapshots import SnapshotSet
-from .decompose import METHODS, thin_pod
+from .decompose import METHODS, decompose
 
 __all__ = ["FORMULATIONS", "POD", "percent_error", "select_n_modes"]
 
@@ -59,8 +61,17 @@ class POD:
         What the snapshot vector holds (see module docstring).
     subtract_mean : bool
         Subtract the snapshot mean before the decomposition (the thesis does not).
-    method : {"svd", "snapshots"}
-        See :func:`thin_pod`.
+    method : str
+        One of :data:`~lateralline.pod.decompose.METHODS`; see
+        :func:`~lateralline.pod.decompose.decompose`.  ``"auto"`` (default):
+        the exact SVD up to 2**24 matrix entries, then by shape and ``rank``.
+    rank : int, optional
+        Leading modes wanted: the truncated methods compute this many, the
+        exact ones every resolved mode.
+    seed : int
+        Seed of the randomized methods' test matrices.
+    scheduler : str or distributed.Client, optional
+        ``"dask"`` only: the cluster (default: a local one).
 
     Attributes
     ----------
@@ -78,9 +89,11 @@ class POD:
         vector: components stack u then v).
     probe_mean_ : numpy.ndarray, shape (Dp,)
     probe_theta_ : numpy.ndarray, shape (S,)
+    method_ : str
+        The decomposition used (``"auto"`` resolved).
     """
 
-    def __init__(self, formulation="components", *, subtract_mean=False, method="svd"):
+    def __init__(self, formulation="components", *, subtract_mean=False, method="auto", rank=None, seed=0, scheduler=None):
         if formulation not in FORMULATIONS:
             raise ConfigError(f"unknown POD formulation {formulation!r}; use one of {FORMULATIONS}")
         if method not in METHODS:
@@ -88,6 +101,9 @@ class POD:
         self.formulation = formulation
         self.subtract_mean = bool(subtract_mean)
         self.method = method
+        self.rank = rank
+        self.seed = seed
+        self.scheduler = scheduler
 
     # ----------------------------------------------------------- vectors
     def field_vectors(self, u, v):
@@ -104,7 +120,8 @@ class POD:
             ``[u, v]`` concatenated along the last axis (D = 2P) for
             ``"components"``, the local speed ``|u|`` (D = P) for ``"speed"`` [m/s].
         """
-        u, v = np.asarray(u), np.asarray(v)
+        # dask arrays (a snapshot store opened lazily) stay lazy: numpy's functions dispatch to them
+        u, v = (a if hasattr(a, "__array_function__") else np.asarray(a) for a in (u, v))
         if self.formulation == "speed":
             return np.hypot(u, v)
         return np.concatenate([u, v], axis=-1)
@@ -122,9 +139,12 @@ class POD:
         """Compute the modes of ``snapshots``; returns ``self``."""
         x = self.field_vectors(snapshots.u, snapshots.v)  # (M, D)
         xp = self.field_vectors(snapshots.probe_u, snapshots.probe_v)  # (M, Dp)
-        self.mean_ = x.mean(axis=0) if self.subtract_mean else np.zeros(x.shape[1])
+        self.mean_ = np.asarray(x.mean(axis=0)) if self.subtract_mean else np.zeros(x.shape[1])
         self.probe_mean_ = xp.mean(axis=0) if self.subtract_mean else np.zeros(xp.shape[1])
-        modes, s, right = thin_pod((x - self.mean_).T, self.method)
+        centred = x - self.mean_ if self.subtract_mean else x  # no copy of a large matrix when nothing is subtracted
+        dec = decompose(centred.T, self.method, rank=self.rank, seed=self.seed, scheduler=self.scheduler)
+        modes, s, right = dec.modes, dec.singular_values, dec.right
+        self.method_ = dec.method
         # deterministic signs: the largest-magnitude coefficient of each mode is positive
         coeffs = right * s
         idx = np.argmax(np.abs(coeffs), axis=0)
@@ -133,7 +153,7 @@ class POD:
         self.modes_ = modes * sign
         self.singular_values_ = s
         self.coefficients_ = coeffs * sign
-        total = np.sum(s**2)
+        total = dec.total_energy  # of every mode, also those a truncated method leaves out
         self.energy_fraction_ = s**2 / total if total > 0 else np.zeros_like(s)
         # extension to probes through the right singular vectors: exact for data in the span
         with np.errstate(divide="ignore", invalid="ignore"):

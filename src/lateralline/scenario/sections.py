@@ -67,7 +67,7 @@ class PodSection:
     formulation: str = "components"  #: "components" (u, v) or "speed" (|u|)
     n_modes: int = 2  #: POD coefficients estimated by the filter (components: 2 are exact for potential flow)
     subtract_mean: bool = False  #: subtract the library mean before the POD (the thesis does not)
-    method: str = "svd"  #: "svd" or "snapshots"
+    method: str = "auto"  #: "auto" (the exact SVD for every built-in scenario), "svd", "snapshots", "randomized", "incremental" or "dask"
     max_modes_report: int = 6  #: mode counts reported by `lateralline pod`
 
 
@@ -280,7 +280,7 @@ LIST_ELEMENTS = {
 CHOICES = {
     ("body", "kind"): ("circle", "joukowski", "contour"),
     ("pod", "formulation"): ("components", "speed"),
-    ("pod", "method"): ("svd", "snapshots"),
+    ("pod", "method"): ("auto", "svd", "snapshots", "randomized", "incremental", "dask"),
     ("filter", "likelihood"): ("correlated", "independent"),
     ("mapping", "kind"): ("mlp", "interpolation"),
     ("placement", "criterion"): ("trace_inv", "min_eig", "cond"),
