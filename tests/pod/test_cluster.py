@@ -51,9 +51,16 @@ def test_dask_tsqr_against_known_svd(client):
     np.testing.assert_allclose(dec.singular_values, s, rtol=1e-9)  # every value, the floor included: TSQR, no Gram matrix
 
 
+def test_dask_tsqr_forms_only_the_modes_asked_for(client):
+    x, u, s, v = known_matrix(3000, 120, 7)
+    dec = decompose(x, "dask", rank=K, chunk=700, scheduler=client)  # 4 full chunks and a short one
+    assert dec.modes.shape == (3000, K)
+    check(dec, u, s, v, 1e-12, 1e-9)
+
+
 def test_dask_compressed_for_a_few_modes(client):
     x, u, s, v = known_matrix(3000, 120, 6)
-    dec = decompose(x, "dask", rank=K, power_iterations=2, chunk=500, scheduler=client)
+    dec = dask_svd(x, rank=K, power_iterations=2, chunk=500, scheduler=client, algorithm="compressed")
     assert dec.singular_values.size == K
     # dask's svd_compressed is the range finder with 2 power iterations: (1e-3 / 0.1)^5 ~ 1e-10 of s_10
     check(dec, u, s, v, 1e-9, 1e-6)

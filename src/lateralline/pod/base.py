@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["RESOLVED", "Decomposition", "resolved", "squared_norm", "orthonormal_basis"]
+__all__ = ["RESOLVED", "Decomposition", "resolved", "squared_norm", "orthonormal_rows", "orthonormal_basis"]
 
 #: Singular values resolved by the SVD-based methods, relative to the largest.
 RESOLVED = 1e-10
@@ -74,29 +74,50 @@ def resolved(s):
     return s > s[0] * RESOLVED
 
 
-def orthonormal_basis(y, tol=1e-7, floor=0.0):
-    """Orthonormal basis of the range of a tall matrix by two Cholesky-like passes (BLAS-3 only).
+def orthonormal_rows(yt, tol=1e-7, floor=0.0):
+    """Orthonormal basis of the row space of a wide matrix by two Gram-eigen passes (BLAS-3 only).
 
-    Much faster than Householder QR for ``D x l`` with ``l << D``; directions
-    whose singular value is below ``tol`` times the largest are dropped
-    (a rank-deficient sketch gives fewer columns).
+    Much faster than Householder QR for ``l x D`` with ``l << D``, and the
+    row layout keeps the long axis contiguous; directions whose singular value
+    is below ``tol`` times the largest (or below ``floor``) are dropped, so a
+    rank-deficient sketch gives fewer rows.
+
+    Parameters
+    ----------
+    yt : numpy.ndarray, shape (l, D)
+    tol : float
+        Relative singular-value floor (the Gram matrix resolves down to
+        ~1e-8).
+    floor : float
+        Absolute singular-value floor.
+
+    Returns
+    -------
+    numpy.ndarray, shape (r, D)
+        Orthonormal rows (to rounding), r <= l, spanning the resolved row space
+        of ``yt``, the strongest direction first.
+    """
+    for _ in range(2):  # the second pass restores orthogonality to rounding
+        lam, vec = np.linalg.eigh(yt @ yt.T)
+        keep = lam > max((tol**2) * lam[-1], floor**2) if lam.size and lam[-1] > 0 else np.zeros(lam.shape, dtype=bool)
+        yt = (vec[:, keep] / np.sqrt(lam[keep])).T[::-1] @ yt
+    return yt
+
+
+def orthonormal_basis(y, tol=1e-7, floor=0.0):
+    """Orthonormal basis of the range of a tall matrix: :func:`orthonormal_rows` of its transpose.
 
     Parameters
     ----------
     y : numpy.ndarray, shape (D, l)
     tol : float
-        Relative singular-value floor (the Gram matrix resolves down to
-        ~1e-8).
+        Relative singular-value floor.
     floor : float
-        Absolute singular-value floor (directions below it are dropped too).
+        Absolute singular-value floor.
 
     Returns
     -------
     numpy.ndarray, shape (D, r)
-        Orthonormal columns (to rounding), r <= l, spanning the resolved range of ``y``.
+        Orthonormal columns spanning the resolved range of ``y``.
     """
-    for _ in range(2):  # the second pass restores orthogonality to rounding
-        lam, vec = np.linalg.eigh(y.T @ y)
-        keep = lam > max((tol**2) * lam[-1], floor**2) if lam.size and lam[-1] > 0 else np.zeros(lam.shape, dtype=bool)
-        y = y @ (vec[:, keep] / np.sqrt(lam[keep]))
-    return y[:, ::-1]
+    return orthonormal_rows(y.T, tol, floor).T

@@ -86,7 +86,11 @@ def _as_dask(matrix, chunk, da):
     return x.astype(float)
 
 
-def dask_svd(matrix, rank=None, *, seed=0, power_iterations=1, chunk=None, scheduler=None):
+#: Largest snapshot count for the exact TSQR route (its M x M factor is then at most 128 MiB).
+TSQR_MAX_SNAPSHOTS = 4096
+
+
+def dask_svd(matrix, rank=None, *, seed=0, power_iterations=1, chunk=None, scheduler=None, algorithm="auto"):
     """Thin SVD of a tall matrix on a dask cluster.
 
     Parameters
@@ -96,9 +100,8 @@ def dask_svd(matrix, rank=None, *, seed=0, power_iterations=1, chunk=None, sched
         M if needed); an in-memory array is wrapped in chunks of ``chunk``
         rows.
     rank : int, optional
-        Leading modes wanted; if ``rank + 10`` is at most half of M the
-        randomized ``svd_compressed`` computes exactly these, otherwise the
-        exact TSQR route returns every resolved mode.
+        Modes formed (the ``D x rank`` modes are what the client receives);
+        None: every resolved mode.
     seed : int
         Seed of the randomized route.
     power_iterations : int
@@ -107,6 +110,11 @@ def dask_svd(matrix, rank=None, *, seed=0, power_iterations=1, chunk=None, sched
         Rows per chunk for an in-memory ``matrix``.
     scheduler : str or distributed.Client, optional
         See :func:`dask_client`.
+    algorithm : {"auto", "tsqr", "compressed"}
+        ``"tsqr"``: exact singular values and right vectors from the TSQR
+        factor, then the modes in a second pass; ``"compressed"``: dask's
+        randomized ``svd_compressed`` for ``rank`` modes.  ``"auto"``: TSQR up
+        to :data:`TSQR_MAX_SNAPSHOTS` snapshots (or without a rank).
 
     Returns
     -------
@@ -117,25 +125,32 @@ def dask_svd(matrix, rank=None, *, seed=0, power_iterations=1, chunk=None, sched
     Raises
     ------
     ConfigError
-        If dask is missing, the scheduler unreachable, or the matrix wide
-        (``D < M``: decompose its transpose in memory instead).
+        If dask is missing, the scheduler unreachable, the algorithm unknown,
+        or the matrix wide (``D < M``: decompose its transpose instead).
     """
-    dask, da, _ = _import_dask()
+    _, da, _ = _import_dask()
+    if algorithm not in ("auto", "tsqr", "compressed"):
+        raise ConfigError(f"unknown dask POD algorithm {algorithm!r}; use 'auto', 'tsqr' or 'compressed'")
     x = _as_dask(matrix, chunk, da)
     d, m = x.shape
     if d < m:
         raise ConfigError(f"the dask POD is for tall matrices (points >= snapshots), got {d} x {m}")
+    if algorithm == "auto":
+        algorithm = "tsqr" if rank is None or m <= TSQR_MAX_SNAPSHOTS else "compressed"
+    if algorithm == "compressed" and rank is None:
+        raise ConfigError("the randomized dask POD needs the number of modes (rank)")
     with dask_client(scheduler) as client:
         energy = (x * x).sum()
-        if rank is not None and rank + 10 <= m // 2:
+        if algorithm == "compressed":
             u, s, vt = da.linalg.svd_compressed(x, k=int(rank), n_power_iter=int(power_iterations), seed=int(seed))
             u, s, vt, energy = client.compute([u, s, vt, energy], sync=True)
             right = vt.T
-        else:
+        else:  # pass 1: R and the energy, one read of each chunk; pass 2: the modes
             _, r = da.linalg.tsqr(x)
             r, energy = client.compute([r, energy], sync=True)
             _, s, vt = np.linalg.svd(r)
             keep = resolved(s)
+            keep[(m if rank is None else int(rank)):] = False
             s, right = s[keep], vt[keep].T
             u = client.compute(x @ (right / s), sync=True)
     return Decomposition(np.asarray(u), np.asarray(s), np.asarray(right), float(energy), "dask")

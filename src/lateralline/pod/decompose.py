@@ -37,7 +37,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..scenario import CHOICES
-from .base import Decomposition, orthonormal_basis, resolved, squared_norm
+from .base import Decomposition, orthonormal_rows, resolved, squared_norm
 
 __all__ = ["METHODS", "EXACT_LIMIT", "Decomposition", "choose_method", "decompose", "randomized_svd", "thin_pod"]
 
@@ -92,9 +92,9 @@ def decompose(matrix, method="auto", *, rank=None, seed=0, oversample=10, power_
         One of :data:`METHODS` (see the module docstring).
     rank : int, optional
         Leading modes wanted.  The truncated methods (``"randomized"``,
-        ``"incremental"``, ``"dask"`` when below half the snapshot count)
-        compute this many (required by ``"randomized"``); the exact ones
-        return every resolved mode.
+        ``"incremental"``, ``"dask"``, which forms only these modes) compute
+        this many (required by ``"randomized"``); the exact ones return every
+        resolved mode.
     seed : int
         Seed of the random test matrices (randomized methods).
     oversample : int
@@ -202,8 +202,16 @@ def randomized_svd(matrix, rank, *, oversample=10, power_iterations=1, rng):
     (``l = rank + oversample``), ``q`` power iterations ``Y <- X (X^T Y)``
     re-orthonormalised between the products, ``Q = orth(Y)``, then the small
     SVD of ``Q^T X``.  The data is read ``2 + 2 q`` times, each a matrix
-    product with ``l`` columns; no ``D x D`` or ``D x M`` temporary is made.
+    product with ``l`` columns, plus once for ``||X||_F``; no ``D x D`` or
+    ``D x M`` temporary is made.  Everything is computed on the transposes
+    (``Y^T = Omega^T X^T``, ...) so that the long axis stays contiguous for
+    the snapshots-as-rows layout of a :class:`~lateralline.flow.SnapshotSet`.
     A wide matrix is treated through its transpose.
+
+    If the data's rank is below ``l`` the sketch holds its whole range: the
+    result is exact to rounding, and the power iterations are skipped (a
+    potential-flow speed library has rank <= its number of distinct angles
+    of attack, since the speed scales with Q: 21 for the thesis' library).
 
     Parameters
     ----------
@@ -222,23 +230,20 @@ def randomized_svd(matrix, rank, *, oversample=10, power_iterations=1, rng):
     Decomposition
         ``rank`` modes (fewer if the matrix has fewer resolved directions).
     """
-    x = matrix
-    d, m = x.shape
-    wide = d < m
-    if wide:
-        x = x.T
-        d, m = m, d
+    x = matrix if matrix.shape[0] >= matrix.shape[1] else matrix.T  # tall, D x M
+    m = x.shape[1]
     width = min(rank + max(int(oversample), 0), m)
-    y = x @ rng.standard_normal((m, width))
-    for _ in range(max(int(power_iterations), 0)):
-        z = x.T @ orthonormal_basis(y)
-        z, _ = np.linalg.qr(z)
-        y = x @ z
-    q = orthonormal_basis(y)
-    ub, s, vt = np.linalg.svd(q.T @ x, full_matrices=False)
+    qt = orthonormal_rows(rng.standard_normal((width, m)) @ x.T)  # (l, D): orth(X Omega)^T
+    # a rank-deficient sketch (fewer than l directions above 1e-7 of the largest) already spans the data's
+    # whole range: X has rank < l, so power iterations would change nothing
+    iterations = max(int(power_iterations), 0) if qt.shape[0] == width else 0
+    for _ in range(iterations):
+        z, _ = np.linalg.qr((qt @ x).T)  # (M, l): orth(X^T Q)
+        qt = orthonormal_rows(z.T @ x.T)
+    ub, s, vt = np.linalg.svd(qt @ x, full_matrices=False)  # Q^T X = Ub S V^T, (l, M)
     keep = resolved(s)
     keep[rank:] = False
-    modes, s, right = q @ ub[:, keep], s[keep], vt[keep].T
-    if wide:
+    modes, s, right = (ub[:, keep].T @ qt).T, s[keep], vt[keep].T
+    if x is not matrix:
         modes, right = right, modes
     return Decomposition(modes, s, right, squared_norm(matrix), "randomized")
