@@ -1,17 +1,21 @@
-"""Benchmark: snapshot-library build, POD fit, filter update, mapping and control-step time.
+"""Benchmark: snapshot-library build, POD fit, filter update, mapping, control step and the sensor-placement sweeps.
 
-Run:  python benchmarks/bench_core.py
-Prints the median of several repetitions of each step for the default
-Joukowski scenario (231 snapshots, ~9400 fluid points) and the machine used.
+Run:  pytest benchmarks/bench_core.py [--smoke]     (or: python benchmarks/bench_core.py [--smoke])
+For the default Joukowski scenario (231 snapshots, ~9400 fluid points), with
+two configurations: ``components``, 2 modes, 151^2 grid, and ``speed``, 4
+modes, 31^4 grid.  The POD fit is measured against numpy's thin SVD of the
+same matrix (the default ``auto`` method picks it: a ratio of about 1); the
+filter against nothing yet (its plain reference is in bench_filters.py).
+Smoke mode: a 41 x 21 field grid, 31^2 and 9^4 filter grids, a 10 deg
+placement grid.
 """
 
 from __future__ import annotations
 
-import os
-import platform
-import time
+import sys
 
 import numpy as np
+import pytest
 
 from lateralline import load_scenario
 from lateralline.bodies import make_body
@@ -19,96 +23,142 @@ from lateralline.control import PIDController, RotationDynamics
 from lateralline.offline import build_layout, build_library, build_mapping, build_model, build_pod
 from lateralline.sensors import difference_matrix
 
-
-def _median_time(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        tic = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - tic)
-    return float(np.median(times))
+CONFIGS = {
+    "components, 2 modes": (["pod.formulation=components", "pod.n_modes=2"], 151, 31),
+    "speed, 4 modes": (["pod.formulation=speed", "pod.n_modes=4"], 31, 9),
+}
+SMOKE_FIELD = ["field.nx=41", "field.ny=21", "mapping.restarts=1"]
 
 
-def main():
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, numpy {np.__version__}")
-    for overrides, label in (
-        ([], "components, 2 modes, 151^2 grid"),
-        (["pod.formulation=speed", "pod.n_modes=4", "filter.grid_points=31"], "speed, 4 modes, 31^4 grid"),
-    ):
-        sc = load_scenario("joukowski", overrides)
-        body = make_body(sc.body)
-        layout = build_layout(sc, body)
-        t_lib = _median_time(lambda: build_library(sc, body, layout), 5)
-        snaps = build_library(sc, body, layout)
-        t_pod = _median_time(lambda: build_pod(sc, snaps), 5)
-        pod = build_pod(sc, snaps)
-        model = build_model(sc)
-        tic = time.perf_counter()
-        filt = model.make_filter()
-        t_build = time.perf_counter() - tic
-        rng = np.random.default_rng(0)
-        z = difference_matrix(layout.n_sensors) @ rng.normal(0, 5, layout.n_sensors)
-        steps = []
-        for _ in range(50):
-            tic = time.perf_counter()
-            filt.predict(0.05)
-            filt.update(z)
-            steps.append(time.perf_counter() - tic)
-        print(f"[{label}] library build {t_lib * 1e3:.1f} ms ({snaps.n_snapshots} snapshots x {snaps.n_points} points), "
-              f"POD fit {t_pod * 1e3:.1f} ms, filter set-up {t_build * 1e3:.1f} ms, "
-              f"filter predict+update median {np.median(steps) * 1e3:.2f} ms")
-        t_map = _median_time(lambda: build_mapping(sc, pod, snaps), 3)
-        mapping = build_mapping(sc, pod, snaps)
-        tic = time.perf_counter()
-        params = model.make_parameters(filt)
-        t_params = time.perf_counter() - tic
-        est = filt.estimate()
-        t_pred = _median_time(lambda: mapping.predict(est.map), 50)
-        t_sum = _median_time(lambda: params.summarise(filt.posterior_), 20)
-        print(f"[{label}] MLP mapping fit ({sc.mapping.hidden} hidden, {sc.mapping.restarts} restarts) {t_map:.2f} s, "
-              f"posterior push-forward set-up {t_params * 1e3:.0f} ms, mapping of the MAP {t_pred * 1e6:.0f} us, "
-              f"alpha/Q marginals per sample {t_sum * 1e3:.2f} ms")
+@pytest.fixture(scope="module", params=list(CONFIGS))
+def setup(request, smoke):
+    overrides, points, smoke_points = CONFIGS[request.param]
+    grid = smoke_points if smoke else points
+    sc = load_scenario("joukowski", overrides + [f"filter.grid_points={grid}"] + (SMOKE_FIELD if smoke else []))
+    body = make_body(sc.body)
+    layout = build_layout(sc, body)
+    snaps = build_library(sc, body, layout)
+    model = build_model(sc)
+    return {"label": f"{request.param}, {grid}^{sc.pod.n_modes} grid", "sc": sc, "body": body, "layout": layout, "snaps": snaps,
+            "model": model}
+
+
+def test_library_build(compare, setup):
+    s = setup
+    out = compare(lambda: build_library(s["sc"], s["body"], s["layout"]), rounds=5, label=f"[{s['label']}] snapshot library build")
+    out["info"].update(snapshots=s["snaps"].n_snapshots, points=s["snaps"].n_points)
+
+
+def test_pod_fit(compare, setup):
+    s = setup
+    pod = build_pod(s["sc"], s["snaps"])
+    x = pod.field_vectors(s["snaps"].u, s["snaps"].v).T
+    out = compare(lambda: build_pod(s["sc"], s["snaps"]), reference=lambda: np.linalg.svd(x, full_matrices=False), rounds=5,
+                  label=f"[{s['label']}] POD fit (auto), against numpy's thin SVD of the {x.shape[0]} x {x.shape[1]} matrix")
+    out["info"].update(method=out["result"].method_)
+
+
+def test_filter_setup(compare, setup):
+    compare(setup["model"].make_filter, rounds=3, label=f"[{setup['label']}] filter set-up")
+
+
+def test_filter_step(compare, setup):
+    s = setup
+    filt = s["model"].make_filter()
+    rng = np.random.default_rng(0)
+    z = difference_matrix(s["layout"].n_sensors) @ rng.normal(0, 5, s["layout"].n_sensors)
+
+    def step():
+        filt.predict(0.05)
+        filt.update(z)
+
+    compare(step, rounds=50, label=f"[{s['label']}] filter predict + update, per sample")
+
+
+def test_mapping_fit(compare, setup):
+    s = setup
+    model = s["model"]
+    out = compare(lambda: build_mapping(s["sc"], model.pod, s["snaps"]), rounds=3,
+                  label=f"[{s['label']}] MLP mapping fit ({s['sc'].mapping.hidden} hidden, {s['sc'].mapping.restarts} restarts)")
+    out["info"].update(hidden=s["sc"].mapping.hidden, restarts=s["sc"].mapping.restarts)
+
+
+def test_posterior_summaries(compare, setup):
+    s = setup
+    model = s["model"]
+    filt = model.make_filter()
+    compare(lambda: model.make_parameters(filt), rounds=3, label=f"[{s['label']}] posterior push-forward set-up")
+
+
+def test_mapping_of_the_map(compare, setup):
+    model = setup["model"]
+    est = model.make_filter().estimate()
+    compare(lambda: model.mapping.predict(est.map), rounds=50, label=f"[{setup['label']}] mapping of the MAP, one sample")
+
+
+def test_alpha_q_marginals(compare, setup):
+    model = setup["model"]
+    filt = model.make_filter()
+    params = model.make_parameters(filt)
+    compare(lambda: params.summarise(filt.posterior_), rounds=20, label=f"[{setup['label']}] alpha/Q marginals + intervals, one sample")
+
+
+def test_control_step(compare):
+    sc = load_scenario("joukowski")
     dyn = RotationDynamics(sc.control.inertia_kg_m2)
     pid = PIDController(1.0, 0.02, dt=0.05)
     state = np.array([np.radians(5.0), 0.0])
-    t_ode = _median_time(lambda: dyn.advance(state, pid.step(-state[0]), 0.3, 0.05), 50)
-    print(f"PID step + ODE integration over one 50 ms sample (LSODA): {t_ode * 1e3:.2f} ms")
+    compare(lambda: dyn.advance(state, pid.step(-state[0]), 0.3, 0.05), rounds=50,
+            label="PID step + ODE integration over one 50 ms sample (LSODA)")
 
 
-def bench_placement():
-    """Symmetric four-sensor sweeps on a 1 deg grid (nominal point and 231-point envelope) and the free optimiser."""
-    from lateralline.placement import COSTS, optimise_placement, placement_costs, sweep_symmetric
+@pytest.fixture(scope="module")
+def placement(smoke):
     from lateralline.studies.placement import nominal_coefficients, placement_sensitivities
 
-    sc = load_scenario("joukowski")
+    sc = load_scenario("joukowski", SMOKE_FIELD if smoke else [])
     body = make_body(sc.body)
     snaps = build_library(sc, body, build_layout(sc, body))
     pod = build_pod(sc, snaps)
     coeffs = nominal_coefficients(sc, body, snaps, pod)
-    ring = np.arange(0.0, 360.0, 1.0)
-    sens = placement_sensitivities(sc, pod, coeffs, ring)
-    runs = (("nominal", "nominal", "gramian"), ("envelope, mean Gramian", "envelope", "gramian"), ("envelope, mean index", "envelope", "cost"))
-    for lo in (90.0, 0.0):
-        gamma = np.arange(lo, 180.5, 1.0)
-        for label, key, average in runs:
-            s = sens[key]
-            sweep_symmetric(s, gamma[:5], 3.0)  # warm-up (pair table)
-            t = _median_time(lambda: sweep_symmetric(s, gamma, 3.0, average=average), 3)
-            print(f"[placement] symmetric sweep gamma in [{lo:g}, 180] deg, 1 deg grid ({gamma.size ** 2} placements), "
-                  f"{label} ({s.coefficients.shape[0]} operating points): {t * 1e3:.0f} ms for all 7 indices")
-    arc = np.arange(90.0, 270.5, 1.0)
+    step = 10.0 if smoke else 1.0
+    ring = np.arange(0.0, 360.0, step)
+    return sc, placement_sensitivities(sc, pod, coeffs, ring), step
+
+
+RUNS = (("nominal", "nominal", "gramian"), ("envelope, mean Gramian", "envelope", "gramian"), ("envelope, mean index", "envelope", "cost"))
+
+
+@pytest.mark.parametrize("lo", [90.0, 0.0])
+@pytest.mark.parametrize("run", RUNS, ids=[r[0] for r in RUNS])
+def test_placement_sweep(compare, placement, lo, run):
+    from lateralline.placement import sweep_symmetric
+
+    sc, sens, step = placement
+    label, key, average = run
+    s = sens[key]
+    gamma = np.arange(lo, 180.0 + step / 2, step)
+    sweep_symmetric(s, gamma[:5], 3.0)  # warm-up (pair table)
+    out = compare(lambda: sweep_symmetric(s, gamma, 3.0, average=average), rounds=3,
+                  label=f"[placement] symmetric sweep gamma in [{lo:g}, 180] deg, {step:g} deg grid, {label}, all 7 indices")
+    out["info"].update(placements=gamma.size**2, operating_points=s.coefficients.shape[0])
+
+
+@pytest.mark.parametrize("run", RUNS, ids=[r[0] for r in RUNS])
+def test_placement_optimiser(compare, placement, run):
+    from lateralline.placement import COSTS, optimise_placement, placement_costs
+
+    sc, sens, step = placement
+    label, key, average = run
+    s = sens[key]
+    arc = np.arange(90.0, 270.0 + step / 2, step)
+    idx = s.index_of(arc)
     cost = COSTS[sc.placement.criterion]
-    for label, key, average in runs:
-        s = sens[key]
-        idx = s.index_of(arc)
-        tic = time.perf_counter()
-        opt = optimise_placement(lambda i: placement_costs(s, idx[i], average=average, thesis=False)[cost], arc, 4, 3.0,
-                                 rng=np.random.default_rng(0))
-        print(f"[placement] free optimiser, 4 sensors on [90, 270] deg ({label}, {cost}): {time.perf_counter() - tic:.2f} s, "
-              f"{opt.evaluations} placements evaluated, {opt.method}")
+    out = compare(lambda: optimise_placement(lambda i: placement_costs(s, idx[i], average=average, thesis=False)[cost], arc, 4, 3.0,
+                                             rng=np.random.default_rng(0)), rounds=1,
+                  label=f"[placement] free optimiser, 4 sensors on [90, 270] deg ({label}, {cost})")
+    out["info"].update(evaluations=out["result"].evaluations, method=out["result"].method)
 
 
 if __name__ == "__main__":
-    main()
-    bench_placement()
+    sys.exit(pytest.main([__file__, "-q", "-p", "no:cacheprovider", *sys.argv[1:]]))

@@ -1,7 +1,7 @@
 """Benchmark: POD at scale, every method against numpy's thin SVD of the same matrix in the same run.
 
 Run:  pytest benchmarks/bench_pod.py            (full: the 231 x 10^6 speed matrix, cost growth, out-of-core dask)
-      pytest benchmarks/bench_pod.py --smoke    (231 x 2*10^4, seconds)
+      pytest benchmarks/bench_pod.py --smoke    (231 x 10^4, seconds)
       python scripts/scale_tables.py            (runs this file and writes docs/scale.md and its figure)
 
 The data is the thesis' library (Joukowski foil, 231 flow conditions) of the
@@ -98,7 +98,7 @@ def speed_matrix(n_points):
 
 @pytest.fixture(scope="session")
 def big(smoke):
-    d = 20_000 if smoke else 1_000_000
+    d = 10_000 if smoke else 1_000_000
     xt = speed_matrix(d)  # (M, D): snapshots as rows, as a SnapshotSet holds them
     return xt.T  # (D, M), the layout POD.fit passes
 
@@ -147,7 +147,9 @@ print(json.dumps({"extra_mib": (resource.getrusage(resource.RUSAGE_SELF).ru_maxr
 
 @pytest.mark.parametrize("label", list(METHODS))
 def test_peak_memory(compare, smoke, label):
-    d = 20_000 if smoke else 200_000
+    if smoke and label not in ("svd", "randomized l=22"):
+        pytest.skip("smoke mode: two methods")
+    d = 10_000 if smoke else 200_000
     speed_matrix(d)
     path = CACHE / f"speed_{d}.npy"
 
@@ -165,9 +167,9 @@ GROWTH_M = (58, 115, 231, 462, 924)
 
 
 def pytest_generate_tests(metafunc):
-    if "growth_case" in metafunc.fixturenames:  # smoke mode: two sizes per axis
+    if "growth_case" in metafunc.fixturenames:  # smoke mode: one size per axis
         smoke = metafunc.config.getoption("--smoke") or os.environ.get("LATERALLINE_BENCH_SMOKE", "") not in ("", "0")
-        ds, ms = (GROWTH_D[:2], GROWTH_M[:2]) if smoke else (GROWTH_D, GROWTH_M)
+        ds, ms = (GROWTH_D[:1], GROWTH_M[:1]) if smoke else (GROWTH_D, GROWTH_M)
         cases = [("points", d, 231) for d in ds] + [("snapshots", 20_000, m) for m in ms]
         metafunc.parametrize("growth_case", cases, ids=[f"{a}-{d}x{m}" for a, d, m in cases])
 

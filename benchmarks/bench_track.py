@@ -1,27 +1,26 @@
 """Benchmark: live estimation latency, `Estimator.update` and `lateralline track` end to end.
 
-Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_track.py
+Run:  pytest benchmarks/bench_track.py [--smoke]     (or: python benchmarks/bench_track.py [--smoke])
 For the default Joukowski robot (4 sensors) and the tutorial's six-sensor 25 cm foil: builds the model
-file, records the 10 s chapter-4 stream (201 samples at 20 Hz) with `run_estimation_study`, then times
-(a) `Estimator(load_model(path))`, (b) `Estimator.update` per sample, (c) `lateralline track` on the recorded CSV
-in a subprocess: the per-sample latency it reports (parse, filter, posterior, JSON) and the wall time of
-the whole command (start-up and model loading included). Prints a Markdown table and the largest
-difference between the live and the batch MAP coefficients and alpha.
+file, records the 10 s chapter-4 stream (201 samples at 20 Hz; smoke: 1 s on a coarse grid) with
+`run_estimation_study`, then times (a) `Estimator(load_model(path))`, (b) `Estimator.update` per sample
+(median and 99th percentile over three passes of the stream), (c) `lateralline track` on the recorded CSV
+in a subprocess: its wall time (start-up and model loading included) and the per-sample latency it reports
+(parse, filter, posterior, JSON). The batch filter step of the study is the reference of (b): the live
+path should cost the same per sample. Also records the largest difference between the live and the batch
+MAP coefficients and alpha (they must agree to rounding).
 """
 
 from __future__ import annotations
 
 import json
-import os
-import platform
 import re
 import subprocess
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from lateralline import Estimator, build_model, load_model, load_scenario, run_estimation_study, save_model
 
@@ -30,52 +29,63 @@ ROBOTS = {
     "tutorial foil (6 sensors)": ("joukowski", ["body.chord_m=0.25", "body.thickness_m=0.04",
                                                 "sensors.angles_deg=[150, 160, 170, 190, 200, 210]", "sensors.noise_pa=4"]),
 }
+SMOKE = ["motion.duration_s=1", "field.nx=41", "field.ny=21", "filter.grid_points=41", "mapping.restarts=1"]
 
 
-def _stats(ms):
-    ms = np.asarray(ms)
-    return f"{np.median(ms):.2f} / {np.percentile(ms, 95):.2f} / {ms.max():.2f}"
+@pytest.fixture(scope="module", params=list(ROBOTS))
+def recorded(request, smoke, tmp_path_factory):
+    if smoke and request.param != next(iter(ROBOTS)):
+        pytest.skip("smoke mode: one robot")
+    source, overrides = ROBOTS[request.param]
+    sc = load_scenario(source, overrides + (SMOKE if smoke else []))
+    path = tmp_path_factory.mktemp("track") / "model.nc"
+    save_model(build_model(sc), path)
+    return request.param, path, run_estimation_study(sc).run
 
 
-def main():
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, numpy {np.__version__}, OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
+def test_load_model(compare, recorded):
+    label, path, _ = recorded
+    compare(lambda: Estimator(load_model(path)), rounds=3, label=f"[{label}] Estimator(load_model(path))")
+
+
+def test_estimator_update(compare, recorded):
+    label, path, run = recorded
+    est = Estimator(load_model(path))
+    samples = list(zip(run.times, run.pressures))
+    state = {"k": 0, "d_map": 0.0, "d_alpha": 0.0}
+
+    def update():
+        k = state["k"] % len(samples)
+        if k == 0:
+            est.reset()
+        e = est.update(*samples[k])
+        state["d_map"] = max(state["d_map"], float(np.abs(e.coefficients - run.coeff_map[k]).max()))
+        state["d_alpha"] = max(state["d_alpha"], abs(e.alpha - run.alpha_est[k]))
+        state["k"] += 1
+
+    out = compare(update, rounds=3 * len(samples), label=f"[{label}] Estimator.update, per sample")
+    out["reference_s"] = float(np.median(run.update_seconds))  # the batch filter step of the same stream
+    out["speedup"] = out["reference_s"] / out["optimised_s"]
+    out["info"].update(reference="batch filter step (study)", max_abs_diff_map=state["d_map"], max_abs_diff_alpha_deg=float(np.degrees(state["d_alpha"])))
+    assert state["d_map"] < 1e-9
+
+
+def test_track_cli(compare, recorded):
+    label, path, run = recorded
     exe = Path(sys.executable).parent / "lateralline"
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for label, (source, overrides) in ROBOTS.items():
-            sc = load_scenario(source, overrides)
-            path = Path(tmp) / "model.nc"
-            save_model(build_model(sc), path)
-            study = run_estimation_study(sc)
-            run = study.run
-            tic = time.perf_counter()
-            est = Estimator(load_model(path))
-            t_load = time.perf_counter() - tic
-            lat, d_map, d_alpha = [], 0.0, 0.0
-            for rep in range(3):
-                est.reset()
-                for k, (t, p) in enumerate(zip(run.times, run.pressures)):
-                    tic = time.perf_counter()
-                    e = est.update(t, p)
-                    lat.append((time.perf_counter() - tic) * 1e3)
-                    d_map = max(d_map, float(np.abs(e.coefficients - run.coeff_map[k]).max()))
-                    d_alpha = max(d_alpha, abs(e.alpha - run.alpha_est[k]))
-            csv = "".join(",".join(repr(float(x)) for x in [t, *p]) + "\n" for t, p in zip(run.times, run.pressures))
-            tic = time.perf_counter()
-            res = subprocess.run([str(exe), "track", str(path)], input=csv, capture_output=True, text=True, check=True)
-            t_cli = time.perf_counter() - tic
-            out = [json.loads(line) for line in res.stdout.splitlines()]
-            d_cli = max(float(np.abs(np.array(r["coefficients"]) - c).max()) for r, c in zip(out, run.coeff_map))
-            m = re.search(r"median ([\d.]+) ms, 95th percentile ([\d.]+) ms, max ([\d.]+) ms", res.stderr)
-            rows.append((label, t_load * 1e3, _stats(lat), f"{m[1]} / {m[2]} / {m[3]}", t_cli, float(np.median(run.update_seconds) * 1e3),
-                         max(d_map, d_cli), np.degrees(d_alpha)))
-    print("\n| robot | load model file | `Estimator.update` median / p95 / max | `lateralline track` per sample median / p95 / max "
-          "| `track` wall time, 201 samples | batch filter step (median) | max abs diff MAP, live vs batch | max abs diff alpha |")
-    print("|---|---|---|---|---|---|---|---|")
-    for label, load, upd, cli, wall, batch, dmap, dalpha in rows:
-        print(f"| {label} | {load:.0f} ms | {upd} ms | {cli} ms | {wall:.2f} s | {batch:.2f} ms | {dmap:.1e} | {dalpha:.1e} deg |")
+    csv = "".join(",".join(repr(float(x)) for x in [t, *p]) + "\n" for t, p in zip(run.times, run.pressures))
+
+    def track():
+        return subprocess.run([str(exe), "track", str(path)], input=csv, capture_output=True, text=True, check=True)
+
+    out = compare(track, rounds=1, label=f"[{label}] lateralline track, {len(run.times)} samples, wall time")
+    res = out["result"]
+    lines = [json.loads(line) for line in res.stdout.splitlines()]
+    d_cli = max(float(np.abs(np.array(r["coefficients"]) - c).max()) for r, c in zip(lines, run.coeff_map))
+    m = re.search(r"median ([\d.]+) ms, 95th percentile ([\d.]+) ms, max ([\d.]+) ms", res.stderr)
+    out["info"].update(per_sample_median_ms=float(m[1]), per_sample_p95_ms=float(m[2]), per_sample_max_ms=float(m[3]), max_abs_diff_map=d_cli)
+    assert d_cli < 1e-9
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(pytest.main([__file__, "-q", "-p", "no:cacheprovider", *sys.argv[1:]]))
