@@ -136,12 +136,18 @@ def test_leading_modes(compare, big, svd_reference, label):
 
 
 _PEAK = """
-import json, resource, sys, numpy as np
+import json, sys, numpy as np
 from lateralline.pod import decompose
+
+def status(key):  # kB
+    return int(next(line for line in open("/proc/self/status") if line.startswith(key)).split()[1])
+
 x = np.load(sys.argv[1]).T
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+with open("/proc/self/clear_refs", "w") as f:  # reset the high-water mark (Linux >= 4.0) to the current resident size
+    f.write("5")
+base = status("VmRSS:")
 decompose(x, **json.loads(sys.argv[2]))
-print(json.dumps({"extra_mib": (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - base) / 1024, "data_mib": x.nbytes / 2**20}))
+print(json.dumps({"extra_mib": (status("VmHWM:") - base) / 1024, "data_mib": x.nbytes / 2**20}))
 """
 
 

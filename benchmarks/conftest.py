@@ -77,16 +77,19 @@ def _fmt_seconds(t):
 
 @pytest.fixture
 def compare(benchmark, request, smoke):
-    """``compare(optimised, reference=None, rounds=5, reference_rounds=None, **info)``: time both, record the ratio.
+    """``compare(optimised, reference=None, rounds=5, reference_rounds=None, label=None, **info)``: time both, record the ratio.
 
     ``optimised`` is timed by pytest-benchmark (``pedantic``); before each of
     its rounds the ``reference`` (if any, for its first ``reference_rounds``
     rounds) runs and is timed here.  In smoke mode one round each.  Returns
     a dict: ``optimised_s`` and ``reference_s`` (medians), ``p99_s``,
     ``speedup`` (reference / optimised), the last ``result`` of
-    ``optimised`` and ``reference_result``; ``info`` and anything the test
-    later puts in the returned dict's ``"info"`` go to the summary table.
+    ``optimised`` and ``reference_result``, and ``info`` (``info`` plus
+    whatever the test adds).  What the dict holds when the test ends goes to
+    the summary table and to ``extra_info`` of the JSON output.
     """
+    records = []
+
     def run(optimised, reference=None, rounds=5, reference_rounds=None, label=None, **info):
         rounds = 1 if smoke else int(rounds)
         ref_rounds = rounds if reference_rounds is None else min(rounds, int(reference_rounds))
@@ -106,14 +109,15 @@ def compare(benchmark, request, smoke):
         med = float(np.median(data))
         ref = float(np.median(ref_times)) if ref_times else None
         out.update(optimised_s=med, p99_s=float(np.percentile(data, 99)), reference_s=ref,
-                   speedup=(ref / med) if ref else None, info=dict(info))
-        row = {"case": label or request.node.name, "out": out}
-        ROWS.append(row)
-        benchmark.extra_info.update({k: v for k, v in out.items() if k.endswith("_s") or k == "speedup"})
-        benchmark.extra_info.update(info)
+                   speedup=(ref / med) if ref else None, info=dict(info), label=label or request.node.name)
+        records.append(out)
         return out
 
-    return run
+    yield run
+    for out in records:  # the final values: a test may add the reference it timed itself, or accuracy figures
+        ROWS.append({"case": out["label"], "out": out})
+        benchmark.extra_info.update({k: v for k, v in out.items() if k.endswith("_s") or k in ("speedup", "label")})
+        benchmark.extra_info.update({k: v for k, v in out["info"].items() if isinstance(v, (int, float, str, bool)) or v is None})
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):

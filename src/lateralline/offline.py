@@ -392,7 +392,7 @@ def parameter_bins(sc: Scenario):
     return a_edges, q_edges
 
 
-def build_reduced_model(sc: Scenario, formulation=None):
+def build_reduced_model(sc: Scenario, formulation=None, model: OfflineModel | None = None):
     """Body, sensors, snapshot library and fitted POD of a scenario (the part of the offline stage the POD study needs).
 
     Parameters
@@ -401,6 +401,11 @@ def build_reduced_model(sc: Scenario, formulation=None):
         All settings (resolved if it is not yet).
     formulation : {"components", "speed"}, optional
         Replaces ``sc.pod.formulation`` when given.
+    model : OfflineModel, optional
+        Built by :func:`build_model` for a scenario with the same body,
+        sensors, field and library sections (the caller's promise): its body,
+        layout and library are reused, and its POD if of the formulation
+        asked for (else one is fitted on its library).
 
     Returns
     -------
@@ -410,6 +415,10 @@ def build_reduced_model(sc: Scenario, formulation=None):
     pod : POD
     """
     sc = resolve_scenario(sc)
+    if model is not None:
+        want = formulation or sc.pod.formulation
+        pod = model.pod if model.pod.formulation == want else build_pod(sc, model.snapshots, want)
+        return model.body, model.layout, model.snapshots, pod
     body = make_body(sc.body)
     layout = build_layout(sc, body)
     snaps = build_library(sc, body, layout)

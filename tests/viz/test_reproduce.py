@@ -59,3 +59,21 @@ def test_quick_reproduction_results(quick):
     for name in ("estimate_circle.nc", "estimate_joukowski.nc", "control_components.nc"):
         assert (out / name).stat().st_size > 0
     assert not list(out.glob("*.part"))
+
+
+def test_parallel_report_equals_a_serial_run(quick):
+    """The CLI ran the study groups in worker processes (on two or more cores); in one process the numbers are the same."""
+    from lateralline.cli.app import _json_default
+    from lateralline.viz.reproduce import default_workers, run_reproduction
+
+    def numbers(rep):
+        return json.loads(json.dumps(rep.results, default=_json_default))
+
+    out, _ = quick
+    if default_workers() >= 2:
+        parallel = json.loads((out / "results.json").read_text())
+    else:  # a one-core machine: the CLI ran serially, so run the parallel path here
+        parallel = numbers(run_reproduction(quick=True, workers=2))
+    serial = numbers(run_reproduction(quick=True, workers=1))
+    assert parallel.pop("seconds").keys() == serial.pop("seconds").keys()
+    assert parallel == serial  # exactly: every table, error and closed-loop figure

@@ -251,7 +251,7 @@ def build_control(sc: Scenario):
     return dynamics, controller, check_stability(dynamics, controller, sc.motion.speed_m_s)
 
 
-def run_control_study(sc: Scenario, progress=None) -> ControlStudy:
+def run_control_study(sc: Scenario, progress=None, model: OfflineModel | None = None) -> ControlStudy:
     """Offline stage, then the closed loop of Fig. 5.1 from ``control.alpha0_deg``.
 
     Parameters
@@ -262,6 +262,9 @@ def run_control_study(sc: Scenario, progress=None) -> ControlStudy:
         for the sensor noise).
     progress : callable, optional
         ``progress(k, n)`` after each sample.
+    model : OfflineModel, optional
+        An offline model of this scenario already built (reused); default:
+        :func:`~lateralline.offline.build_model`.
 
     Returns
     -------
@@ -277,7 +280,7 @@ def run_control_study(sc: Scenario, progress=None) -> ControlStudy:
         v = getattr(c, name)
         check_within_library(sc, sc.motion.speed_m_s, v, v, f"control.{name}")
     dynamics, controller, radius = build_control(sc)
-    model = build_model(sc)
+    model = build_model(sc) if model is None else model
     run = simulate_closed_loop(
         model, dynamics, controller, speed=sc.motion.speed_m_s, alpha0=np.radians(c.alpha0_deg),
         alpha_desired=np.radians(c.alpha_desired_deg), duration=c.duration_s, rng=np.random.default_rng(sc.run.seed),

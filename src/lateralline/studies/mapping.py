@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..estimation import rmse_report
+from ..estimation import OfflineModel, rmse_report
 from ..flow import generate_library
 from ..offline import build_grid, build_mapping, build_reduced_model, circulation_of, resolve_scenario
 from ..scenario import Scenario
@@ -98,7 +98,7 @@ def off_library_set(sc: Scenario, pod, body, layout, n, rng):
     return pod.transform(pod.field_vectors(snaps.u, snaps.v), sc.pod.n_modes), a, q
 
 
-def run_mapping_study(sc: Scenario, progress=None) -> MappingComparison:
+def run_mapping_study(sc: Scenario, progress=None, model: OfflineModel | None = None) -> MappingComparison:
     """Train networks of each size in ``mapping.compare_hidden`` and the interpolation baseline.
 
     Parameters
@@ -107,18 +107,24 @@ def run_mapping_study(sc: Scenario, progress=None) -> MappingComparison:
         Uses the body, library, POD and ``mapping`` sections.
     progress : callable, optional
         ``progress(k, n)`` after each mapping trained.
+    model : OfflineModel, optional
+        An offline model of this scenario already built: its library and POD
+        are reused, and its mapping for the network of ``mapping.hidden``
+        units (the same fit).
 
     Returns
     -------
     MappingComparison
     """
     sc = resolve_scenario(sc)
-    body, layout, snaps, pod = build_reduced_model(sc)
+    body, layout, snaps, pod = build_reduced_model(sc, model=model)
+    # the model's own network is one of the sizes compared: the same settings give the same fit
+    reuse = model is not None and sc.mapping.kind == "mlp" and not sc.mapping.file and model.pod is pod
     c_off, a_off, q_off = off_library_set(sc, pod, body, layout, sc.mapping.test_points, np.random.default_rng(sc.mapping.seed + 1))
     errors, epochs, trained = {}, {}, {}
     sizes = list(sc.mapping.compare_hidden)
     for k, h in enumerate(sizes):
-        m = trained[h] = build_mapping(sc, pod, snaps, hidden=h, kind="mlp")
+        m = trained[h] = model.mapping if reuse and h == sc.mapping.hidden else build_mapping(sc, pod, snaps, hidden=h, kind="mlp")
         errors[f"mlp-{h}"] = {**m.errors_, "off_library": rmse_report(*m.predict(c_off), a_off, q_off)}
         epochs[f"mlp-{h}"] = int(m.epochs_)
         if progress is not None:

@@ -371,7 +371,7 @@ def _candidates(sc, default_deg, sweeps, optima, rng):
     return [(" & ".join(labels), np.array(key)) for key, labels in merged.items()]
 
 
-def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
+def run_placement_study(sc: Scenario, progress=None, model=None) -> PlacementStudy:
     """Sweeps, free optimiser, candidates and the Monte Carlo proof by estimation.
 
     Parameters
@@ -382,6 +382,9 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
         Monte Carlo seed (and seeds the random candidates).
     progress : callable, optional
         Called as ``progress(k, n)`` after each Monte Carlo run.
+    model : OfflineModel, optional
+        An offline model of a scenario that differs from ``sc`` at most in
+        its ``placement`` section, already built: reused.
 
     Returns
     -------
@@ -399,10 +402,10 @@ def run_placement_study(sc: Scenario, progress=None) -> PlacementStudy:
     seeds = sc.run.seed + np.arange(p.mc_seeds)
     first = None
     if p.mc_seeds:  # validates the motion too; its offline stage and mapping are shared
-        first = run_estimation_study(sc)
+        first = run_estimation_study(sc, model=model)
         body, snaps, pod, layout = first.model.body, first.model.snapshots, first.model.pod, first.model.layout
     else:
-        body, layout, snaps, pod = build_reduced_model(sc)
+        body, layout, snaps, pod = build_reduced_model(sc, model=model)
     coeffs = nominal_coefficients(sc, body, snaps, pod)
     gamma = _grid(p.gamma_min_deg, p.gamma_max_deg, p.angle_step_deg)
     arc = _grid(p.arc_min_deg, p.arc_max_deg, p.angle_step_deg)

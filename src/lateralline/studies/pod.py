@@ -8,6 +8,7 @@ import numpy as np
 
 from ..bodies import Body
 from ..flow import SnapshotSet
+from ..estimation import OfflineModel
 from ..offline import build_reduced_model, resolve_scenario
 from ..pod import POD, percent_error
 from ..scenario import Scenario
@@ -109,7 +110,7 @@ class PodStudy:
         return out
 
 
-def run_pod_study(sc: Scenario, formulation=None) -> PodStudy:
+def run_pod_study(sc: Scenario, formulation=None, model: OfflineModel | None = None) -> PodStudy:
     """Build the library, fit the POD and tabulate Ē against the mode count.
 
     Parameters
@@ -118,6 +119,9 @@ def run_pod_study(sc: Scenario, formulation=None) -> PodStudy:
         All settings; ``pod.max_modes_report`` caps the mode counts tabulated.
     formulation : {"components", "speed"}, optional
         Replaces ``sc.pod.formulation`` when given.
+    model : OfflineModel, optional
+        An offline model of this scenario already built: its library (and
+        its POD, if of this formulation) are reused.
 
     Returns
     -------
@@ -127,7 +131,7 @@ def run_pod_study(sc: Scenario, formulation=None) -> PodStudy:
         objects used.
     """
     sc = resolve_scenario(sc)
-    body, layout, snaps, pod = build_reduced_model(sc, formulation)
+    body, layout, snaps, pod = build_reduced_model(sc, formulation, model)
     top = min(sc.pod.max_modes_report, pod.n_available)
     counts = np.arange(1, top + 1)
     errs = [pod.library_error(snaps, k) for k in counts]

@@ -6,19 +6,28 @@ Figs. 4.2 / 4.3 (estimation), the section 3.2 mapping comparison, Fig. 3.4
 loop, with our model and with the thesis' four speed modes), each timed, and
 returns a :class:`~lateralline.report.Report` beside the raw results.  No
 files are written here: the CLI writes what this returns.
+
+The offline stage is built once per scenario (:func:`~lateralline.offline.build_model`)
+and reused by every study of that scenario: the Joukowski foil's library, POD
+and mapping serve the POD, estimation, mapping, placement and closed-loop
+studies.  The studies fall into independent groups (one per scenario: the
+Joukowski foil, the circle, the thesis' four speed modes), which run in
+parallel worker processes when more than one core is available; each group
+computes exactly what it computes in a serial run, so the numbers are the same.
 """
 
 from __future__ import annotations
 
+import os
 import platform
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import viz as plotting
 from ..io.results import control_dataset, estimation_dataset
-from ..offline import load_scenario
+from ..offline import build_model, load_scenario
 from ..scenario import scenario_to_toml
 from ..studies import run_control_study, run_estimation_study, run_mapping_study, run_placement_study, run_pod_study
 from ..studies.thesis import THESIS
@@ -76,10 +85,9 @@ def _versions():
     }
 
 
-def _pod_section(extra, results, report):
-    sc = load_scenario("joukowski", extra)
-    speed = run_pod_study(sc, "speed")
-    comp = run_pod_study(sc, "components")
+def _pod_section(sc, model, results, settings):
+    speed = run_pod_study(sc, "speed", model=model)
+    comp = run_pod_study(sc, "components", model=model)
     rows = []
     for k in range(1, 5):
         e_s = speed.ebar_mean[k - 1] if k <= speed.n_modes.size else None
@@ -87,7 +95,7 @@ def _pod_section(extra, results, report):
         rows.append((str(k), f"{THESIS['table_3_1'][k]:.2f}", _fmt(e_s), "exact (no further mode)" if e_c is None else _fmt(e_c)))
     results["table_3_1"] = {"modes": [1, 2, 3, 4], "thesis_percent": list(THESIS["table_3_1"].values()),
                             "speed_percent": speed.ebar_mean[:4].tolist(), "components_percent": comp.ebar_mean.tolist()}
-    report.settings["POD and estimation (Joukowski)"] = scenario_to_toml(sc)
+    settings["POD and estimation (Joukowski)"] = scenario_to_toml(sc)
     return (
         Table(("modes", "thesis Ē [%]", "ours, speed |u| Ē [%]", "ours, components (u, v) Ē [%]"), tuple(rows),
               "Table 3.1: POD modelling error, mean over the 231 library snapshots"),
@@ -99,8 +107,8 @@ def _pod_section(extra, results, report):
     )
 
 
-def _estimation_section(kind, extra, results, datasets):
-    st = run_estimation_study(load_scenario(kind, extra))
+def _estimation_section(kind, sc, model, results, datasets):
+    st = run_estimation_study(sc, model=model)
     run = st.run
     key = "table_4_1" if kind == "circle" else "table_4_2"
     rows = []
@@ -136,8 +144,8 @@ def _tracking_items(st, results):
     )
 
 
-def _mapping_items(extra, results):
-    comp = run_mapping_study(load_scenario("joukowski", extra))
+def _mapping_items(sc, model, results):
+    comp = run_mapping_study(sc, model=model)
     rows = tuple(
         (name, _fmt(e["validation"]["alpha_deg"]), _fmt(e["off_library"]["alpha_deg"]), _fmt(e["validation"]["speed_m_s"]),
          _fmt(e["off_library"]["speed_m_s"]))
@@ -151,9 +159,9 @@ def _mapping_items(extra, results):
     )
 
 
-def _placement_items(extra, results):
+def _placement_items(extra, model, results):
     # Fig. 3.4 only: no Monte Carlo and no free optimiser (n_sensors <= n_modes), both in `lateralline place-sensors`
-    st = run_placement_study(load_scenario("joukowski", extra + ["placement.mc_seeds=0", "placement.n_sensors=2"]))
+    st = run_placement_study(load_scenario("joukowski", extra + ["placement.mc_seeds=0", "placement.n_sensors=2"]), model=model)
     nominal = st.sweeps["nominal"]
     rows = []
     for name in ("I1", "I2", "I3"):
@@ -173,8 +181,8 @@ def _placement_items(extra, results):
     )
 
 
-def _control_items(label, extra, results, datasets, key):
-    st = run_control_study(load_scenario("joukowski", extra))
+def _control_items(label, sc, model, results, datasets, key):
+    st = run_control_study(sc, model=model)
     run = st.run
     c = st.scenario.control
     worst = run.max_abs_error_after(c.settle_after_s)
@@ -189,7 +197,115 @@ def _control_items(label, extra, results, datasets, key):
     return row, fig
 
 
-def run_reproduction(quick=False, progress=None):
+#: The report's studies in order: (title, group). A group is built and run in one process, in this order.
+STUDIES = (
+    ("POD modelling error (Table 3.1, Figs. 3.1, 5.2)", "joukowski"),
+    ("Estimation, circle (Table 4.1, Fig. 4.2)", "circle"),
+    ("Estimation and α tracking, Joukowski foil (Table 4.2, Figs. 4.3, 5.4)", "joukowski"),
+    ("Coefficients to α and Q (section 3.2)", "joukowski"),
+    ("Sensor placement (Fig. 3.4)", "joukowski"),
+    ("Closed loop, components POD, 2 modes (Fig. 5.5)", "joukowski"),
+    ("Closed loop, the thesis' 4 speed modes (Fig. 5.5)", "speed4"),
+)
+
+
+@dataclass
+class _GroupOutput:
+    """What one group of studies returns to the parent (plain data: it crosses a process boundary)."""
+
+    sections: dict = field(default_factory=dict)  # study index -> (items, seconds)
+    results: dict = field(default_factory=dict)
+    datasets: dict = field(default_factory=dict)
+    settings: dict = field(default_factory=dict)
+    control: dict = field(default_factory=dict)  # study index -> table row
+
+
+def _run_group(group, quick):
+    """Build the group's offline model once and run its studies in report order (in a worker process or here)."""
+    extra = list(QUICK) if quick else []
+    out = _GroupOutput()
+    tic = time.perf_counter()
+
+    def done(index, items):
+        nonlocal tic
+        out.sections[index] = (tuple(items), time.perf_counter() - tic)  # the model build counts to the group's first study
+        tic = time.perf_counter()
+
+    if group == "circle":
+        sc = load_scenario("circle", extra)
+        done(1, _estimation_section("circle", sc, build_model(sc), out.results, out.datasets)[1])
+    elif group == "speed4":
+        sc = load_scenario("joukowski", SPEED4)
+        row, fig = _control_items("speed, 4 modes (thesis)", sc, build_model(sc), out.results, out.datasets, "control_speed4")
+        out.control[6] = row
+        done(6, (fig,))
+    else:
+        sc = load_scenario("joukowski", extra)
+        model = build_model(sc)
+        done(0, _pod_section(sc, model, out.results, out.settings))
+        st, items = _estimation_section("joukowski", sc, model, out.results, out.datasets)
+        done(2, (*items, *_tracking_items(st, out.results)))
+        done(3, _mapping_items(sc, model, out.results))
+        done(4, _placement_items(extra, model, out.results))
+        row, fig = _control_items("components, 2 modes", sc, model, out.results, out.datasets, "control_components")
+        out.control[5] = row
+        done(5, (fig,))
+    return out
+
+
+def default_workers():
+    """Worker processes for the study groups: the cores this process may use (1: run in this process).
+
+    Returns
+    -------
+    int
+    """
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _run_groups(groups, quick, workers, progress, order):
+    """Outputs of every group, in parallel processes when ``workers > 1``; ``progress`` as studies finish."""
+    outputs, reported = {}, 0
+    n = len(order)
+
+    def report_done():
+        nonlocal reported
+        finished = {i for o in outputs.values() for i in o.sections}
+        while progress is not None and reported < n and order[reported] in finished:
+            progress(reported, n, STUDIES[order[reported]][0])
+            reported += 1
+
+    if workers <= 1 or len(groups) == 1:
+        for g in groups:
+            outputs[g] = _run_group(g, quick)
+            report_done()
+        return outputs
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # fresh interpreters with one BLAS thread each: the groups share the cores, and a group computes what it
+    # computes in a serial run (no state is inherited from this process)
+    saved = {k: os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    os.environ.update({k: "1" for k in saved})
+    try:
+        with ProcessPoolExecutor(max_workers=min(workers, len(groups)), mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {pool.submit(_run_group, g, quick): g for g in groups}
+            for fut in as_completed(futures):
+                outputs[futures[fut]] = fut.result()
+                report_done()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return outputs
+
+
+def run_reproduction(quick=False, progress=None, workers=None):
     """Run every study and assemble the report.
 
     Parameters
@@ -198,7 +314,12 @@ def run_reproduction(quick=False, progress=None):
         Reduced grids and durations, one network restart, no four-mode runs
         (a smoke test of the whole chain in well under a minute).
     progress : callable, optional
-        Called as ``progress(k, n, title)`` when study ``k`` of ``n`` starts.
+        Called as ``progress(k, n, title)`` when study ``k`` of ``n`` is done
+        (in report order), and ``progress(n, n, "done")`` at the end.
+    workers : int, optional
+        Processes for the independent study groups (default
+        :func:`default_workers`; 1 runs everything in this process).  The
+        results do not depend on it.
 
     Returns
     -------
@@ -213,40 +334,35 @@ def run_reproduction(quick=False, progress=None):
         ],
         versions=_versions(),
     )
-    results, datasets = {"quick": bool(quick)}, {}
-    control_rows, control_figs = [], []
-    studies = [
-        ("POD modelling error (Table 3.1, Figs. 3.1, 5.2)", lambda: _pod_section(extra, results, report)),
-        ("Estimation, circle (Table 4.1, Fig. 4.2)", lambda: _estimation_section("circle", extra, results, datasets)[1]),
-        ("Estimation and α tracking, Joukowski foil (Table 4.2, Figs. 4.3, 5.4)",
-         lambda: (lambda st_items: (*st_items[1], *_tracking_items(st_items[0], results)))(_estimation_section("joukowski", extra, results, datasets))),
-        ("Coefficients to α and Q (section 3.2)", lambda: _mapping_items(extra, results)),
-        ("Sensor placement (Fig. 3.4)", lambda: _placement_items(extra, results)),
-        ("Closed loop, components POD, 2 modes (Fig. 5.5)",
-         lambda: _collect(control_rows, control_figs, _control_items("components, 2 modes", extra, results, datasets, "control_components"))),
-    ]
-    if not quick:
-        studies.append(("Closed loop, the thesis' 4 speed modes (Fig. 5.5)",
-                        lambda: _collect(control_rows, control_figs, _control_items("speed, 4 modes (thesis)", SPEED4, results, datasets, "control_speed4"))))
-    for k, (title, fn) in enumerate(studies):
-        if progress is not None:
-            progress(k, len(studies), title)
-        tic = time.perf_counter()
-        items = fn()
-        report.sections.append(Section(title, tuple(items), time.perf_counter() - tic))
+    order = [i for i, (_, g) in enumerate(STUDIES) if not (quick and g == "speed4")]
+    # the longest group first: with two workers the four-mode closed loop runs beside all the rest
+    groups = sorted({STUDIES[i][1] for i in order}, key=("speed4", "joukowski", "circle").index)
+    outputs = _run_groups(groups, quick, default_workers() if workers is None else int(workers), progress, order)
+    results, datasets, control_rows, sections = {"quick": bool(quick)}, {}, [], {}
+    for o in outputs.values():
+        sections.update(o.sections)
+    parts = {}
+    for o in outputs.values():
+        parts.update(o.results)
+    keys = ["table_3_1", "table_4_1", "table_4_2", "fig_5_4", "mapping", "fig_3_4", "control_components", "control_speed4"]
+    results.update({k: parts[k] for k in keys if k in parts})  # the serial run's order
+    for name in ("estimate_circle", "estimate_joukowski", "control_components", "control_speed4"):
+        for o in outputs.values():
+            if name in o.datasets:
+                datasets[name] = o.datasets[name]
+    for i in order:
+        items, seconds = sections[i]
+        report.sections.append(Section(STUDIES[i][0], items, seconds))
+        for o in outputs.values():
+            if i in o.control:
+                control_rows.append(o.control[i])
+        report.settings.update(outputs[STUDIES[i][1]].settings)
     if progress is not None:
-        progress(len(studies), len(studies), "done")
+        progress(len(order), len(order), "done")
     table = Table(("model", "max |α| for t ≥ 7 s [deg]", "stays within 0.5° from [s]", "within 0.5° after 7 s"), tuple(control_rows),
                   "Closed-loop convergence from 5° (thesis: 'converges to near 0° within 7 seconds')")
-    report.sections.insert(len(report.sections), Section("Closed-loop convergence, summary", (table,), 0.0))
+    report.sections.append(Section("Closed-loop convergence, summary", (table,), 0.0))
     report.settings["closed loop (Joukowski)"] = scenario_to_toml(load_scenario("joukowski", extra))
     report.settings["circle"] = scenario_to_toml(load_scenario("circle", extra))
     results["seconds"] = {s.title: s.seconds for s in report.sections}
     return Reproduction(report=report, results=results, datasets=datasets)
-
-
-def _collect(rows, figs, row_fig):
-    row, fig = row_fig
-    rows.append(row)
-    figs.append(fig)
-    return (fig,)
