@@ -16,27 +16,19 @@ from lateralline.pod import POD
 from lateralline.sensors import NoiseModel, PressureDifferences, SensorLayout, difference_matrix, pair_indices
 
 NOISE4 = NoiseModel.absolute(1.0, 4)
-from lateralline.flow import FieldGrid, generate_library, parameter_grid
 
 RHO = 1000.0
 SENSORS_DEG = [160.0, 170.0, 190.0, 200.0]
 
 
 @pytest.fixture(scope="module")
-def foil():
-    return joukowski_foil()
+def lib(foil_library):
+    return foil_library
 
 
 @pytest.fixture(scope="module")
-def lib(foil):
-    grid = FieldGrid(-0.192, 0.192, -0.096, 0.096, 21, 11)
-    speed, alpha = parameter_grid()
-    return generate_library(foil, grid, speed, alpha, np.radians(np.arange(0.0, 360.0, 5.0)))
-
-
-@pytest.fixture(scope="module")
-def comp(lib):
-    return POD("components").fit(lib)
+def comp(foil_pod):
+    return foil_pod
 
 
 @pytest.fixture(scope="module")

@@ -102,17 +102,18 @@ def test_estimator_api_and_missing_readings(study, model_path, scenario):
     # a missing reading is missing, not zero: it equals the filter fed NaN pairs, and differs from a zero reading
     p = run.pressures[5].copy()
     p[1] = np.nan
-    snapshot = (est.filter.posterior_.copy(), est._t_prev)
+    before = est.filter.posterior_.copy()
     e_nan = est.update(run.times[5], p)
     assert e_nan.health == "missing:2" and e_nan.missing == (1,) and e_nan.dof == 2
     filt = est.model.make_filter()
-    filt.reset(snapshot[0])
-    filt.predict(run.times[5] - snapshot[1])
+    filt.reset(before)
+    filt.predict(run.times[5] - run.times[4])
     z = np.array([p[i] - p[j] for i, j in lateralline.sensors.pair_indices(4)])
     np.testing.assert_array_equal(filt.update(z).map, e_nan.coefficients)
-    est.filter.reset(snapshot[0])
-    est._t_prev = snapshot[1]
-    e_zero = est.update(run.times[5], np.where(np.isnan(p), 0.0, p))
+    replay = Estimator(est.model)  # the same first five samples, then a zero reading instead of the missing one
+    for k in range(5):
+        replay.update(run.times[k], run.pressures[k])
+    e_zero = replay.update(run.times[5], np.where(np.isnan(p), 0.0, p))
     assert np.abs(e_zero.coefficients - e_nan.coefficients).max() > 1e-3
     # no reading at all: the prediction alone
     e_none = est.update(run.times[6], np.full(4, np.nan))
@@ -192,9 +193,15 @@ def test_truncated_model_file(model_path, tmp_path):
 
 
 def _rehash(f, name):
-    from lateralline.io.model_file import _array_digest
+    """The checksum the format documents: SHA-256 of name, shape and little-endian float64 bytes, NUL-separated."""
+    import hashlib
 
-    f[name].attrs["sha256"] = _array_digest(name, f[name][...])
+    values = np.ascontiguousarray(f[name][...], dtype="<f8")
+    h = hashlib.sha256()
+    for part in (name.encode(), str(values.shape).encode(), values.tobytes()):
+        h.update(part)
+        h.update(b"\0")
+    f[name].attrs["sha256"] = h.hexdigest()
 
 
 def _scale_mode(f):

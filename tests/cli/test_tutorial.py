@@ -1,5 +1,6 @@
 """docs/tutorial.md runs as written; docs/cli.md is the CLI's own reference."""
 
+import json
 import os
 import re
 import subprocess
@@ -10,7 +11,6 @@ from pathlib import Path
 
 from lateralline.cli.docs import cli_reference
 from lateralline import load_scenario
-from lateralline.scenario.template import _literal
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 BLOCK = re.compile(r"(?:<!-- tutorial: (?P<marker>[^>]*?) -->\n)?```(?P<lang>\w+)\n(?P<code>.*?)```", re.S)
@@ -36,7 +36,7 @@ def _edit(path: Path, edits: dict):
         end = len(text) if end < 0 else end
         part = text[start:end]
         for key, value in values.items():
-            part, n = re.subn(rf"(?m)^{re.escape(key)} = .*$", f"{key} = {_literal(value)}", part)
+            part, n = re.subn(rf"(?m)^{re.escape(key)} = .*$", f"{key} = {json.dumps(value)}", part)
             assert n == 1, f"{section}.{key} is not in the file that lateralline init wrote"
         text = text[:start] + part + text[end:]
     path.write_text(text)

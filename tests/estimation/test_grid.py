@@ -14,10 +14,7 @@ import pytest
 
 from lateralline.errors import ConfigError
 from lateralline.estimation import GridBayesFilter, RandomWalk, Static
-from lateralline.bodies import joukowski_foil
-from lateralline.pod import POD
 from lateralline.sensors import NoiseModel, PressureDifferences, SensorLayout, difference_matrix, pair_indices
-from lateralline.flow import FieldGrid, generate_library, parameter_grid
 
 
 # ===================================================================== motion
@@ -286,12 +283,8 @@ SENSORS_DEG = [160.0, 170.0, 190.0, 200.0]
 
 
 @pytest.fixture(scope="module")
-def foil_model():
-    foil = joukowski_foil()
-    grid = FieldGrid(-0.192, 0.192, -0.096, 0.096, 21, 11)
-    speed, alpha = parameter_grid()
-    lib = generate_library(foil, grid, speed, alpha, np.radians(np.arange(0.0, 360.0, 5.0)))
-    pod = POD("components").fit(lib)
+def foil_model(foil, foil_library, foil_pod):
+    speed, alpha, pod = foil_library.speed, foil_library.alpha, foil_pod
     layout = SensorLayout.from_angles(foil, SENSORS_DEG)
     noise = NoiseModel.from_fraction(0.1, 0.3, 4)
     model = PressureDifferences(pod, layout, 2, noise)
@@ -380,7 +373,7 @@ def test_single_missing_difference_is_rejected(foil_model):
 # ================================================================ bad inputs
 def test_filter_config_errors(foil_model):
     fm = foil_model
-    m, noise = fm.model, fm.noise
+    m = fm.model
     lo, hi = np.array([0.0, -1.0]), np.array([1.0, 1.0])
     with pytest.raises(ConfigError):
         GridBayesFilter(m, np.array([0.0]), np.array([1.0]), 11, Static())  # wrong length

@@ -194,12 +194,8 @@ def test_posterior_size_checked():
 
 # ------------------------------------------------------------------- files
 @pytest.fixture(scope="module")
-def foil_pods():
-    body = joukowski_foil()
-    speed, alpha = parameter_grid()
-    grid = FieldGrid(-0.192, 0.192, -0.096, 0.096, 25, 13)
-    lib = generate_library(body, grid, speed, alpha, np.radians(np.arange(0.0, 360.0, 10.0)))
-    return lib, POD("components").fit(lib), POD("speed").fit(lib)
+def foil_pods(foil_library, foil_pod):
+    return foil_library, foil_pod, POD("speed").fit(foil_library)
 
 
 @pytest.mark.parametrize("kind", ["mlp", "interpolation"])

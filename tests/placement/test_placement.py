@@ -17,7 +17,6 @@ from typer.testing import CliRunner
 from lateralline.cli import app
 from lateralline.errors import ConfigError
 from lateralline.placement import gramian
-from lateralline.bodies import joukowski_foil
 
 from lateralline.placement import (
     SurfaceSensitivity, circular_distance_deg, empirical_gramian, gramian_measures, measure_costs,
@@ -39,20 +38,13 @@ ANGLES = np.arange(0.0, 360.0, STEP)
 
 
 @pytest.fixture(scope="module")
-def foil():
-    return joukowski_foil()
+def lib(foil_library):
+    return foil_library  # probes every STEP = 5 deg
 
 
 @pytest.fixture(scope="module")
-def lib(foil):
-    grid = FieldGrid(-0.192, 0.192, -0.096, 0.096, 21, 11)
-    speed, alpha = parameter_grid()
-    return generate_library(foil, grid, speed, alpha, np.radians(ANGLES))
-
-
-@pytest.fixture(scope="module")
-def pod(lib):
-    return POD("components").fit(lib)
+def pod(foil_pod):
+    return foil_pod
 
 
 def coefficients_at(foil, lib, pod, speed, alpha_deg):
