@@ -49,7 +49,7 @@ def test_three_file_formats_agree(tmp_path):
     z = ref.points
     half = z.size // 2
     upper, lower = z[: half + 1][::-1], z[half:]  # both from the leading edge to the trailing edge
-    led = [f"NACA 2412 Lednicer", f"{upper.size}. {lower.size}.", ""]
+    led = ["NACA 2412 Lednicer", f"{upper.size}. {lower.size}.", ""]
     led += [f"{p.real:.8f} {p.imag:.8f}" for p in upper] + [""] + [f"{p.real:.8f} {p.imag:.8f}" for p in lower]
     (tmp_path / "foil_led.dat").write_text("\n".join(led) + "\n")
     (tmp_path / "foil.csv").write_text("# comment line\nx,y\n" + "".join(f"{p.real:.8f},{p.imag:.8f}\n" for p in z))

@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from lateralline.cli import app
-from lateralline.errors import ConfigError, ModelFileError
+from lateralline.errors import ConfigError
 from lateralline import load_scenario
 from lateralline.scenario import scenario_to_toml
 
