@@ -1,9 +1,11 @@
 """Flow-field snapshots: the :class:`SnapshotSet` container and library generation.
 
-A snapshot holds the body-frame velocity ``(u, v)`` [m/s] at the fluid points
-of a regular field grid *and* at probe points on the body surface, for one
-flow condition ``(Q, alpha)``.  Probes let the POD modes be evaluated exactly
-where sensors sit (see :meth:`lateralline.pod.POD.modes_at`).
+A snapshot holds the body-frame velocity ``(u, v)`` [m/s] (and optionally the
+pressure [Pa]) at the fluid points, structured (a regular grid with a mask) or
+scattered (CFD cell centres, PIV vectors), *and* at probe points on the body
+surface, for one flow condition ``(Q, alpha)`` and/or one time.  Probes let the
+POD modes be evaluated exactly where sensors sit (see
+:meth:`lateralline.pod.POD.modes_at`).
 
 No file I/O here: :mod:`lateralline.io.netcdf` reads and writes snapshot sets.
 """
@@ -132,66 +134,160 @@ def parameter_grid(speed_min=0.2, speed_max=0.4, speed_step=0.02, alpha_min_deg=
     return qq.ravel(), aa.ravel()
 
 
+def _as_array(name, value, dtype=float):
+    try:
+        return np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError) as exc:
+        raise ModelFileError(f"snapshot array {name!r} is not numeric: {exc}") from None
+
+
 @dataclass(frozen=True, eq=False)
 class SnapshotSet:
-    """Velocity snapshots on a masked field grid and at surface probes.
+    """Flow snapshots at field points (a masked regular grid or scattered points) and at surface probes.
+
+    Give the field points either as a regular grid (``x``, ``y`` and
+    optionally ``mask``; :meth:`to_image` then draws per-point values) or as
+    scattered ``field_points`` (CFD cell centres, spectral-element nodes, PIV
+    vectors; no image).  Each snapshot has a flow condition (``speed``,
+    ``alpha``) and/or a time (``times``).  Every array is validated at
+    construction; a wrong shape raises one error that names the array.
 
     Parameters
     ----------
-    speed, alpha : numpy.ndarray, shape (M,)
-        Flow condition of each snapshot [m/s, rad].
-    x, y : numpy.ndarray, shapes (nx,), (ny,)
-        Field-grid coordinates [m].
-    mask : numpy.ndarray of bool, shape (ny, nx)
-        True at fluid points (inside the body is False).
     u, v : numpy.ndarray, shape (M, P)
-        Velocity at the P fluid points, in row-major order of ``mask`` [m/s].
-    probe_theta : numpy.ndarray, shape (S,)
-        Circle-plane polar angles of the surface probes [rad].
-    probe_u, probe_v : numpy.ndarray, shape (M, S)
-        Velocity at the probes [m/s].
-    attrs : dict
-        Free-form metadata (body description, origin of the data).
+        Body-frame velocity at the P field points [m/s] (row-major order of
+        ``mask`` on a grid).
+    speed, alpha : numpy.ndarray, shape (M,), optional
+        Flow condition of each snapshot: free-stream speed [m/s] and angle of
+        attack [rad].  Both or neither.
+    x, y : numpy.ndarray, shapes (nx,), (ny,), optional
+        Field-grid coordinates [m] (structured points).
+    mask : numpy.ndarray of bool, shape (ny, nx), optional
+        True at fluid points (inside the body is False); all True by default.
+    probe_theta : numpy.ndarray, shape (S,), optional
+        Surface parameter of the probes on the body [rad]: the circle-plane
+        polar angle of a conformal body, 2 pi times the arc-length fraction
+        otherwise.  No probes by default.
+    probe_u, probe_v : numpy.ndarray, shape (M, S), optional
+        Velocity at the probes [m/s] (zeros on a no-slip wall).
+    attrs : dict, optional
+        Metadata: ``source``, ``body``, ``no_slip`` (True for viscous data
+        whose wall velocity is zero), ``density_kg_m3``...
+    field_points : numpy.ndarray, shape (P,) complex or (P, 2), optional
+        Scattered field points ``x + iy`` [m] (instead of a grid).
+    weights : numpy.ndarray, shape (P,), optional
+        Quadrature weight of each field point [m^2 in 2-D]: cell areas or a
+        mass-matrix diagonal; they define the POD inner product.
+    p : numpy.ndarray, shape (M, P), optional
+        Pressure at the field points [Pa], relative to the free stream.
+    times : numpy.ndarray, shape (M,), optional
+        Time of each snapshot [s], increasing.
+    probe_p : numpy.ndarray, shape (M, S), optional
+        Pressure at the probes [Pa] (same reference as ``p``).
+    probe_z : numpy.ndarray of complex, shape (S,), optional
+        Probe positions ``x + iy`` [m] (e.g. wall face centres).
+    probe_arc : numpy.ndarray, shape (S,), optional
+        Arc length of each probe along the wall from its start [m].
     """
 
-    speed: np.ndarray
-    alpha: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    mask: np.ndarray
-    u: np.ndarray
-    v: np.ndarray
-    probe_theta: np.ndarray
-    probe_u: np.ndarray
-    probe_v: np.ndarray
+    speed: np.ndarray | None = None
+    alpha: np.ndarray | None = None
+    x: np.ndarray | None = None
+    y: np.ndarray | None = None
+    mask: np.ndarray | None = None
+    u: np.ndarray | None = None
+    v: np.ndarray | None = None
+    probe_theta: np.ndarray | None = None
+    probe_u: np.ndarray | None = None
+    probe_v: np.ndarray | None = None
     attrs: dict = field(default_factory=dict)
+    field_points: np.ndarray | None = None
+    weights: np.ndarray | None = None
+    p: np.ndarray | None = None
+    times: np.ndarray | None = None
+    probe_p: np.ndarray | None = None
+    probe_z: np.ndarray | None = None
+    probe_arc: np.ndarray | None = None
 
     def __post_init__(self):
-        m = self.speed.shape[0]
-        p = int(self.mask.sum())
-        if p == 0:
-            raise ConfigError("the field grid leaves no fluid points (every point is inside the body)")
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
+        for name in ("u", "v"):
+            if getattr(self, name) is None:
+                raise ModelFileError(f"snapshot array {name!r} is missing")
+            put(name, _as_array(name, getattr(self, name)))
+            if getattr(self, name).ndim != 2:
+                raise ModelFileError(f"snapshot array {name!r} has shape {getattr(self, name).shape}, expected (M, P)")
+        m, p = self.u.shape
+        structured = self.x is not None or self.y is not None or self.mask is not None
+        if structured == (self.field_points is not None):
+            raise ModelFileError("a snapshot set needs either a grid (x, y, mask) or scattered field_points, not both or neither")
+        if structured:
+            if self.x is None or self.y is None:
+                raise ModelFileError("snapshot array 'x' and 'y' are both needed for a grid")
+            put("x", _as_array("x", self.x).ravel())
+            put("y", _as_array("y", self.y).ravel())
+            mask = np.ones((self.y.size, self.x.size), bool) if self.mask is None else np.asarray(self.mask, bool)
+            put("mask", mask)
+            if mask.shape == (self.y.size, self.x.size) and not mask.any():
+                raise ConfigError("the field grid leaves no fluid points (every point is inside the body)")
+        else:
+            pts = np.asarray(self.field_points)
+            if pts.dtype.kind != "c":
+                pts = _as_array("field_points", pts)
+                if pts.ndim != 2 or pts.shape[1] != 2:
+                    raise ModelFileError(f"snapshot array 'field_points' has shape {pts.shape}, expected (P,) complex or (P, 2)")
+                pts = pts[:, 0] + 1j * pts[:, 1]
+            put("field_points", pts.astype(complex).ravel())
+        if (self.speed is None) != (self.alpha is None):
+            raise ModelFileError("snapshot arrays 'speed' and 'alpha' go together: give both or neither")
+        for name in ("speed", "alpha", "times", "weights", "probe_arc"):
+            if getattr(self, name) is not None:
+                put(name, _as_array(name, getattr(self, name)))
+        s = 0 if self.probe_theta is None else np.size(self.probe_theta)
+        put("probe_theta", np.zeros(0) if self.probe_theta is None else _as_array("probe_theta", self.probe_theta).ravel())
+        for name in ("probe_u", "probe_v"):
+            put(name, np.zeros((m, s)) if getattr(self, name) is None else _as_array(name, getattr(self, name)))
+        for name in ("p", "probe_p"):
+            if getattr(self, name) is not None:
+                put(name, _as_array(name, getattr(self, name)))
+        if self.probe_z is not None:
+            put("probe_z", np.asarray(self.probe_z).astype(complex).ravel())
         checks = {
-            "alpha": (self.alpha.shape, (m,)),
-            "mask": (self.mask.shape, (self.y.size, self.x.size)),
-            "u": (self.u.shape, (m, p)),
-            "v": (self.v.shape, (m, p)),
-            "probe_u": (self.probe_u.shape, (m, self.probe_theta.size)),
-            "probe_v": (self.probe_v.shape, (m, self.probe_theta.size)),
+            "speed": (m,), "alpha": (m,), "times": (m,), "v": (m, p), "p": (m, p), "weights": (p,),
+            "probe_u": (m, s), "probe_v": (m, s), "probe_p": (m, s), "probe_z": (s,), "probe_arc": (s,),
         }
-        for name, (got, want) in checks.items():
-            if got != want:
-                raise ModelFileError(f"snapshot array {name!r} has shape {got}, expected {want}")
+        if structured:
+            checks["mask"] = (self.y.size, self.x.size)
+        for name, want in checks.items():
+            value = getattr(self, name)
+            if value is not None and value.shape != want:
+                raise ModelFileError(f"snapshot array {name!r} has shape {value.shape}, expected {want}")
+        want_p = int(self.mask.sum()) if structured else self.field_points.size
+        if p != want_p:
+            where = "fluid points of the mask" if structured else "field_points"
+            raise ModelFileError(f"snapshot array 'u' has shape {self.u.shape}, expected ({m}, {want_p}) for the {want_p} {where}")
+        if self.weights is not None and (np.any(~np.isfinite(self.weights)) or np.any(self.weights < 0)):
+            raise ModelFileError("snapshot array 'weights' must hold finite non-negative quadrature weights")
 
     @property
     def n_snapshots(self):
         """Number of snapshots M."""
-        return self.speed.shape[0]
+        return self.u.shape[0]
 
     @property
     def n_points(self):
         """Number of fluid points P."""
         return self.u.shape[1]
+
+    @property
+    def is_structured(self):
+        """True for points on a regular grid (:meth:`to_image` works)."""
+        return self.field_points is None
+
+    @property
+    def has_pressure(self):
+        """True if the field pressure ``p`` is given."""
+        return self.p is not None
 
     @property
     def speed_field(self):
@@ -200,11 +296,30 @@ class SnapshotSet:
 
     def points(self):
         """Fluid points as complex ``x + iy``, shape (P,) [m]."""
+        if self.field_points is not None:
+            return self.field_points
         grid = self.x[None, :] + 1j * self.y[:, None]
         return grid[self.mask]
 
     def to_image(self, values):
-        """Scatter per-fluid-point values, shape (..., P), onto the grid, shape (..., ny, nx), NaN inside."""
+        """Scatter per-fluid-point values, shape (..., P), onto the grid, shape (..., ny, nx), NaN inside.
+
+        Parameters
+        ----------
+        values : array_like, shape (..., P)
+            One value per fluid point.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., ny, nx)
+
+        Raises
+        ------
+        ConfigError
+            For scattered points, which have no image.
+        """
+        if not self.is_structured:
+            raise ConfigError("scattered snapshot points have no image grid; interpolate them onto a grid first")
         values = np.asarray(values)
         out = np.full(values.shape[:-1] + self.mask.shape, np.nan, dtype=values.dtype if values.dtype.kind == "c" else float)
         out[..., self.mask] = values

@@ -9,6 +9,20 @@ Two formulations of the snapshot vector (thesis sec. 2.1):
     ``[|u|_1..|u|_P]`` (length P): the local speed, a nonlinear function of the
     flow condition whose POD error falls gradually with the number of modes
     (our reading of the thesis' Table 3.1).
+``"joint"``
+    ``[u, v, p / s_p]`` (length 3P): velocity and pressure decomposed together,
+    so that the pressure (at the wall too) is affine in the same coefficients
+    as the velocity; valid for viscous data, where Bernoulli is not.  The
+    pressure channel is divided by a scale ``s_p`` [Pa per m/s] (by default
+    the ratio of the pressure's to the velocity's RMS fluctuation, so that
+    both channels weigh alike).
+
+Weighted POD: when the snapshot set carries quadrature ``weights`` (cell
+areas, a mass-matrix diagonal), the inner product is
+``<a, b> = sum_i w_i a_i b_i / s_c(i)**2`` (``s_c`` the channel scale, 1 for
+velocity), the modes are orthonormal under it, and the coefficients are the
+projections in it.  Without weights and scales the model is the plain
+Euclidean one, number for number.
 
 The decomposition is a thin SVD of the D x M snapshot matrix (or, with
 ``method="snapshots"``, an eigendecomposition of the M x M Gram matrix); the
@@ -23,31 +37,40 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..errors import ConfigError, GeometryError
+from ..flow.scattered import interpolate_scattered
 from ..flow.snapshots import SnapshotSet
 from .decompose import METHODS, thin_pod
 
-__all__ = ["FORMULATIONS", "POD", "percent_error", "select_n_modes"]
+__all__ = ["FORMULATIONS", "CHANNELS", "POD", "percent_error", "select_n_modes"]
 
-FORMULATIONS = ("components", "speed")
+FORMULATIONS = ("components", "speed", "joint")
+#: Channels of each formulation's vectors, in order.
+CHANNELS = {"components": ("u", "v"), "speed": ("speed",), "joint": ("u", "v", "p")}
 
 
-def percent_error(true_speed, estimated_speed):
+def percent_error(true_speed, estimated_speed, weights=None):
     """The POD modelling percent error of eq. 3.1, per snapshot.
 
     Parameters
     ----------
     true_speed, estimated_speed : numpy.ndarray, shape (..., P)
         Local speeds at the fluid points [m/s].
+    weights : numpy.ndarray, shape (P,), optional
+        Quadrature weights: the mean over points becomes the weighted mean
+        (an area average on a non-uniform mesh); plain mean by default.
 
     Returns
     -------
     numpy.ndarray, shape (...)
         ``100 * mean_points |est - true| / |true|`` [%]; points with zero true
-        speed (exact stagnation points) are left out of the mean.
+        speed (exact stagnation points, no-slip walls) are left out of the mean.
     """
     true_speed = np.asarray(true_speed, dtype=float)
     rel = np.abs(np.asarray(estimated_speed) - true_speed) / np.where(true_speed > 0, true_speed, np.nan)
-    return 100.0 * np.nanmean(rel, axis=-1)
+    if weights is None:
+        return 100.0 * np.nanmean(rel, axis=-1)
+    w = np.where(np.isfinite(rel), np.asarray(weights, dtype=float), 0.0)
+    return 100.0 * np.nansum(rel * w, axis=-1) / np.sum(w, axis=-1)
 
 
 class POD:
@@ -55,12 +78,20 @@ class POD:
 
     Parameters
     ----------
-    formulation : {"components", "speed"}
+    formulation : {"components", "speed", "joint"}
         What the snapshot vector holds (see module docstring).
     subtract_mean : bool
         Subtract the snapshot mean before the decomposition (the thesis does not).
     method : {"svd", "snapshots"}
         See :func:`thin_pod`.
+    weighted : bool
+        Use the snapshot set's quadrature ``weights`` (if it has any) as the
+        inner product.
+    channel_scales : sequence of float, optional
+        Divisor of each channel of :data:`CHANNELS` in the inner product
+        (e.g. ``(1, 1, rho * U)`` for ``"joint"``: pressure over a velocity
+        scale).  Default: 1 for velocity, and for ``"joint"`` the pressure's
+        RMS fluctuation over the velocity's.
 
     Attributes
     ----------
@@ -78,9 +109,17 @@ class POD:
         vector: components stack u then v).
     probe_mean_ : numpy.ndarray, shape (Dp,)
     probe_theta_ : numpy.ndarray, shape (S,)
+    metric_ : numpy.ndarray, shape (D,), or None
+        Diagonal of the inner product (weights over squared channel scales);
+        None for the Euclidean one.
+    channel_scales_ : numpy.ndarray, shape (C,)
+    field_points_ : numpy.ndarray of complex, shape (P,)
+        The field points the modes live on [m].
+    no_slip_ : bool
+        The training data are viscous with zero wall velocity (``attrs["no_slip"]``).
     """
 
-    def __init__(self, formulation="components", *, subtract_mean=False, method="svd"):
+    def __init__(self, formulation="components", *, subtract_mean=False, method="svd", weighted=True, channel_scales=None):
         if formulation not in FORMULATIONS:
             raise ConfigError(f"unknown POD formulation {formulation!r}; use one of {FORMULATIONS}")
         if method not in METHODS:
@@ -88,25 +127,51 @@ class POD:
         self.formulation = formulation
         self.subtract_mean = bool(subtract_mean)
         self.method = method
+        self.weighted = bool(weighted)
+        if channel_scales is not None:
+            channel_scales = np.asarray(channel_scales, dtype=float).ravel()
+            if channel_scales.size != len(CHANNELS[formulation]) or np.any(~(channel_scales > 0)):
+                raise ConfigError(
+                    f"channel_scales must be {len(CHANNELS[formulation])} positive numbers for {CHANNELS[formulation]}, "
+                    f"got {channel_scales.tolist()}"
+                )
+        self.channel_scales = channel_scales
+
+    @property
+    def n_channels(self):
+        """Channels per point C of this formulation (2, 1 or 3)."""
+        return len(CHANNELS[self.formulation])
 
     # ----------------------------------------------------------- vectors
-    def field_vectors(self, u, v):
-        """Snapshot vectors of this formulation from velocities.
+    def field_vectors(self, u, v, p=None):
+        """Snapshot vectors of this formulation from velocities (and pressures).
 
         Parameters
         ----------
         u, v : array_like, shape (..., P)
             Body-frame velocity components at P points [m/s].
+        p : array_like, shape (..., P), optional
+            Pressure [Pa]; needed by ``"joint"``, ignored otherwise.
 
         Returns
         -------
         numpy.ndarray, shape (..., D)
             ``[u, v]`` concatenated along the last axis (D = 2P) for
-            ``"components"``, the local speed ``|u|`` (D = P) for ``"speed"`` [m/s].
+            ``"components"``, the local speed ``|u|`` (D = P) for ``"speed"``
+            [m/s], ``[u, v, p]`` (D = 3P, physical units) for ``"joint"``.
+
+        Raises
+        ------
+        ConfigError
+            If ``"joint"`` is given no pressure.
         """
         u, v = np.asarray(u), np.asarray(v)
         if self.formulation == "speed":
             return np.hypot(u, v)
+        if self.formulation == "joint":
+            if p is None:
+                raise ConfigError("the joint (u, v, p) POD needs pressure snapshots; the snapshot set has no 'p'")
+            return np.concatenate([u, v, np.asarray(p)], axis=-1)
         return np.concatenate([u, v], axis=-1)
 
     def speed_of(self, vectors):
@@ -114,17 +179,42 @@ class POD:
         vectors = np.asarray(vectors)
         if self.formulation == "speed":
             return np.abs(vectors)
-        p = vectors.shape[-1] // 2
-        return np.hypot(vectors[..., :p], vectors[..., p:])
+        p = vectors.shape[-1] // self.n_channels
+        return np.hypot(vectors[..., :p], vectors[..., p : 2 * p])
 
     # --------------------------------------------------------------- fit
     def fit(self, snapshots: SnapshotSet):
-        """Compute the modes of ``snapshots``; returns ``self``."""
-        x = self.field_vectors(snapshots.u, snapshots.v)  # (M, D)
-        xp = self.field_vectors(snapshots.probe_u, snapshots.probe_v)  # (M, Dp)
+        """Compute the modes of ``snapshots``; returns ``self``.
+
+        Parameters
+        ----------
+        snapshots : SnapshotSet
+            The training set; its ``weights`` define the inner product (if
+            ``weighted``), its probes get the modes' extension.
+
+        Returns
+        -------
+        POD
+        """
+        x = self.field_vectors(snapshots.u, snapshots.v, snapshots.p)  # (M, D)
+        n_probes = snapshots.probe_theta.size
+        if self.formulation == "joint" and n_probes and snapshots.probe_p is None:
+            raise ConfigError("the joint (u, v, p) POD needs the probe pressure 'probe_p' of the snapshot set")
+        xp = self.field_vectors(snapshots.probe_u, snapshots.probe_v,
+                                snapshots.probe_p if snapshots.probe_p is not None else np.zeros_like(snapshots.probe_u))
         self.mean_ = x.mean(axis=0) if self.subtract_mean else np.zeros(x.shape[1])
         self.probe_mean_ = xp.mean(axis=0) if self.subtract_mean else np.zeros(xp.shape[1])
-        modes, s, right = thin_pod((x - self.mean_).T, self.method)
+        self.metric_ = self._metric(snapshots, x)
+        if self.metric_ is None:
+            modes, s, right = thin_pod((x - self.mean_).T, self.method)
+        else:
+            root = np.sqrt(self.metric_)
+            modes, s, right = thin_pod(((x - self.mean_) * root).T, self.method)
+            with np.errstate(divide="ignore"):
+                modes = modes / np.where(root > 0, root, np.inf)[:, None]
+            void = root == 0  # points without weight: the modes extended to them through the right vectors
+            if void.any():
+                modes[void] = (x[:, void] - self.mean_[void]).T @ right / s
         # deterministic signs: the largest-magnitude coefficient of each mode is positive
         coeffs = right * s
         idx = np.argmax(np.abs(coeffs), axis=0)
@@ -140,7 +230,27 @@ class POD:
             ext = (xp - self.probe_mean_).T @ (right * sign) / np.where(s > 0, s, np.inf)
         self.probe_modes_ = ext
         self.probe_theta_ = np.asarray(snapshots.probe_theta, dtype=float)
+        self.field_points_ = snapshots.points()
+        self.no_slip_ = bool(snapshots.attrs.get("no_slip", False))
         return self
+
+    def _metric(self, snapshots, x):
+        """Diagonal of the inner product, or None for the Euclidean one."""
+        c = self.n_channels
+        p = x.shape[1] // c
+        w = snapshots.weights if self.weighted and snapshots.weights is not None else None
+        scales = self.channel_scales
+        if scales is None and self.formulation == "joint":
+            fluct = x - x.mean(axis=0)
+            ww = np.ones(p) if w is None else w
+            rms = [np.sqrt(np.sum(fluct[:, k * p : (k + 1) * p] ** 2 * ww) / max(np.sum(ww), 1e-300)) for k in range(c)]
+            vel = np.sqrt(0.5 * (rms[0] ** 2 + rms[1] ** 2))
+            scales = np.array([1.0, 1.0, rms[2] / vel if vel > 0 and rms[2] > 0 else 1.0])
+        self.channel_scales_ = np.ones(c) if scales is None else np.asarray(scales, dtype=float)
+        if w is None and scales is None:
+            return None
+        ww = np.ones(p) if w is None else np.asarray(w, dtype=float)
+        return np.concatenate([ww / sk**2 for sk in self.channel_scales_])
 
     @property
     def n_available(self):
@@ -166,7 +276,8 @@ class POD:
         -------
         numpy.ndarray, shape (..., n_modes)
             ``(vectors - mean_) @ modes_[:, :n_modes]`` [m/s, scaled by the
-            vector length; see the module docstring].
+            vector length; see the module docstring], in the weighted inner
+            product (``metric_``) when there is one.
 
         Raises
         ------
@@ -174,7 +285,9 @@ class POD:
             If ``n_modes`` is out of range.
         """
         self._check_modes(n_modes)
-        return (np.asarray(vectors) - self.mean_) @ self.modes_[:, :n_modes]
+        if self.metric_ is None:
+            return (np.asarray(vectors) - self.mean_) @ self.modes_[:, :n_modes]
+        return ((np.asarray(vectors) - self.mean_) * self.metric_) @ self.modes_[:, :n_modes]
 
     def reconstruct(self, coefficients):
         """Field vectors (eq. 2.3) from coefficients, shape (..., O) -> (..., D)."""
@@ -200,10 +313,11 @@ class POD:
         -------
         numpy.ndarray, shape (M,)
             Percent error (eq. 3.1) of the reconstructed local speed, per
-            snapshot [%].
+            snapshot [%] (weighted mean over points for a weighted POD).
         """
-        coeffs = self.transform(self.field_vectors(snapshots.u, snapshots.v), n_modes)
-        return percent_error(snapshots.speed_field, self.reconstruct_speed(coeffs))
+        coeffs = self.transform(self.field_vectors(snapshots.u, snapshots.v, snapshots.p), n_modes)
+        w = snapshots.weights if self.metric_ is not None and snapshots.weights is not None else None
+        return percent_error(snapshots.speed_field, self.reconstruct_speed(coeffs), w)
 
     # ------------------------------------------------------------ probes
     def modes_at(self, theta, n_modes):
@@ -220,14 +334,14 @@ class POD:
         Returns
         -------
         numpy.ndarray, shape (N, C, 1 + n_modes)
-            For each point and each velocity channel (C = 2: u, v for
-            ``components``; C = 1: speed for ``speed``), the row ``[mean, modes]``
-            so that ``channel = row @ [1, c_1, ..., c_O]``.
+            For each point and each channel (C = 2: u, v for ``components``;
+            C = 1: speed for ``speed``; C = 3: u, v, p for ``joint``), the row
+            ``[mean, modes]`` so that ``channel = row @ [1, c_1, ..., c_O]``.
         """
         self._check_modes(n_modes)
         theta = np.atleast_1d(np.asarray(theta, dtype=float))
         s = self.probe_theta_.size
-        channels = 1 if self.formulation == "speed" else 2
+        channels = self.n_channels
         table = np.concatenate([self.probe_mean_[:, None], self.probe_modes_[:, :n_modes]], axis=1)
         table = table.reshape(channels, s, 1 + n_modes).transpose(1, 0, 2)  # (S, C, 1+O)
         wrapped = np.mod(self.probe_theta_, 2 * np.pi)
@@ -252,6 +366,38 @@ class POD:
                 spline = CubicSpline(tt, vals, axis=0, bc_type="periodic")
             out[i] = spline(t if t >= tt[0] else t + 2 * np.pi)
         return out
+
+
+    def modes_at_points(self, points, n_modes, neighbours=24):
+        """Affine model of every channel at field points that need not be data points.
+
+        Parameters
+        ----------
+        points : array_like of complex, shape (N,)
+            Positions ``x + iy`` [m] in the fluid (e.g. velocity probes near the
+            body).  A point within 1e-9 of a data point takes its values exactly.
+        n_modes : int
+            Number of modes O.
+        neighbours : int
+            Data points used around each target by the local thin-plate-spline
+            interpolation (:func:`~lateralline.flow.scattered.interpolate_scattered`).
+
+        Returns
+        -------
+        rows : numpy.ndarray, shape (N, C, 1 + n_modes)
+            As :meth:`modes_at`: ``channel = row @ [1, c_1, ..., c_O]``.
+        error : numpy.ndarray, shape (N, C, 1 + n_modes)
+            The interpolation's error estimate per entry (leave-one-out at the
+            data points nearest each target; 0 at data points), same units.
+        """
+        self._check_modes(n_modes)
+        c = self.n_channels
+        p = self.field_points_.size
+        table = np.concatenate([self.mean_[:, None], self.modes_[:, :n_modes]], axis=1)  # (C P, 1+O)
+        table = table.reshape(c, p, 1 + n_modes).transpose(1, 0, 2).reshape(p, c * (1 + n_modes))
+        values, error = interpolate_scattered(self.field_points_, table, points, neighbours=neighbours)
+        shape = (values.shape[0], c, 1 + n_modes)
+        return values.reshape(shape), error.reshape(shape)
 
 
 def select_n_modes(pod: POD, snapshots: SnapshotSet, *, ebar_target=None, energy_target=None, max_modes=10):
