@@ -4,6 +4,10 @@ Measurement (thesis eq. 2.5-2.8): each sensor reads the quasi-steady gauge
 pressure plus Gaussian noise; the measurement vector holds all N(N-1)/2
 differences ``p_i - p_j`` (i < j, sensors in counter-clockwise order).
 
+Measurement models for real (viscous) data, linear in the coefficients, are
+in :mod:`lateralline.sensors.linear`: velocity probes and pressure taps of a
+joint (u, v, p) POD.
+
 Model prediction (eq. 2.9, 2.11): the velocity at a sensor is affine in the
 POD coefficients ``Lambda``, so with ``L = [1, Lambda]``
 
@@ -21,12 +25,15 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .bodies import Body
-from .constants import WATER_DENSITY
-from .errors import ConfigError
-from .pod import POD
+from ..bodies import Body
+from ..constants import WATER_DENSITY
+from ..errors import ConfigError
+from ..pod import POD
 
-__all__ = ["SensorLayout", "NoiseModel", "MeasurementModel", "PressureDifferences", "pair_indices", "difference_matrix"]
+__all__ = [
+    "SensorLayout", "NoiseModel", "MeasurementModel", "PressureDifferences", "pair_indices", "difference_matrix",
+    "reporting_sensors", "LinearSensors", "VelocityProbes", "PressureTaps",
+]
 
 
 def pair_indices(n):
@@ -42,6 +49,38 @@ def difference_matrix(n):
     b[np.arange(pairs.shape[0]), pairs[:, 0]] = 1.0
     b[np.arange(pairs.shape[0]), pairs[:, 1]] = -1.0
     return b
+
+
+def reporting_sensors(n, available=None):
+    """Which of n sensors reported, from the availability of their pairwise differences.
+
+    Parameters
+    ----------
+    n : int
+        Number of sensors.
+    available : numpy.ndarray of bool, shape (n(n-1)/2,), optional
+        Differences that are finite (all by default), in the order of :func:`pair_indices`.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (n,)
+        False for a sensor whose every pair is missing.
+
+    Raises
+    ------
+    ConfigError
+        If a difference is missing although both of its sensors reported.
+    """
+    pairs = pair_indices(n)
+    bad = np.zeros(pairs.shape[0], bool) if available is None else ~np.asarray(available, bool)
+    ok = np.ones(n, bool)
+    for s in range(n):
+        touching = (pairs[:, 0] == s) | (pairs[:, 1] == s)
+        if np.all(bad[touching]):
+            ok[s] = False
+    if np.any(bad & ok[pairs[:, 0]] & ok[pairs[:, 1]]):
+        raise ConfigError("a pressure difference is missing although both of its sensors reported")
+    return ok
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,6 +323,17 @@ class PressureDifferences:
     """
 
     def __init__(self, pod: POD, layout: SensorLayout, n_modes, noise: NoiseModel, density=WATER_DENSITY, correlated=True):
+        if pod.formulation not in ("components", "speed"):
+            raise ConfigError(
+                f"Bernoulli pressure differences need a velocity POD ('components' or 'speed'), not {pod.formulation!r}; "
+                "the joint (u, v, p) POD predicts the pressure itself: use PressureTaps"
+            )
+        if pod.no_slip_:
+            raise ConfigError(
+                "Bernoulli pressure differences are refused on no-slip (viscous) data: the velocity at the wall is zero there, "
+                "so rho |w|^2 / 2 at the sensors says nothing about the pressure; use pressure taps of a joint (u, v, p) POD "
+                "(sensors.kind = 'pressure_taps') or velocity probes off the wall ('velocity_probes')"
+            )
         self._set(layout, pod.modes_at(layout.theta, int(n_modes)), noise, density, pod.formulation, correlated)
 
     @classmethod
@@ -383,15 +433,7 @@ class PressureDifferences:
         ConfigError
             If a difference is missing although both of its sensors reported.
         """
-        n = self.n_sensors
-        bad = np.zeros(self.n_outputs, bool) if available is None else ~np.asarray(available, bool)
-        ok = np.ones(n, bool)
-        for s in range(n):
-            touching = (self._pairs[:, 0] == s) | (self._pairs[:, 1] == s)
-            if np.all(bad[touching]):
-                ok[s] = False
-        if np.any(bad & ok[self._pairs[:, 0]] & ok[self._pairs[:, 1]]):
-            raise ConfigError("a pressure difference is missing although both of its sensors reported")
+        ok = reporting_sensors(self.n_sensors, available)
         key = ok.tobytes()
         if key not in self._whiteners:
             self._whiteners[key] = self.noise.whitener(ok, self.correlated)
@@ -416,3 +458,6 @@ class PressureDifferences:
         """``dD_s / dLambda`` at a point, shape (O,) -> (K, O) [Pa per unit coefficient]."""
         lam = self._augment(coefficients)
         return 2.0 * np.einsum("kab,b->ka", self.forms_, lam)[:, 1:]
+
+
+from .linear import LinearSensors, PressureTaps, VelocityProbes  # noqa: E402  (they build on the names above)
