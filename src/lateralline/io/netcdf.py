@@ -1,4 +1,4 @@
-"""netCDF-4 files of snapshot sets and mappings (through xarray and h5netcdf; nothing is pickled).
+"""netCDF-4 files of mappings, and (from :mod:`~lateralline.io.snapshot_file`) of snapshot sets (through xarray and h5netcdf; nothing is pickled).
 
 Every write goes through :func:`lateralline.io.files.atomic_write`.
 """
@@ -9,92 +9,10 @@ import numpy as np
 
 from ..errors import ModelFileError
 from ..estimation import MAPPINGS, pod_fingerprint
-from ..flow.snapshots import SnapshotSet
 from .files import atomic_write
+from .snapshot_file import load_snapshots, save_snapshots, snapshots_dataset
 
 __all__ = ["snapshots_dataset", "save_snapshots", "load_snapshots", "save_mapping", "load_mapping"]
-
-
-def snapshots_dataset(snapshots: SnapshotSet):
-    """A snapshot set as an :class:`xarray.Dataset` (CF units on every variable).
-
-    Parameters
-    ----------
-    snapshots : SnapshotSet
-        Any snapshot set.
-
-    Returns
-    -------
-    xarray.Dataset
-        Variables ``speed``, ``alpha`` (snapshot), ``mask`` (y, x), ``u``,
-        ``v`` (snapshot, point), ``probe_theta`` (probe), ``probe_u``,
-        ``probe_v`` (snapshot, probe); coordinates ``x``, ``y``.
-    """
-    import xarray as xr
-
-    self = snapshots
-    return xr.Dataset(
-        {
-            "speed": ("snapshot", self.speed, {"units": "m/s", "long_name": "free-stream speed Q"}),
-            "alpha": ("snapshot", self.alpha, {"units": "rad", "long_name": "angle of attack"}),
-            "mask": (("y", "x"), self.mask.astype(np.int8), {"long_name": "1 at fluid points"}),
-            "u": (("snapshot", "point"), self.u, {"units": "m/s"}),
-            "v": (("snapshot", "point"), self.v, {"units": "m/s"}),
-            "probe_theta": ("probe", self.probe_theta, {"units": "rad", "long_name": "circle-plane polar angle"}),
-            "probe_u": (("snapshot", "probe"), self.probe_u, {"units": "m/s"}),
-            "probe_v": (("snapshot", "probe"), self.probe_v, {"units": "m/s"}),
-        },
-        coords={"x": ("x", self.x, {"units": "m"}), "y": ("y", self.y, {"units": "m"})},
-        attrs={"lateralline_kind": "SnapshotSet", **{k: v for k, v in self.attrs.items()}},
-    )
-
-
-def save_snapshots(snapshots: SnapshotSet, path):
-    """Write a snapshot set to a netCDF-4 file, atomically.
-
-    Parameters
-    ----------
-    snapshots : SnapshotSet
-        The set to write.
-    path : str or pathlib.Path
-        The file (conventionally ``*.nc``).
-    """
-    atomic_write(path, lambda p: snapshots_dataset(snapshots).to_netcdf(p, engine="h5netcdf"))
-
-
-def load_snapshots(path):
-    """Read a file written by :func:`save_snapshots`.
-
-    Parameters
-    ----------
-    path : str or pathlib.Path
-        A snapshot file.
-
-    Returns
-    -------
-    SnapshotSet
-
-    Raises
-    ------
-    ModelFileError
-        If the file is missing, unreadable or not a snapshot set.
-    """
-    import xarray as xr
-
-    try:
-        with xr.open_dataset(path, engine="h5netcdf") as ds:
-            ds.load()
-    except (OSError, ValueError) as exc:
-        raise ModelFileError(f"cannot read snapshot file {str(path)!r}: {exc}") from None
-    if ds.attrs.get("lateralline_kind") != "SnapshotSet":
-        raise ModelFileError(f"{str(path)!r} is not a lateralline snapshot file")
-    attrs = {k: v for k, v in ds.attrs.items() if k != "lateralline_kind"}
-    return SnapshotSet(
-        speed=ds["speed"].values, alpha=ds["alpha"].values, x=ds["x"].values, y=ds["y"].values,
-        mask=ds["mask"].values.astype(bool), u=ds["u"].values, v=ds["v"].values,
-        probe_theta=ds["probe_theta"].values, probe_u=ds["probe_u"].values,
-        probe_v=ds["probe_v"].values, attrs=attrs,
-    )
 
 
 def _mapping_dataset(mapping, pod):
