@@ -28,7 +28,7 @@ from .version import __version__
 #: public name -> module that defines it (imported on first access)
 _API = {
     "load_scenario": "offline", "resolve_scenario": "offline", "build_model": "offline", "OfflineModel": "estimation",
-    "save_model": "io", "load_model": "io", "save_snapshots": "io", "load_snapshots": "io",
+    "save_model": "io", "load_model": "io", "save_snapshots": "io", "load_snapshots": "io", "read_snapshots": "io",
     "Estimator": "estimation", "Estimate": "estimation",
     "run_pod_study": "studies", "run_estimation_study": "studies", "run_mapping_study": "studies",
     "run_control_study": "studies", "run_placement_study": "studies",

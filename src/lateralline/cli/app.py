@@ -52,10 +52,10 @@ def _friendly(func):
     return wrapper
 
 
-def _progress(desc):
+def _progress(desc, unit="sample"):
     from tqdm import tqdm
 
-    bar = tqdm(desc=desc, unit="sample", disable=None, file=sys.stderr, leave=False)
+    bar = tqdm(desc=desc, unit=unit, disable=None, file=sys.stderr, leave=False)
 
     def update(k, n):
         if bar.total != n:

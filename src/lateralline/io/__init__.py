@@ -1,13 +1,15 @@
-"""Every file format lateralline reads or writes: atomic writes, netCDF snapshot sets and mappings, model files, result datasets, the sample stream."""
+"""Every file format lateralline reads or writes: atomic writes, snapshot sets (our netCDF layout, and readers of .mat, .npz, PIV tables, VTK, OpenFOAM), mappings, model files, result datasets, the sample stream."""
 
 from .files import atomic_write, write_text
 from .model_file import load_model, save_model
-from .netcdf import load_mapping, load_snapshots, save_mapping, save_snapshots, snapshots_dataset
+from .netcdf import load_mapping, save_mapping
+from .readers import FORMATS, import_snapshots, read_snapshots
+from .snapshot_file import load_snapshots, save_snapshots, snapshots_dataset
 from .results import control_dataset, estimation_dataset, placement_dataset
 from .stream import parse_sample, read_samples
 
 __all__ = [
     "atomic_write", "write_text", "load_model", "save_model",
-    "load_mapping", "load_snapshots", "save_mapping", "save_snapshots", "snapshots_dataset",
+    "load_mapping", "load_snapshots", "save_mapping", "save_snapshots", "snapshots_dataset", "FORMATS", "read_snapshots", "import_snapshots",
     "control_dataset", "estimation_dataset", "placement_dataset", "parse_sample", "read_samples",
 ]
