@@ -21,6 +21,7 @@ from .errors import ConfigError, ModelFileError
 from .estimation import MAPPINGS, OfflineModel
 from .flow.snapshots import FieldGrid, SnapshotSet, default_field_grid, generate_library, parameter_grid
 from .io.netcdf import load_mapping
+from .io.readers import read_library
 from .pod import POD
 from .scenario import Scenario, read_scenario
 from .sensors import NoiseModel, PressureDifferences, SensorLayout
@@ -173,7 +174,8 @@ def build_library(sc: Scenario, body: Body, layout: SensorLayout) -> SnapshotSet
     SnapshotSet
         One snapshot per flow condition of :func:`parameter_grid`; probes at
         the N sensors followed by a ring every ``library.probe_step_deg``
-        degrees from polar angle 0.
+        degrees from polar angle 0.  With ``library.file`` set, the snapshots
+        of that file instead (:func:`~lateralline.io.readers.read_library`).
 
     Raises
     ------
@@ -181,6 +183,8 @@ def build_library(sc: Scenario, body: Body, layout: SensorLayout) -> SnapshotSet
         If the library settings are invalid.
     """
     lib = sc.library
+    if lib.file:
+        return read_library(lib.file)
     speed, alpha = parameter_grid(
         lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg
     )

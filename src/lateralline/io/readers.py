@@ -34,7 +34,7 @@ from ..flow.snapshots import SnapshotSet
 from .snapshot_file import load_snapshots, write_snapshot_stream
 
 __all__ = ["FORMATS", "detect_format", "source_files", "iter_snapshots", "read_snapshots", "import_snapshots", "FileParameters",
-           "snapshot_set", "concatenate"]
+           "snapshot_set", "concatenate", "read_library"]
 
 #: Format names and the file suffixes they are recognised by.
 FORMATS = {
@@ -421,3 +421,33 @@ def import_snapshots(source, out, format=None, parameters=None, pattern=None, dt
                 progress(k, count)
 
     return write_snapshot_stream(out, tracked(), dtype)
+
+
+def read_library(path) -> SnapshotSet:
+    """A snapshot library read from a file (``library.file``) through :func:`read_snapshots`.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Our netCDF layout or any format ``lateralline import`` reads.
+
+    Returns
+    -------
+    SnapshotSet
+
+    Raises
+    ------
+    ModelFileError
+        If the file is unreadable, or its snapshots have no flow parameters
+        (speed, alpha: the mapping is trained on them) or no field grid (a
+        model file stores the field on a grid).
+    """
+    snaps = read_snapshots(path)
+    if snaps.speed is None:
+        raise ModelFileError(f"library.file {str(path)!r} has no flow parameters (speed, alpha) per snapshot; the mapping needs them")
+    if not snaps.is_structured:
+        raise ModelFileError(
+            f"library.file {str(path)!r} has scattered points; the estimation studies and model files need a field grid "
+            "(interpolate the snapshots onto a grid, or use the POD and sensor models directly)"
+        )
+    return snaps

@@ -46,6 +46,7 @@ class LibrarySection:
     alpha_max_deg: float = 20.0  #: largest angle of attack [deg]
     alpha_step_deg: float = 2.0  #: angle spacing of the library [deg]
     probe_step_deg: float = 1.0  #: spacing of the ring of surface probes [deg]
+    file: str = ""  #: snapshots to use instead of the potential-flow library: our .nc or any format `lateralline import` reads (relative to the scenario file)
 
 
 @dataclass(frozen=True)
@@ -279,7 +280,7 @@ LIST_ELEMENTS = {
 #: The allowed values of every key that names a choice (one place: the stages' registries use these names).
 CHOICES = {
     ("body", "kind"): ("circle", "joukowski", "contour"),
-    ("pod", "formulation"): ("components", "speed"),
+    ("pod", "formulation"): ("components", "speed", "joint"),
     ("pod", "method"): ("svd", "snapshots"),
     ("filter", "likelihood"): ("correlated", "independent"),
     ("mapping", "kind"): ("mlp", "interpolation"),
