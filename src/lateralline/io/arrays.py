@@ -47,6 +47,7 @@ def read_mat(path):
     ModelFileError
         If the file is truncated or not a MATLAB file.
     """
+    import h5py
     import scipy.io
 
     try:
@@ -55,8 +56,8 @@ def read_mat(path):
     except NotImplementedError:  # v7.3: HDF5
         pass
     except (ValueError, TypeError, OSError, EOFError) as exc:
-        raise ModelFileError(f"{str(path)!r}: not a readable MATLAB file ({exc})") from None
-    import h5py
+        if not h5py.is_hdf5(path):
+            raise ModelFileError(f"{str(path)!r}: not a readable MATLAB file ({exc})") from None
 
     try:
         with h5py.File(path, "r") as f:

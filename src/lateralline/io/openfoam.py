@@ -170,6 +170,9 @@ def read_polymesh(case):
     points = np.asarray(_parse(mesh / "points"), dtype=float)
     faces = _parse(mesh / "faces")
     owner = np.asarray(_parse(mesh / "owner"), dtype=np.int64)
+    if isinstance(faces, tuple) and len(faces) == 2:  # binary faceCompactList: (offsets, point ids)
+        offsets, ids = (np.asarray(a, dtype=np.int64) for a in faces)
+        faces = np.split(ids, offsets[1:-1])
     neighbour = np.asarray(_parse(mesh / "neighbour"), dtype=np.int64)
     boundary = _parse(mesh / "boundary")
     patches = {name: dict(d) for name, d in (boundary.items() if isinstance(boundary, dict) else boundary)}
