@@ -247,3 +247,21 @@ def test_cli_import_error_is_one_line_and_writes_nothing(tmp_path):
     res = CliRunner().invoke(app, ["import", str(tmp_path / "w.mat"), "--out", str(tmp_path / "o.nc")])
     assert res.exit_code == 2 and len(res.output.strip().splitlines()) == 1 and "w.mat" in res.output
     assert not (tmp_path / "o.nc").exists()
+
+
+def test_scenario_library_file_is_the_imported_library(tmp_path):
+    from lateralline.offline import build_layout, build_library, load_scenario
+    from lateralline.bodies import make_body
+
+    sc = load_scenario("joukowski", ["field.nx=21", "field.ny=11", "library.alpha_step_deg=10"])
+    body = make_body(sc.body)
+    layout = build_layout(sc, body)
+    lib = build_library(sc, body, layout)
+    save_snapshots(lib, tmp_path / "lib.nc")
+    (tmp_path / "s.toml").write_text('[field]\nnx = 21\nny = 11\n[library]\nalpha_step_deg = 10.0\nfile = "lib.nc"\n')
+    sc2 = load_scenario(tmp_path / "s.toml")
+    assert sc2.library.file == str((tmp_path / "lib.nc").resolve())
+    assert_same(lib, build_library(sc2, body, layout))
+    save_snapshots(scattered(), tmp_path / "sc.nc")
+    with pytest.raises(ModelFileError, match="no flow parameters"):
+        build_library(load_scenario("joukowski", [f"library.file='{tmp_path / 'sc.nc'}'"]), body, layout)
