@@ -2,7 +2,7 @@
 
 Standalone script (not part of the test run):
 
-    python benchmarks/bench_import.py [--points 200000] [--files 120] [--keep]
+    python benchmarks/bench_import.py [--points 200000] [--files 40] [--keep]
 
 Writes ``files`` CSV tables of ``points`` vectors (x, y, u, v, p) to a
 temporary directory (about 100 bytes per row), imports them with
@@ -38,7 +38,7 @@ def peak_mb():
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=200_000)
-    ap.add_argument("--files", type=int, default=120)
+    ap.add_argument("--files", type=int, default=40)
     ap.add_argument("--keep", action="store_true")
     args = ap.parse_args()
     from lateralline.io import import_snapshots

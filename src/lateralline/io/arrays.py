@@ -68,7 +68,7 @@ def read_mat(path):
 
 
 def read_npz(path):
-    """Every array of a ``.npz`` file, read without pickle.
+    """Every array of a ``.npz`` file, read with allow_pickle=False.
 
     Parameters
     ----------

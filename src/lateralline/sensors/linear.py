@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..pod import POD
-from . import difference_matrix, pair_indices, reporting_sensors
+from . import NoiseModel, difference_matrix, pair_indices, reporting_sensors
 
 __all__ = ["LinearSensors", "VelocityProbes", "PressureTaps"]
 
@@ -160,16 +160,7 @@ class LinearSensors:
             w = np.zeros((int(ok.sum()), k))
             w[np.arange(w.shape[0]), np.flatnonzero(ok)] = 1.0 / self.sigma[ok]
             return w
-        pairs = pair_indices(self.n_sensors)
-        use = ok[pairs[:, 0]] & ok[pairs[:, 1]]
-        if not use.any():
-            return np.zeros((0, k))
-        b = self._transform[use]
-        lam, vec = np.linalg.eigh(b @ np.diag(self.sigma**2) @ b.T)
-        keep = lam > lam.max() * 1e-10
-        w = np.zeros((int(keep.sum()), k))
-        w[:, use] = (vec[:, keep] / np.sqrt(lam[keep])).T
-        return w
+        return NoiseModel(self.sigma).whitener(ok, correlated=True)  # the exact covariance B Sigma B^T of the differences
 
 
 def _check_velocity(pod: POD):

@@ -72,7 +72,7 @@ def find_nek5000(path=None):
 
 
 def load_nek5000(path=None):
-    """The arrays of the data set (see its README), read without pickle.
+    """The arrays of the data set (see its README), read with allow_pickle=False.
 
     Parameters
     ----------
