@@ -33,7 +33,7 @@ import numpy as np
 
 from ..constants import WATER_DENSITY
 from ..errors import ConfigError, ModelFileError
-from .readers import snapshot_set
+from .checked import snapshot_set
 
 __all__ = ["time_directories", "polymesh_geometry", "read_polymesh", "iter_case"]
 

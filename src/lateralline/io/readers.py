@@ -31,6 +31,7 @@ import numpy as np
 
 from ..errors import ConfigError, ModelFileError
 from ..flow.snapshots import SnapshotSet
+from .checked import snapshot_set
 from .snapshot_file import load_snapshots, write_snapshot_stream
 
 __all__ = ["FORMATS", "detect_format", "source_files", "iter_snapshots", "read_snapshots", "import_snapshots", "FileParameters",
@@ -226,38 +227,6 @@ class FileParameters:
         if "time" in values:
             out["times"] = np.array([values["time"]])
         return out
-
-
-def snapshot_set(where, **arrays):
-    """A :class:`SnapshotSet` from arrays read from a file, every problem reported as one line naming the file.
-
-    Parameters
-    ----------
-    where : str
-        The file, named in errors.
-    **arrays
-        Keyword arguments of :class:`SnapshotSet`; fields are checked to be finite.
-
-    Returns
-    -------
-    SnapshotSet
-
-    Raises
-    ------
-    ModelFileError
-        On non-finite field values or inconsistent shapes.
-    """
-    for name in ("u", "v", "p", "speed", "alpha", "times", "weights", "probe_u", "probe_v", "probe_p"):
-        value = arrays.get(name)
-        if value is not None:
-            value = np.asarray(value, dtype=float)
-            bad = ~np.isfinite(value)
-            if bad.any():
-                raise ModelFileError(f"{where}: {int(bad.sum())} non-finite (NaN or inf) values in {name!r}")
-    try:
-        return SnapshotSet(**arrays)
-    except (ModelFileError, ConfigError) as exc:
-        raise ModelFileError(f"{where}: {exc}") from None
 
 
 def _reader(format):

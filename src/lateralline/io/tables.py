@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelFileError
-from .readers import snapshot_set
+from .checked import snapshot_set
 
 __all__ = ["UNITS", "read_vector_file"]
 

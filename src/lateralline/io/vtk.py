@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelFileError
-from .readers import snapshot_set
+from .checked import snapshot_set
 
 __all__ = ["read_vtk", "polygon_area_centroid"]
 

@@ -114,7 +114,15 @@ class KalmanFilter:
         self._misfit, self._dof = float("nan"), 0
 
     def predict(self, dt, control=None):
-        """Propagate over ``dt`` (a whole number of the dynamics' steps; ``control`` is unused)."""
+        """Propagate the Gaussian over ``dt``.
+
+        Parameters
+        ----------
+        dt : float
+            A whole number of the dynamics' steps [s].
+        control : optional
+            Unused (no known input in this motion model).
+        """
         steps = dt / self.dynamics.dt
         n = int(round(steps))
         if dt < 0 or abs(steps - n) > 1e-6:
