@@ -135,6 +135,11 @@ def parameter_grid(speed_min=0.2, speed_max=0.4, speed_step=0.02, alpha_min_deg=
 
 
 def _as_array(name, value, dtype=float):
+    if hasattr(value, "__array_function__") and hasattr(value, "dtype") and not isinstance(value, np.ndarray):
+        # a lazy array (dask, from a store opened by lateralline.io.open_snapshots_lazy): kept lazy, numpy dispatches to it
+        if value.dtype.kind not in "biuf":
+            raise ModelFileError(f"snapshot array {name!r} is not numeric: dtype {value.dtype}")
+        return value if value.dtype == dtype else value.astype(dtype)
     try:
         return np.asarray(value, dtype=dtype)
     except (TypeError, ValueError) as exc:
