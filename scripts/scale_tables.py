@@ -39,10 +39,11 @@ THEORY = {
 
 
 def run_benchmark(quick):
-    out = Path(tempfile.mkdtemp()) / "bench_pod.json"
+    out = Path(tempfile.mkdtemp(prefix="lateralline-scale-")) / "bench_pod.json"  # kept: --from it to reformat
     cmd = [sys.executable, "-m", "pytest", str(ROOT / "benchmarks" / "bench_pod.py"), "-q", "-p", "no:cacheprovider",
            f"--benchmark-json={out}"] + (["--smoke"] if quick else [])
     subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    print(f"benchmark results: {out}")
     return json.loads(out.read_text())
 
 
@@ -179,7 +180,19 @@ def main():
         "(the M x M Gram matrix), `\"randomized\"` (a range finder with power iterations, for a few leading modes), "
         "`\"incremental\"` (Brand's update, one chunk of snapshots at a time) or `\"dask\"` (TSQR on a dask.distributed "
         "cluster, for stores larger than memory); `\"auto\"` (the default) keeps the exact SVD for every built-in scenario "
-        "(up to 2^24 matrix entries) and chooses by size and requested rank beyond (`lateralline.pod.decompose.choose_method`).", "",
+        "(up to 2^24 matrix entries) and chooses by size and requested rank beyond (`lateralline.pod.decompose.choose_method`); "
+        "in a scenario: `pod.method`. A store larger than memory:", "",
+        "```python",
+        "from lateralline.io import open_snapshots_lazy, save_snapshot_bands",
+        "from lateralline.pod import POD",
+        "",
+        "save_snapshot_bands(bands, \"big.nc\")            # bands of grid rows, one SnapshotSet at a time",
+        "snaps = open_snapshots_lazy(\"big.nc\")           # u, v as dask arrays chunked along the points",
+        "pod = POD(\"speed\", method=\"dask\", rank=10, scheduler=\"tcp://host:8786\").fit(snaps)  # no scheduler: a local cluster",
+        "```", "",
+        "Tests: every method against matrices whose SVD is known by construction and against numpy's SVD "
+        "(tests/pod/test_decompose.py), the dask path on a two-worker local cluster equal to the in-memory POD "
+        "(tests/pod/test_cluster.py).", "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores (shared: load average {load[0]:.1f} when this was written), "
         f"Python {platform.python_version()}, numpy {np.__version__}, one BLAS thread. Data: the thesis' library (Joukowski foil, "
         "231 flow conditions) of the local speed |u| on a field grid refined to the number of points shown.", "",

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["RESOLVED", "Decomposition", "resolved", "squared_norm", "orthonormal_rows", "orthonormal_basis"]
+__all__ = ["RESOLVED", "Decomposition", "resolved", "squared_norm", "orthonormal_rows"]
 
 #: Singular values resolved by the SVD-based methods, relative to the largest.
 RESOLVED = 1e-10
@@ -102,22 +102,3 @@ def orthonormal_rows(yt, tol=1e-7, floor=0.0):
         keep = lam > max((tol**2) * lam[-1], floor**2) if lam.size and lam[-1] > 0 else np.zeros(lam.shape, dtype=bool)
         yt = (vec[:, keep] / np.sqrt(lam[keep])).T[::-1] @ yt
     return yt
-
-
-def orthonormal_basis(y, tol=1e-7, floor=0.0):
-    """Orthonormal basis of the range of a tall matrix: :func:`orthonormal_rows` of its transpose.
-
-    Parameters
-    ----------
-    y : numpy.ndarray, shape (D, l)
-    tol : float
-        Relative singular-value floor.
-    floor : float
-        Absolute singular-value floor.
-
-    Returns
-    -------
-    numpy.ndarray, shape (D, r)
-        Orthonormal columns spanning the resolved range of ``y``.
-    """
-    return orthonormal_rows(y.T, tol, floor).T

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConfigError
-from .base import Decomposition, orthonormal_basis, resolved
+from .base import Decomposition, orthonormal_rows, resolved
 
 __all__ = ["IncrementalSVD", "incremental_svd"]
 
@@ -73,30 +73,30 @@ class IncrementalSVD:
         if c.ndim != 2 or (self.modes_ is not None and c.shape[0] != self.modes_.shape[0]):
             want = "(D, c)" if self.modes_ is None else f"({self.modes_.shape[0]}, c)"
             raise ConfigError(f"a chunk of snapshots must have shape {want}, got {c.shape}")
-        self.total_energy_ += float(np.einsum("ij,ij->", c, c))
-        if self.modes_ is None:
-            u, s, vt = np.linalg.svd(c, full_matrices=False)
-            self._keep(u, s, vt.T)
-            return self
-        u, s, v = self.modes_, self.singular_values_, self.right_
-        r, width = s.size, c.shape[1]
-        proj = u.T @ c
-        resid = c - u @ proj
-        again = u.T @ resid  # classical Gram-Schmidt twice: orthogonal to the modes to rounding
-        resid -= u @ again
+        # everything on the transposes (snapshots and modes as rows): the long axis stays contiguous
+        ct = np.ascontiguousarray(c.T)  # (c, D); free for a chunk of snapshots-as-rows storage
+        self.total_energy_ += float(np.vdot(ct.ravel(), ct.ravel()))
+        if self.modes_ is None:  # the first chunk is an update of an empty basis (no tall SVD)
+            self.modes_, self.right_ = np.zeros((c.shape[0], 0)), np.zeros((0, 0))
+        ut, s, v = self.modes_.T, self.singular_values_, self.right_
+        r, width = s.size, ct.shape[0]
+        proj = ut @ ct.T  # (r, c) = U^T C
+        resid = ct - proj.T @ ut  # (C - U L)^T
+        again = ut @ resid.T  # classical Gram-Schmidt twice: orthogonal to the modes to rounding
+        resid -= again.T @ ut
         proj += again
         # the residual's basis; below 1e-13 of s_1 a residual is rounding (the data lies in the modes' span)
-        j = orthonormal_basis(resid, floor=1e-13 * s[0]) if s.size else orthonormal_basis(resid)
-        k = j.T @ resid
-        core = np.zeros((r + j.shape[1], r + width))
+        jt = orthonormal_rows(resid, floor=1e-13 * s[0] if s.size else 0.0)
+        k = jt @ resid.T
+        core = np.zeros((r + jt.shape[0], r + width))
         core[:r, :r] = np.diag(s)
         core[:r, r:] = proj
         core[r:, r:] = k
         uq, sq, vqt = np.linalg.svd(core, full_matrices=False)
         vq = vqt.T
-        new_u = u @ uq[:r] + j @ uq[r:]
+        new_ut = uq[:r].T @ ut + uq[r:].T @ jt  # ([U, J] Uq)^T
         new_v = np.concatenate([v @ vq[:r], vq[r:]], axis=0)  # [[V, 0], [0, I]] @ vq
-        self._keep(new_u, sq, new_v)
+        self._keep(new_ut.T, sq, new_v)
         return self
 
     def _keep(self, u, s, v):
