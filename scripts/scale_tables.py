@@ -157,7 +157,7 @@ def dask_table(data):
         "### Out of core on a dask cluster", "",
         f"A netCDF store of the library on {r['points']:,} fluid points ({r['snapshots']} snapshots of u and v: "
         f"{r['store_gb']:.2f} GB on disk; the speed matrix alone {r['speed_matrix_gb']:.2f} GB), written band by band "
-        f"(`save_snapshot_bands`, {_s(r['store_write_s'])}; 0 if cached), opened lazily (`open_snapshots_lazy`, 2^15 points per chunk) "
+        f"(`save_snapshot_bands`, {_s(r['store_write_s'])}; 0 if cached), opened lazily (`open_snapshots_lazy`, 2^14 points per chunk) "
         f"and decomposed by `POD('speed', method='dask', rank=10)` on a local cluster of {r['worker_limit']} workers "
         f"(one thread each): **{_s(r['optimised_s'])}**, the workers' peak resident memory {r['worker_peak_mib']:.0f} MiB "
         f"each, {r['modes']} modes, s₁/s₁₀ = {r['s1_over_s10']:.3g}. Two passes over the store: the TSQR factor R "

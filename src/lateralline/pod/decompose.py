@@ -209,9 +209,12 @@ def randomized_svd(matrix, rank, *, oversample=10, power_iterations=1, rng):
     A wide matrix is treated through its transpose.
 
     If the data's rank is below ``l`` the sketch holds its whole range: the
-    result is exact to rounding, and the power iterations are skipped (a
+    result is exact to rounding, the power iterations are skipped, and
+    ``Q^T X`` is solved from about ``8 l`` rows of X instead of a second
+    pass (accepted if the energy ``||Q^T X||_F^2`` equals ``||X||_F^2`` to 1e-10,
+    else the second pass is made): one product pass and one read in all.  A
     potential-flow speed library has rank <= its number of distinct angles
-    of attack, since the speed scales with Q: 21 for the thesis' library).
+    of attack, since the speed scales with Q: 21 for the thesis' library.
 
     Parameters
     ----------
@@ -234,16 +237,41 @@ def randomized_svd(matrix, rank, *, oversample=10, power_iterations=1, rng):
     m = x.shape[1]
     width = min(rank + max(int(oversample), 0), m)
     qt = orthonormal_rows(rng.standard_normal((width, m)) @ x.T)  # (l, D): orth(X Omega)^T
+    energy = squared_norm(matrix)
     # a rank-deficient sketch (fewer than l directions above 1e-7 of the largest) already spans the data's
-    # whole range: X has rank < l, so power iterations would change nothing
-    iterations = max(int(power_iterations), 0) if qt.shape[0] == width else 0
-    for _ in range(iterations):
-        z, _ = np.linalg.qr((qt @ x).T)  # (M, l): orth(X^T Q)
-        qt = orthonormal_rows(z.T @ x.T)
-    ub, s, vt = np.linalg.svd(qt @ x, full_matrices=False)  # Q^T X = Ub S V^T, (l, M)
+    # whole range (X has rank < l): no power iteration can improve it, and Q^T X follows from a few rows of X
+    b = _from_rows(x, qt, energy, rng) if qt.shape[0] < width else None
+    if b is None:
+        for _ in range(max(int(power_iterations), 0)):
+            z, _ = np.linalg.qr((qt @ x).T)  # (M, l): orth(X^T Q)
+            qt = orthonormal_rows(z.T @ x.T)
+        b = qt @ x  # Q^T X, (l, M): the second pass
+    ub, s, vt = np.linalg.svd(b, full_matrices=False)  # Q^T X = Ub S V^T
     keep = resolved(s)
     keep[rank:] = False
     modes, s, right = (ub[:, keep].T @ qt).T, s[keep], vt[keep].T
     if x is not matrix:
         modes, right = right, modes
-    return Decomposition(modes, s, right, squared_norm(matrix), "randomized")
+    return Decomposition(modes, s, right, energy, "randomized")
+
+
+def _from_rows(x, qt, energy, rng):
+    """``Q^T X`` without a second pass when ``X = Q Q^T X``: least squares on a few rows of X, or None.
+
+    With the range exact, ``X[rows] = Q[rows] B`` for ``B = Q^T X``, so a few
+    rows determine B.  They are drawn with probabilities proportional to the
+    leverage scores of Q (its squared row norms: flow modes concentrate near
+    the body, where uniformly drawn rows would leave ``Q[rows]`` ill
+    conditioned; Drineas, Mahoney & Muthukrishnan 2008), 8 l draws.  Accepted
+    only if ``Q[rows]`` is well conditioned and ``||B||_F^2`` accounts for
+    ``||X||_F^2`` to 1e-10 (the energy outside the range would be missing);
+    else None (the caller makes the second pass).
+    """
+    lev = np.einsum("ij,ij->j", qt, qt)
+    rows = np.unique(rng.choice(x.shape[0], size=8 * qt.shape[0], replace=True, p=lev / lev.sum()))
+    q_rows = qt[:, rows].T  # (s, r)
+    sv = np.linalg.svd(q_rows, compute_uv=False)
+    if not sv.size or sv[-1] < 1e-6 * sv[0]:
+        return None
+    b = np.linalg.lstsq(q_rows, x[rows], rcond=None)[0]  # (r, M)
+    return b if abs(squared_norm(b) - energy) <= 1e-10 * energy else None
