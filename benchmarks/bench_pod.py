@@ -105,9 +105,9 @@ def big(smoke):
 
 @pytest.fixture(scope="session")
 def svd_reference(big):
-    tic = time.perf_counter()
+    tic, cpu = time.perf_counter(), time.process_time()
     ref = decompose(big, "svd")
-    return ref, time.perf_counter() - tic
+    return ref, time.perf_counter() - tic, time.process_time() - cpu
 
 
 def accuracy(dec, ref):
@@ -125,10 +125,11 @@ def test_one_read(compare, big):
 
 @pytest.mark.parametrize("label", [m for m in METHODS if m != "svd"])
 def test_leading_modes(compare, big, svd_reference, label):
-    ref, t_ref = svd_reference
+    ref, t_ref, cpu_ref = svd_reference
     kw = METHODS[label]
     out = compare(lambda: decompose(big, **kw), rounds=3, label=f"10 leading modes of {big.shape[0]} x {big.shape[1]}, {label}")
     out["reference_s"], out["speedup"] = t_ref, t_ref / out["optimised_s"]  # numpy's SVD, timed once this session
+    out["info"].update(reference_cpu_s=cpu_ref, cpu_speedup=cpu_ref / out["cpu_min_s"])
     angle, s_err = accuracy(out["result"], ref)
     out["info"].update(reference="numpy thin SVD", max_angle_rad=angle, max_rel_sv_error=s_err)
     # a sanity bound, not a test: the 10 modes' subspace within 1e-2 rad, their energies within 1e-4 (q = 0: a sketch only)
@@ -194,7 +195,7 @@ def growth_matrix(d, m):
 def test_cost_growth(compare, label, growth_case):
     axis, d, m = growth_case
     x = growth_matrix(d, m)
-    out = compare(lambda: decompose(x, **METHODS[label]), rounds=3, label=f"growth {axis}: {d} x {m}, {label}")
+    out = compare(lambda: decompose(x, **METHODS[label]), rounds=5, label=f"growth {axis}: {d} x {m}, {label}")
     out["info"].update(method=label, axis=axis, points=d, snapshots=m)
 
 

@@ -82,7 +82,8 @@ def compare(benchmark, request, smoke):
     ``optimised`` is timed by pytest-benchmark (``pedantic``); before each of
     its rounds the ``reference`` (if any, for its first ``reference_rounds``
     rounds) runs and is timed here.  In smoke mode one round each.  Returns
-    a dict: ``optimised_s`` and ``reference_s`` (medians), ``p99_s``,
+    a dict: ``optimised_s`` and ``reference_s`` (medians of wall time),
+    ``p99_s``, ``cpu_min_s`` (the least CPU time of a round),
     ``speedup`` (reference / optimised), the last ``result`` of
     ``optimised`` and ``reference_result``, and ``info`` (``info`` plus
     whatever the test adds).  What the dict holds when the test ends goes to
@@ -93,7 +94,7 @@ def compare(benchmark, request, smoke):
     def run(optimised, reference=None, rounds=5, reference_rounds=None, label=None, **info):
         rounds = 1 if smoke else int(rounds)
         ref_rounds = rounds if reference_rounds is None else min(rounds, int(reference_rounds))
-        ref_times, out = [], {}
+        ref_times, cpu_times, out = [], [], {}
 
         def setup():
             if reference is not None and len(ref_times) < ref_rounds:
@@ -102,13 +103,16 @@ def compare(benchmark, request, smoke):
                 ref_times.append(time.perf_counter() - tic)
 
         def target():
+            tic = time.process_time()
             out["result"] = optimised()
+            cpu_times.append(time.process_time() - tic)
 
         benchmark.pedantic(target, setup=setup, rounds=rounds)
         data = np.asarray(benchmark.stats.stats.data, dtype=float)
         med = float(np.median(data))
         ref = float(np.median(ref_times)) if ref_times else None
-        out.update(optimised_s=med, p99_s=float(np.percentile(data, 99)), reference_s=ref,
+        # CPU time of this process (one BLAS thread: the work itself), steadier than wall time on a shared machine
+        out.update(optimised_s=med, p99_s=float(np.percentile(data, 99)), cpu_min_s=float(np.min(cpu_times)), reference_s=ref,
                    speedup=(ref / med) if ref else None, info=dict(info), label=label or request.node.name)
         records.append(out)
         return out

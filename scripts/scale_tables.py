@@ -64,21 +64,24 @@ def leading_table(data):
         return []
     shape = rows[0]["label"].split(" of ", 1)[1].split(",")[0]
     lines = [f"### The 10 leading modes of the {shape} speed matrix (one core)", "",
-             f"numpy's thin SVD of the same matrix, timed once in the same run: **{_s(rows[0]['reference_s'])}**; "
+             f"numpy's thin SVD of the same matrix, timed once in the same run: **{_s(rows[0]['reference_s'])}** wall, "
+             f"{_s(rows[0]['reference_cpu_s'])} CPU; "
              f"one read of the data (`np.vdot`, {read[0]['gigabytes']:.2f} GB): {_s(read[0]['optimised_s'])}." if read else "", "",
-             "| method | time (median of 3) | speed-up over numpy's SVD | reads of the data | largest principal angle of the 10 modes [rad] "
+             "| method | wall time (median of 3) | speed-up over numpy's SVD, wall | CPU time (least of 3) | speed-up, CPU | wall time in reads of the data | largest principal angle of the 10 modes [rad] "
              f"| largest relative error of the 10 singular values | peak memory beyond the data ({mem_shape}, a fresh process) |",
-             "|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|"]
     t_read = read[0]["optimised_s"] if read else None
     for r in rows:
         method = r["label"].rsplit(", ", 1)[-1]
         m = mem.get(method)
         peak = "–" if m is None else f"{m['extra_mib']:.0f} MiB (data {m['data_mib']:.0f} MiB)"
-        lines.append(f"| {method} | {_s(r['optimised_s'])} | {r['speedup']:.1f}x | {r['optimised_s'] / t_read:.1f} | {r['max_angle_rad']:.1e} "
+        lines.append(f"| {method} | {_s(r['optimised_s'])} | {r['speedup']:.1f}x | {_s(r['cpu_min_s'])} | {r['cpu_speedup']:.1f}x "
+                     f"| {r['optimised_s'] / t_read:.1f} | {r['max_angle_rad']:.1e} "
                      f"| {r['max_rel_sv_error']:.1e} | {peak} |")
     svd_mem = mem.get("svd")
     if svd_mem:
-        lines.append(f"| svd (numpy, the reference) | {_s(rows[0]['reference_s'])} | 1 | {rows[0]['reference_s'] / t_read:.0f} | 0 | 0 "
+        lines.append(f"| svd (numpy, the reference) | {_s(rows[0]['reference_s'])} | 1 | {_s(rows[0]['reference_cpu_s'])} | 1 "
+                     f"| {rows[0]['reference_s'] / t_read:.0f} | 0 | 0 "
                      f"| {svd_mem['extra_mib']:.0f} MiB (data {svd_mem['data_mib']:.0f} MiB) |")
     return lines + [""]
 
@@ -87,7 +90,7 @@ def growth(data):
     rows = _rows(data, "test_cost_growth")
     out = {}
     for r in rows:
-        out.setdefault((r["method"], r["axis"]), []).append((r["points"] if r["axis"] == "points" else r["snapshots"], r["optimised_s"]))
+        out.setdefault((r["method"], r["axis"]), []).append((r["points"] if r["axis"] == "points" else r["snapshots"], r["cpu_min_s"]))
     fits = {}
     for key, pts in out.items():
         pts.sort()
@@ -99,7 +102,8 @@ def growth(data):
 def growth_table(fits):
     methods = sorted({m for m, _ in fits}, key=list(THEORY).index)
     lines = ["### Cost growth: time against points and snapshots", "",
-             "Time of each method against the number of points D (M = 231 snapshots, the thesis' library) and against the "
+             "CPU time of each method (the least of 5 rounds: on a shared machine the wall time mostly measures the other "
+             "users) against the number of points D (M = 231 snapshots, the thesis' library) and against the "
              "number of snapshots M (D = 20 000 points; beyond 231 the library repeated with a seeded 1 % perturbation), "
              "exponents fitted by least squares on log t against log D and log M:", "",
              "| method | exponent in D: measured | theory | exponent in M: measured | theory | why |", "|---|---|---|---|---|---|"]
@@ -138,7 +142,7 @@ def growth_figure(fits):
             theory = THEORY[m][0 if axis == "points" else 1]
             ax.loglog(x, t, "o-", label=f"{m}: slope {slope:.2f} (theory {theory})")
         ax.set_xlabel(xlabel)
-        ax.set_ylabel("decomposition time [s]")
+        ax.set_ylabel("decomposition CPU time [s]")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
     axes[0].set_title("time against points")

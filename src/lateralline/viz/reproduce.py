@@ -286,10 +286,10 @@ def _run_groups(groups, quick, workers, progress, order):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    # fresh interpreters with one BLAS thread each: the groups share the cores, and a group computes what it
-    # computes in a serial run (no state is inherited from this process)
+    # fresh interpreters (no state inherited from this process) with one BLAS thread each unless the user set the
+    # count: the groups share the cores; a serial run with the same BLAS thread count gives the same numbers
     saved = {k: os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
-    os.environ.update({k: "1" for k in saved})
+    os.environ.update({k: "1" for k, v in saved.items() if v is None})
     try:
         with ProcessPoolExecutor(max_workers=min(workers, len(groups)), mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = {pool.submit(_run_group, g, quick): g for g in groups}
@@ -319,7 +319,11 @@ def run_reproduction(quick=False, progress=None, workers=None):
     workers : int, optional
         Processes for the independent study groups (default
         :func:`default_workers`; 1 runs everything in this process).  The
-        results do not depend on it.
+        workers use one BLAS thread each unless ``OPENBLAS_NUM_THREADS`` (or
+        ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``) is set; the results equal
+        those of a serial run with the same BLAS thread count (the thread
+        count changes the last bits of BLAS sums, which the networks'
+        training amplifies to ~1e-4 relative for the smallest ones).
 
     Returns
     -------
