@@ -182,7 +182,7 @@ def pytest_generate_tests(metafunc):
 
 
 def growth_matrix(d, m):
-    """``d x m`` speeds: the first m snapshots of the library (M = 231) repeated with a seeded perturbation beyond 231."""
+    """``d x m`` speeds: the first m snapshots of the library (M = 231); beyond 231 repeated, each copy scaled by a seeded 1 +- 1 % factor."""
     base = speed_matrix(GROWTH_D[-1])[:, :d].T  # (d, 231)
     if m <= base.shape[1]:
         return np.ascontiguousarray(base[:, :m].T).T  # (d, m) with snapshots contiguous, as POD.fit makes them

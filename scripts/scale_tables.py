@@ -55,6 +55,23 @@ def _rows(data, prefix):
     return [b["extra_info"] for b in data["benchmarks"] if b["name"].startswith(prefix)]
 
 
+def targets(data):
+    rows = {r["label"].rsplit(", ", 1)[-1]: r for r in _rows(data, "test_leading_modes")}
+    best = min(rows.values(), key=lambda r: r["cpu_min_s"]) if rows else None
+    if best is None or "1000000 x 231" not in best["label"]:
+        return []
+    method = best["label"].rsplit(", ", 1)[-1]
+    verdict = "met" if best["cpu_min_s"] < 0.5 else "not met"
+    return ["### Target", "",
+            f"Issue 14: the 10 leading modes of the 231 x 10^6 matrix in under 0.5 s on one core. Fastest here: `{method}`, "
+            f"{_s(best['cpu_min_s'])} of CPU ({_s(best['optimised_s'])} wall on the shared machine), {best['cpu_speedup']:.0f} times "
+            f"faster than numpy's SVD in the same run, exact to {best['max_angle_rad']:.0e} rad: target **{verdict}**. "
+            "Its cost is one product of the data with a 231 x 22 test matrix (2 D M l = 10^10 flops), the "
+            "orthonormalisation of the 22 x 10^6 sketch, and one read for the energy; the second product pass of the "
+            "textbook algorithm is replaced by a least-squares solve on ~170 leverage-sampled rows, valid because the "
+            "sketch is rank-deficient (the range is exact) and checked by the energy.", ""]
+
+
 def leading_table(data):
     rows = _rows(data, "test_leading_modes")
     read = _rows(data, "test_one_read")
@@ -104,7 +121,8 @@ def growth_table(fits):
     lines = ["### Cost growth: time against points and snapshots", "",
              "CPU time of each method (the least of 5 rounds: on a shared machine the wall time mostly measures the other "
              "users) against the number of points D (M = 231 snapshots, the thesis' library) and against the "
-             "number of snapshots M (D = 20 000 points; beyond 231 the library repeated with a seeded 1 % perturbation), "
+             "number of snapshots M (D = 20 000 points; beyond 231 the library repeated, each copy of a snapshot scaled by a "
+             "seeded random factor 1 ± 1 %, so the rank stays 21), "
              "exponents fitted by least squares on log t against log D and log M:", "",
              "| method | exponent in D: measured | theory | exponent in M: measured | theory | why |", "|---|---|---|---|---|---|"]
     for m in methods:
@@ -161,7 +179,7 @@ def dask_table(data):
         "### Out of core on a dask cluster", "",
         f"A netCDF store of the library on {r['points']:,} fluid points ({r['snapshots']} snapshots of u and v: "
         f"{r['store_gb']:.2f} GB on disk; the speed matrix alone {r['speed_matrix_gb']:.2f} GB), written band by band "
-        f"(`save_snapshot_bands`, {_s(r['store_write_s'])}; 0 if cached), opened lazily (`open_snapshots_lazy`, 2^14 points per chunk) "
+        f"(`save_snapshot_bands`{', ' + _s(r['store_write_s']) if r['store_write_s'] > 1 else ', cached from an earlier run'}), opened lazily (`open_snapshots_lazy`, 2^14 points per chunk) "
         f"and decomposed by `POD('speed', method='dask', rank=10)` on a local cluster of {r['worker_limit']} workers "
         f"(one thread each): **{_s(r['optimised_s'])}**, the workers' peak resident memory {r['worker_peak_mib']:.0f} MiB "
         f"each, {r['modes']} modes, s₁/s₁₀ = {r['s1_over_s10']:.3g}. Two passes over the store: the TSQR factor R "
@@ -205,7 +223,7 @@ def main():
         "(a rank-deficient sketch is detected); the default l = 20 (rank 10 + oversample 10) is one direction short and "
         "needs its power iteration.", "",
     ]
-    lines += leading_table(data) + growth_table(fits) + dask_table(data)
+    lines += targets(data) + leading_table(data) + growth_table(fits) + dask_table(data)
     lines += ["![POD time against points and snapshots, per method](img/pod_cost_growth.png)", ""]
     if fits:
         growth_figure(fits)
