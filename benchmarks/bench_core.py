@@ -65,7 +65,7 @@ def main():
         t_params = time.perf_counter() - tic
         est = filt.estimate()
         t_pred = _median_time(lambda: mapping.predict(est.map), 50)
-        t_sum = _median_time(lambda: params.summarise(filt.posterior_), 20)
+        t_sum = _median_time(lambda: params.summarise(filt.posterior_points()), 20)
         print(f"[{label}] MLP mapping fit ({sc.mapping.hidden} hidden, {sc.mapping.restarts} restarts) {t_map:.2f} s, "
               f"posterior push-forward set-up {t_params * 1e3:.0f} ms, mapping of the MAP {t_pred * 1e6:.0f} us, "
               f"alpha/Q marginals per sample {t_sum * 1e3:.2f} ms")

@@ -305,8 +305,18 @@ def filter_grid(sc: Scenario, pod: POD):
         raise ConfigError(f"filter.margin must be non-negative, got {fs.margin!r}")
     if not fs.diffusion:
         raise ConfigError("filter.diffusion must hold at least one value")
+    checks = [
+        (fs.particles >= 10, f"filter.particles must be at least 10, got {fs.particles!r}"),
+        (fs.roughening >= 0, f"filter.roughening must be non-negative, got {fs.roughening!r}"),
+        (fs.sigma_factor > 0, f"filter.sigma_factor must be positive, got {fs.sigma_factor!r}"),
+        (fs.moving_points == 0 or fs.moving_points >= 3, f"filter.moving_points must be 0 (automatic) or at least 3, got {fs.moving_points!r}"),
+        (fs.seed >= 0, f"filter.seed must be a non-negative integer, got {fs.seed!r}"),
+    ]
+    for ok, message in checks:
+        if not ok:
+            raise ConfigError(message)
     max_nodes = 2.0e7
-    if fs.grid_points ** o > max_nodes:
+    if fs.kind in ("grid", "moving_grid") and fs.grid_points ** o > max_nodes:
         fit = int(np.floor(max_nodes ** (1.0 / o)))
         raise ConfigError(
             f"filter grid of {fs.grid_points}^{o} = {float(fs.grid_points) ** o:.3g} nodes is too large "

@@ -232,8 +232,13 @@ class _ScriptedFilter:
     def reset(self):
         self.k, self.dts, self.z = 0, [], []
 
-    def predict(self, dt):
+    def predict(self, dt, control=None):
         self.dts.append(dt)
+
+    def posterior_points(self):
+        from lateralline.estimation import PosteriorPoints
+
+        return PosteriorPoints(self.nodes, self.posterior_)
 
     def update(self, z):
         self.z.append(np.array(z, dtype=float))
@@ -259,9 +264,9 @@ def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
     kp, ki, kd, alpha_des = 0.8, 0.3, 0.01, 0.01
     script = 0.03 * np.cos(np.arange(n))  # the "estimates" [rad], unrelated to the true angle
     filt = _ScriptedFilter(script)
-    nodes = np.array([[0.3, -0.1], [0.3, 0.0], [0.3, 0.1], [0.3, 0.2]])
+    filt.nodes = np.array([[0.3, -0.1], [0.3, 0.0], [0.3, 0.1], [0.3, 0.2]])
     edges = np.linspace(-0.3, 0.3, 13)
-    params = ParameterPosterior(nodes, _Identity(), edges, np.linspace(0.2, 0.4, 5))
+    params = ParameterPosterior(_Identity(), edges, np.linspace(0.2, 0.4, 5))
     # an offline model made of stand-ins: the loop may use only what the Estimator and the truth need
     model = SimpleNamespace(
         body=body, layout=layout, noise=_NoNoise(), mapping=_Identity(), circulation=0.0, n_modes=2, alpha_edges=edges,

@@ -168,7 +168,7 @@ def gaussian_on_nodes(nodes, mean, cov, shape):
 
 def toy_filter(correlated=True, n=(153, 137), lower=(-1.5, -2.0), upper=(2.3, 1.4)):
     model = LinearModel(H3, B3, NoiseModel(SIGMA3), correlated)
-    return GridBayesFilter(model, np.array(lower), np.array(upper), n, Static()), model
+    return GridBayesFilter(model, np.array(lower), np.array(upper), n, Static(2)), model
 
 
 @pytest.mark.parametrize("correlated", [True, False])
@@ -312,7 +312,7 @@ def test_filter_converges_to_truth(foil_model):
     # solution -Lambda of D(L) = D(-L) is far outside); 81 nodes keep the
     # spacing at half the 64-measurement sd
     half = 5 * sd1 / 2
-    filt = GridBayesFilter(m, truth - half, truth + half, 81, Static())
+    filt = GridBayesFilter(m, truth - half, truth + half, 81, Static(2))
     rng = np.random.default_rng(24)
     b = difference_matrix(4)
     results = {}
@@ -355,22 +355,22 @@ def test_missing_sensor_equals_reduced_layout(foil_model):
     for correlated in (True, False):
         model4 = PressureDifferences(fm.pod, fm.layout, 2, fm.noise, correlated=correlated)
         model3 = PressureDifferences(fm.pod, layout3, 2, noise3, correlated=correlated)
-        f4 = GridBayesFilter(model4, lo, hi, 41, Static())
-        f3 = GridBayesFilter(model3, lo, hi, 41, Static())
+        f4 = GridBayesFilter(model4, lo, hi, 41, Static(2))
+        f3 = GridBayesFilter(model3, lo, hi, 41, Static(2))
         e4 = f4.update(z_nan)
         e3 = f3.update(z[~touching])
         # same information, same posterior (rounding only)
         np.testing.assert_allclose(f4.posterior_, f3.posterior_, rtol=0, atol=1e-12 * f3.posterior_.max())
         np.testing.assert_allclose(e4.mean, e3.mean, atol=1e-12)
         # and it differs from using all four sensors
-        full = GridBayesFilter(model4, lo, hi, 41, Static())
+        full = GridBayesFilter(model4, lo, hi, 41, Static(2))
         full.update(z)
         assert np.max(np.abs(full.posterior_ - f3.posterior_)) > 1e-3 * f3.posterior_.max()
 
 
 def test_single_missing_difference_is_rejected(foil_model):
     fm = foil_model
-    filt = GridBayesFilter(fm.model, fm.truth - 0.5, fm.truth + 0.5, 11, Static())
+    filt = GridBayesFilter(fm.model, fm.truth - 0.5, fm.truth + 0.5, 11, Static(2))
     z = fm.model.predict(fm.truth)
     z[0] = np.nan  # pair 12 missing although sensors 1 and 2 report in other pairs
     with pytest.raises(ConfigError):
@@ -383,18 +383,18 @@ def test_filter_config_errors(foil_model):
     m, noise = fm.model, fm.noise
     lo, hi = np.array([0.0, -1.0]), np.array([1.0, 1.0])
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, np.array([0.0]), np.array([1.0]), 11, Static())  # wrong length
+        GridBayesFilter(m, np.array([0.0]), np.array([1.0]), 11, Static(2))  # wrong length
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, lo, np.array([1.0, -1.0]), 11, Static())  # upper == lower
+        GridBayesFilter(m, lo, np.array([1.0, -1.0]), 11, Static(2))  # upper == lower
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, hi, lo, 11, Static())  # upper < lower
+        GridBayesFilter(m, hi, lo, 11, Static(2))  # upper < lower
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, lo, hi, 2, Static())
+        GridBayesFilter(m, lo, hi, 2, Static(2))
     with pytest.raises(ConfigError):
-        GridBayesFilter(m, lo, hi, [11, 1], Static())
+        GridBayesFilter(m, lo, hi, [11, 1], Static(2))
     with pytest.raises(ConfigError):
         PressureDifferences(fm.pod, fm.layout, 2, NoiseModel.absolute(1.0, 3))  # 3 sigmas, 4 sensors
-    filt = GridBayesFilter(m, lo, hi, [11, 9], Static())
+    filt = GridBayesFilter(m, lo, hi, [11, 9], Static(2))
     assert filt.shape_ == (11, 9) and filt.nodes.shape == (99, 2)
     for bad in (np.zeros(5), np.zeros(7), np.zeros((2, 6))):
         with pytest.raises(ConfigError):

@@ -11,6 +11,7 @@ import pytest
 from scipy.stats import norm
 
 from lateralline.errors import ConfigError, ModelFileError
+from lateralline.estimation import PosteriorPoints
 from lateralline.estimation.parameters import ParameterPosterior
 from lateralline.bodies import joukowski_foil
 from lateralline.estimation import InterpolationMapping, MLPMapping
@@ -161,8 +162,8 @@ def test_gaussian_posterior_marginals_and_interval():
     w = np.exp(-0.5 * ((g1 - mu) / sd) ** 2) * np.exp(-0.5 * ((g0 - 0.3) / 0.01) ** 2)
     w /= w.sum()
     edges = np.linspace(-0.2, 0.2, 81)
-    pp = ParameterPosterior(nodes, _Identity(), edges, np.linspace(0.2, 0.4, 41), credibility=0.9, spacing=[0.001, 0.001])
-    s = pp.summarise(w)
+    pp = ParameterPosterior(_Identity(), edges, np.linspace(0.2, 0.4, 41), credibility=0.9)
+    s = pp.summarise(PosteriorPoints(nodes, w.ravel(), np.diag([0.0005, 0.0005])))
     assert np.sum(s.alpha_density * np.diff(edges)) == pytest.approx(1.0, abs=1e-9)
     centres = 0.5 * (edges[1:] + edges[:-1])
     np.testing.assert_allclose(s.alpha_density, norm.pdf(centres, mu, sd), atol=0.02 * norm.pdf(0, 0, sd))
@@ -177,19 +178,19 @@ def test_point_masses_and_cell_spreading():
     nodes = np.array([[0.3, -0.1], [0.3, 0.0], [0.3, 0.1]])
     w = np.ones(3) / 3
     edges = np.linspace(-0.3, 0.3, 61)
-    spread = ParameterPosterior(nodes, _Identity(), edges, [0.2, 0.4], credibility=0.5, spacing=[0.05, 0.1]).summarise(w)
+    spread = ParameterPosterior(_Identity(), edges, [0.2, 0.4], credibility=0.5).summarise(PosteriorPoints(nodes, w, np.diag([0.025, 0.05])))
     np.testing.assert_allclose(spread.alpha_interval, [-0.075, 0.075], atol=1e-9)
     inside = np.abs(0.5 * (edges[1:] + edges[:-1])) < 0.15
     np.testing.assert_allclose(spread.alpha_density[inside], 1 / 0.3, rtol=1e-9)
     np.testing.assert_allclose(spread.alpha_density[~inside], 0.0, atol=1e-9)
-    point = ParameterPosterior(nodes, _Identity(), edges, [0.2, 0.4], credibility=0.5).summarise(w)
+    point = ParameterPosterior(_Identity(), edges, [0.2, 0.4], credibility=0.5).summarise(PosteriorPoints(nodes, w))
     assert point.alpha_median == pytest.approx(0.0, abs=1e-9)
 
 
 def test_posterior_size_checked():
-    pp = ParameterPosterior(np.zeros((10, 2)), _Identity(), [0, 1], [0, 1])
+    pp = ParameterPosterior(_Identity(), [0, 1], [0, 1])
     with pytest.raises(ConfigError, match="10"):
-        pp.summarise(np.ones(9) / 9)
+        pp.summarise(PosteriorPoints(np.zeros((10, 2)), np.ones(9) / 9))
 
 
 # ------------------------------------------------------------------- files
@@ -352,7 +353,8 @@ def test_speed_density_spreads_over_the_speed_image_of_each_cell():
 
     nodes = np.array([[0.0, 0.0], [0.02, 0.0]])
     q_edges = np.linspace(0.28, 0.33, 11)
-    s = ParameterPosterior(nodes, Linear(), np.linspace(-0.1, 0.1, 41), q_edges, credibility=0.6, spacing=[0.02, 0.1]).summarise([0.5, 0.5])
+    s = ParameterPosterior(Linear(), np.linspace(-0.1, 0.1, 41), q_edges, credibility=0.6).summarise(
+        PosteriorPoints(nodes, np.array([0.5, 0.5]), np.diag([0.01, 0.05])))
     np.testing.assert_allclose(s.speed_density, [0, 0, 25, 25, 50, 50, 25, 25, 0, 0], rtol=1e-9, atol=1e-9)
     assert s.speed_median == pytest.approx(0.305, abs=1e-12)
     # 20 % below 0.29 + 0.2 / 25 = 0.298, 20 % above 0.32 - 0.2 / 25 = 0.312

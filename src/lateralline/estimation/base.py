@@ -1,9 +1,12 @@
 """What is pluggable in the estimation stage, as structural protocols, and what a filter reports.
 
 A filter (:class:`Filter`) assimilates one vector of pairwise pressure
-differences at a time; a transition model (:class:`TransitionModel`) is its
-prior over one time step; a mapping (:class:`Mapping`) turns POD
-coefficients into the flow parameters (alpha, Q).  Implementations satisfy
+differences at a time and describes its posterior by weighted points
+(:class:`PosteriorPoints`: grid nodes, moving nodes, particles or a
+Gaussian's fixed quadrature points); a transition model
+(:class:`TransitionModel`) is its prior over one time step, in the linear-
+Gaussian form ``Lambda' = F Lambda + b + w`` (:class:`LinearStep`); a mapping
+(:class:`Mapping`) turns POD coefficients into the flow parameters (alpha, Q).  Implementations satisfy
 the protocols by their methods; nothing inherits from them, and no stage
 branches on the type of the object it is given.
 """
@@ -15,7 +18,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["FilterEstimate", "Filter", "TransitionModel", "Mapping"]
+__all__ = ["FilterEstimate", "PosteriorPoints", "Filter", "TransitionModel", "Mapping"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +55,30 @@ class FilterEstimate:
     on_boundary: bool = False
 
 
+@dataclass(frozen=True, eq=False)
+class PosteriorPoints:
+    """A filter's posterior as weighted points in coefficient space (what the (alpha, Q) summary reads).
+
+    Parameters
+    ----------
+    points : numpy.ndarray, shape (P, O)
+        Grid nodes, moving-grid nodes, particles or a Gaussian's fixed
+        quadrature points.  A filter whose points do not move returns the
+        *same* array object every time (the summary then evaluates the
+        mapping once); points that move come in a new array.
+    weights : numpy.ndarray, shape (P,)
+        Probabilities (non-negative, summing to one).
+    cell : numpy.ndarray, shape (O, O) or None
+        Half-edge vectors (columns) of the cell around each point: each
+        point's probability is spread over the cell ``point + cell @ u``,
+        ``u`` in [-1, 1]^O; None for point masses (particles, quadrature).
+    """
+
+    points: np.ndarray
+    weights: np.ndarray
+    cell: np.ndarray | None = None
+
+
 @runtime_checkable
 class Filter(Protocol):
     """A recursive Bayesian filter over O POD coefficients."""
@@ -59,8 +86,16 @@ class Filter(Protocol):
     def reset(self, prior=None):
         """Start again from ``prior`` (the filter's own default if None)."""
 
-    def predict(self, dt):
-        """Propagate the posterior over ``dt`` seconds (``dt >= 0``)."""
+    def predict(self, dt, control=None):
+        """Propagate the posterior over one step.
+
+        Parameters
+        ----------
+        dt : float
+            Time step [s], non-negative.
+        control : object, optional
+            The transition model's known input over the step (e.g. a turn rate [rad/s]).
+        """
 
     def update(self, z) -> FilterEstimate:
         """Assimilate pairwise differences ``z`` [Pa] (shape (K,), NaN missing; None skips the update)."""
@@ -68,27 +103,36 @@ class Filter(Protocol):
     def estimate(self) -> FilterEstimate:
         """The current posterior's summary."""
 
+    def posterior_points(self) -> PosteriorPoints:
+        """The current posterior as weighted points."""
+
 
 @runtime_checkable
 class TransitionModel(Protocol):
-    """The prior of the coefficients over one step, ``Pr(Lambda(t) | Lambda(t - dt))`` (eq. 2.12)."""
+    """The prior of the coefficients over one step, ``Pr(Lambda(t) | Lambda(t - dt))`` (eq. 2.12).
 
-    def propagate(self, density, spacing, dt):
-        """Predicted density on the same grid.
+    Every transition model is linear-Gaussian over a step: ``Lambda(t) =
+    F Lambda(t - dt) + b + w``, ``w ~ N(0, C)``; grid filters propagate
+    densities with :meth:`LinearStep.propagate
+    <lateralline.estimation.transition.LinearStep.propagate>`, Gaussian and
+    particle filters use ``F``, ``b`` and ``C`` directly.
+    """
+
+    def step(self, dt, control=None):
+        """The step over ``dt`` seconds.
 
         Parameters
         ----------
-        density : numpy.ndarray, shape (n_1, ..., n_O)
-            Posterior on the grid.
-        spacing : numpy.ndarray, shape (O,)
-            Grid spacing per coefficient.
         dt : float
-            Time step [s].
+            Time step [s], non-negative.
+        control : float or numpy.ndarray, optional
+            The known input over the step (e.g. the robot's turn rate
+            [rad/s] for :class:`~lateralline.estimation.KnownRotation`);
+            models without an input ignore it.
 
         Returns
         -------
-        numpy.ndarray, same shape
-            The prior for the next update (need not sum to one).
+        lateralline.estimation.transition.LinearStep
         """
 
 

@@ -1,10 +1,24 @@
-"""Grid (point-mass) recursive Bayesian filter over POD coefficients (eq. 2.10-2.12).
+"""Grid (point-mass) recursive Bayesian filter over POD coefficients (eq. 2.10-2.12), on a fixed dense grid.
 
 The density lives on a regular grid over the O coefficients.  Each step:
 ``predict(dt)`` convolves the posterior with the transition model (Chapman-
 Kolmogorov), ``update(z)`` multiplies by the Gaussian likelihood of the
 pressure differences, computed in log space and normalised.  The model
-prediction ``D_s`` on the grid is fixed, so it is computed once.
+prediction ``D_s`` on the grid is fixed, so it is computed (and whitened)
+once per set of reporting sensors.
+
+What makes it fast, without changing its numbers: the posterior is kept
+exactly zero below ``support`` (1e-30) times its maximum, and every step
+works on the bounding box of what is left (plus the diffusion kernel's
+reach) instead of the whole grid.  A density that small moves no sum in
+float64 (each sum carries ~1e-16 relative rounding), so the estimates are
+those of the full grid to rounding.  The one case where the dropped tail
+could matter, a measurement whose likelihood is more than ~1e-260 times
+larger outside the box than anywhere inside it, is detected (the best
+chi-square over the whole grid is computed every update, it is the misfit
+anyway) and that update is then done on the whole grid.  The search for the
+best chi-square uses float32 whitened predictions (half the memory
+traffic); the misfit reported is recomputed in float64 at the node found.
 """
 
 from __future__ import annotations
@@ -13,9 +27,43 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import FilterEstimate
+from .base import FilterEstimate, PosteriorPoints
+from .lattice import refine_peak, weighted_moments
+from .transition import diffuse_axis, discrete_gaussian_kernel
 
-__all__ = ["GridBayesFilter"]
+__all__ = ["GridBayesFilter", "check_bounds"]
+
+_FLOOR = 1e-300  # the prior's floor in log space
+_LOG_FLOOR = float(np.log(_FLOOR))
+
+
+def check_bounds(model, lower, upper):
+    """Grid bounds as float arrays of shape (O,), checked.
+
+    Parameters
+    ----------
+    model : MeasurementModel
+        Gives O.
+    lower, upper : array_like, shape (O,)
+        Bounds per coefficient.
+
+    Returns
+    -------
+    lower, upper : numpy.ndarray, shape (O,)
+
+    Raises
+    ------
+    ConfigError
+        On a wrong length or ``upper <= lower``.
+    """
+    lower = np.asarray(lower, dtype=float)
+    upper = np.asarray(upper, dtype=float)
+    o = model.n_modes
+    if lower.shape != (o,) or upper.shape != (o,):
+        raise ConfigError(f"grid bounds must have {o} entries, got {lower.shape} and {upper.shape}")
+    if np.any(upper <= lower):
+        raise ConfigError(f"grid upper bounds {upper.tolist()} must exceed lower bounds {lower.tolist()}")
+    return lower, upper
 
 
 class GridBayesFilter:
@@ -32,7 +80,10 @@ class GridBayesFilter:
     n_points : int or array_like of int, shape (O,)
         Grid nodes per coefficient.
     transition : TransitionModel
-        Prior over one step: ``propagate(density, spacing, dt)``.
+        Prior over one step: ``step(dt, control)``.
+    support : float
+        Posterior values below ``support`` times the maximum are set to zero
+        (0 keeps the whole grid every step).
 
     Attributes
     ----------
@@ -40,36 +91,40 @@ class GridBayesFilter:
         Node coordinates per coefficient.
     posterior_, prior_ : numpy.ndarray, shape (n_1, ..., n_O)
         Densities (normalised to sum 1) after the last update / prediction.
-    log_likelihood_ : numpy.ndarray or None
-        Log-likelihood of the last measurement on the grid.
+    box_ : tuple of slice
+        Bounding box of the posterior's non-zero values.
     misfit_ : float
-        Smallest chi-square ``-2 max log_likelihood_`` of the last update
-        (NaN if it had no data).
+        Smallest chi-square ``-2 max log-likelihood`` of the last update over
+        the whole grid (NaN if it had no data).
     dof_ : int
         Independent outputs of the last update (rows of the model's whitener):
         N - 1 of the reporting sensors for the exact likelihood of the
         differences, all their pairs for eq. 2.11.
+    full_updates_ : int
+        Updates that had to use the whole grid since the last reset.
     """
 
-    def __init__(self, model: MeasurementModel, lower, upper, n_points, transition):
-        lower = np.asarray(lower, dtype=float)
-        upper = np.asarray(upper, dtype=float)
+    def __init__(self, model: MeasurementModel, lower, upper, n_points, transition, support=1e-30):
+        lower, upper = check_bounds(model, lower, upper)
         o = model.n_modes
-        if lower.shape != (o,) or upper.shape != (o,):
-            raise ConfigError(f"grid bounds must have {o} entries, got {lower.shape} and {upper.shape}")
-        if np.any(upper <= lower):
-            raise ConfigError(f"grid upper bounds {upper.tolist()} must exceed lower bounds {lower.tolist()}")
         n = np.broadcast_to(np.asarray(n_points, dtype=int), (o,))
         if np.any(n < 3):
             raise ConfigError(f"filter grid needs at least 3 nodes per coefficient, got {n.tolist()}")
+        if not 0 <= support < 1e-20:
+            raise ConfigError(f"grid support threshold must be in [0, 1e-20), got {support!r}")
         self.model = model
         self.transition = transition
+        self.support = float(support)
+        self.lower_ = lower
         self.axes_ = [np.linspace(lo, hi, k) for lo, hi, k in zip(lower, upper, n)]
         self.spacing_ = (upper - lower) / (n - 1)
         self.shape_ = tuple(int(k) for k in n)
+        self.size_ = int(np.prod(self.shape_))
         mesh = np.meshgrid(*self.axes_, indexing="ij")
         self._nodes = np.stack([m.ravel() for m in mesh], axis=1)  # (G, O)
         self._pred = model.predict(self._nodes)  # (G, K)
+        self._cell = np.diag(0.5 * self.spacing_)
+        self._full = tuple(slice(0, k) for k in self.shape_)
         self._cache = {}
         self.reset()
 
@@ -77,6 +132,23 @@ class GridBayesFilter:
     def nodes(self):
         """All grid nodes, shape (G, O)."""
         return self._nodes
+
+    # ------------------------------------------------------------ the box
+    def _box_of(self, density, region):
+        """Bounding box (inside ``region``) of ``density[region] > support * max``."""
+        sub = density[region]
+        keep = sub > self.support * sub.max()
+        box = []
+        for axis, sl in enumerate(region):
+            other = tuple(a for a in range(keep.ndim) if a != axis)
+            hit = np.flatnonzero(keep.any(axis=other) if other else keep)
+            box.append(slice(sl.start + int(hit[0]), sl.start + int(hit[-1]) + 1))
+        return tuple(box)
+
+    def _write(self, target, old, new, values):
+        """Zero ``target[old]``, then write ``values`` into ``target[new]``."""
+        target[old] = 0.0
+        target[new] = values
 
     def reset(self, prior=None):
         """Start again from ``prior`` (shape of the grid), or a uniform density."""
@@ -87,24 +159,60 @@ class GridBayesFilter:
             raise ConfigError(f"prior must be a non-negative array of shape {self.shape_}")
         self.posterior_ = prior / prior.sum()
         self.prior_ = self.posterior_.copy()
-        self.log_likelihood_ = None
+        self.box_ = self._full
+        self._prior_box = self._full
         self.misfit_, self.dof_ = float("nan"), 0
+        self.full_updates_ = 0
 
-    def predict(self, dt):
-        """Propagate the posterior over ``dt`` seconds into the prior."""
+    def predict(self, dt, control=None):
+        """Propagate the posterior over ``dt`` seconds into the prior.
+
+        Parameters
+        ----------
+        dt : float
+            Time step [s], non-negative.
+        control : object, optional
+            The transition model's known input (see its ``step``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_1, ..., n_O)
+            The prior (normalised).
+        """
         if not dt >= 0:
             raise ConfigError(f"time step must be non-negative, got {dt!r} s")
-        prior = self.transition.propagate(self.posterior_, self.spacing_, dt)
-        total = prior.sum()
-        self.prior_ = prior / total if total > 0 else np.full(self.shape_, 1.0 / prior.size)
-        self.posterior_ = self.prior_.copy()
+        step = self.transition.step(dt, control)
+        o = len(self.shape_)
+        if step.matrix.shape != (o, o):
+            raise ConfigError(f"the transition model has {step.matrix.shape[0]} coefficients, the filter {o}")
+        old = self._prior_box
+        if step.is_identity and step.is_diagonal:
+            sig = step.diffusion_cells(self.spacing_)
+            reach = [(discrete_gaussian_kernel(s).size // 2 if s > 0 else 0) for s in sig]
+            box = tuple(slice(max(0, b.start - r), min(n, b.stop + r)) for b, r, n in zip(self.box_, reach, self.shape_))
+            out = self.posterior_[box]
+            for axis, s in enumerate(sig):
+                out = diffuse_axis(out, s, axis)
+        else:
+            box = self._full
+            out = step.propagate(self.posterior_, self.spacing_, origin=self.lower_)
+        total = out.sum()
+        if total > 0:
+            out = out / total
+        else:
+            box, out = self._full, np.full(self.shape_, 1.0 / self.size_)
+        self._write(self.prior_, old, box, out)
+        self._write(self.posterior_, self.box_, box, out)
+        self._prior_box = self.box_ = box
         return self.prior_
 
     def _whitened(self, available):
         key = available.tobytes()
         if key not in self._cache:
             w = self.model.whitener(available)
-            self._cache[key] = (w, self._pred @ w.T)
+            pw = self._pred @ w.T  # (G, R)
+            half = 0.5 * np.einsum("gr,gr->g", pw, pw)
+            self._cache[key] = (w, pw.reshape(self.shape_ + (w.shape[0],)), pw.T.astype(np.float32), half.astype(np.float32))
         return self._cache[key]
 
     def update(self, z):
@@ -126,18 +234,36 @@ class GridBayesFilter:
             z = np.asarray(z, dtype=float)
             if z.shape != (self.model.n_outputs,):
                 raise ConfigError(f"measurement must have {self.model.n_outputs} outputs, got shape {z.shape}")
-            w, pred_w = self._whitened(np.isfinite(z))
+            w, pw, pw32, half32 = self._whitened(np.isfinite(z))
             if w.shape[0]:
-                resid = pred_w - w @ np.nan_to_num(z)
-                loglik = -0.5 * np.einsum("gr,gr->g", resid, resid).reshape(self.shape_)
-                self.log_likelihood_ = loglik
-                self.misfit_ = float(-2.0 * loglik.max())
+                self._assimilate(w @ np.nan_to_num(z), pw, pw32, half32)
                 self.dof_ = int(w.shape[0])
-                logpost = np.log(np.maximum(self.prior_, 1e-300)) + loglik
-                logpost -= logpost.max()
-                post = np.exp(logpost)
-                self.posterior_ = post / post.sum()
         return self.estimate()
+
+    def _assimilate(self, zw, pw, pw32, half32):
+        # the best node over the whole grid: max of zw.pw - |pw|^2/2 in float32, its chi-square in float64
+        best = int(np.argmax(zw.astype(np.float32) @ pw32 - half32))
+        r = pw.reshape(-1, zw.size)[best] - zw
+        self.misfit_ = float(r @ r)
+        box = self._prior_box
+        for attempt in range(2):
+            resid = pw[box] - zw
+            logpost = np.log(np.maximum(self.prior_[box], _FLOOR)) - 0.5 * np.einsum("...r,...r->...", resid, resid)
+            peak = logpost.max()
+            outside = self.size_ - logpost.size
+            # a node outside the box holds the floor prior and a likelihood of at most exp(-misfit/2) (+1: the float32 search)
+            if outside == 0 or np.log(outside) + _LOG_FLOOR - 0.5 * self.misfit_ + 1.0 - peak < np.log(1e-18):
+                break
+            box = self._full
+            self.full_updates_ += 1
+        logpost -= peak
+        post = np.exp(logpost, out=logpost)
+        post /= post.sum()
+        self._write(self.posterior_, self.box_, box, post)
+        self.box_ = self._box_of(self.posterior_, box) if self.support > 0 else box
+        if self.box_ != box:  # drop what lies below the support in the margin of the box
+            keep = self.posterior_[self.box_].copy()
+            self._write(self.posterior_, box, self.box_, keep)
 
     def estimate(self):
         """MAP, mean, covariance and misfit of the current posterior.
@@ -147,40 +273,25 @@ class GridBayesFilter:
         FilterEstimate
             ``on_boundary`` is True when the best node lies on the edge of the grid.
         """
-        post = self.posterior_
-        flat = post.ravel()
-        mean = flat @ self._nodes
-        dev = self._nodes - mean
-        cov = (dev * flat[:, None]).T @ dev
-        idx = np.unravel_index(int(np.argmax(flat)), self.shape_)
+        box = self.box_
+        sub = self.posterior_[box]
+        local = np.unravel_index(int(np.argmax(sub)), sub.shape)
+        idx = tuple(int(i) + b.start for i, b in zip(local, box))
+        if box == self._full:
+            mean, cov = weighted_moments(self._nodes, self.posterior_.ravel())
+        else:
+            mesh = np.meshgrid(*[ax[b] for ax, b in zip(self.axes_, box)], indexing="ij")
+            mean, cov = weighted_moments(np.stack([m.ravel() for m in mesh], axis=1), sub.ravel())
         node = np.array([ax[i] for ax, i in zip(self.axes_, idx)])
-        refined = node + self._refine_peak(post, idx) * self.spacing_
+        refined = node + refine_peak(self.posterior_, idx) * self.spacing_
         edge = any(i in (0, n - 1) for i, n in zip(idx, self.shape_))
         return FilterEstimate(map=refined, map_node=node, mean=mean, cov=cov, misfit=self.misfit_, dof=self.dof_, on_boundary=edge)
 
-    def _refine_peak(self, post, idx):
-        """Offset (in cells) of the peak of a quadratic fitted around node ``idx``."""
-        o = len(idx)
-        if any(i == 0 or i == n - 1 for i, n in zip(idx, self.shape_)):
-            return np.zeros(o)
-        offsets = np.stack(np.meshgrid(*([np.arange(-1, 2)] * o), indexing="ij"), axis=-1).reshape(-1, o)
-        window = post[tuple(slice(i - 1, i + 2) for i in idx)]
-        logp = np.log(np.maximum(window.reshape(-1), 1e-300))
-        iu = np.triu_indices(o)
-        design = np.concatenate(
-            [np.ones((offsets.shape[0], 1)), offsets, offsets[:, iu[0]] * offsets[:, iu[1]]], axis=1
-        )
-        coef, *_ = np.linalg.lstsq(design, logp, rcond=None)
-        grad = coef[1 : 1 + o]
-        hess = np.zeros((o, o))
-        hess[iu] = coef[1 + o :]
-        hess = hess + hess.T  # diagonal doubled: d2/dx2 of a x^2 is 2a
-        try:
-            eig = np.linalg.eigvalsh(hess)
-            if np.all(eig < 0):
-                step = -np.linalg.solve(hess, grad)
-                if np.all(np.abs(step) <= 1.0):
-                    return step
-        except np.linalg.LinAlgError:
-            pass
-        return np.zeros(o)
+    def posterior_points(self):
+        """The grid nodes (the same array every call), their probabilities and the cell half-widths.
+
+        Returns
+        -------
+        PosteriorPoints
+        """
+        return PosteriorPoints(self._nodes, self.posterior_.ravel(), self._cell)

@@ -166,7 +166,7 @@ class LiveModel(Protocol):
         """A fresh filter with its prior."""
 
     def make_parameters(self, filt):
-        """The (alpha, Q) posterior summariser of ``filt``'s posterior."""
+        """The (alpha, Q) summariser of ``filt``'s posterior points (:class:`~lateralline.estimation.ParameterPosterior`)."""
 
 
 class Estimator:
@@ -232,7 +232,7 @@ class Estimator:
             )
         return self.model.measurement.observe(p)
 
-    def update(self, t, pressures) -> Estimate:
+    def update(self, t, pressures, control=None) -> Estimate:
         """Assimilate one sample.
 
         Parameters
@@ -242,6 +242,12 @@ class Estimator:
         pressures : array_like, shape (N,)
             Gauge pressures of the N sensors [Pa], in the model's sensor
             order; NaN marks a missing reading (its pairs are dropped).
+        control : float, optional
+            The known input of the filter's transition model over the
+            interval since the previous sample: for ``filter.motion =
+            "rotation"`` the robot's mean turn rate, the rate of change of
+            the angle of attack it causes [rad/s] (an integrated gyro, or the
+            commanded rotation); ignored by the random walk.
 
         Returns
         -------
@@ -264,11 +270,11 @@ class Estimator:
         filt = self.filter
         tic_filter = time.perf_counter()
         if self._t_prev is not None:
-            filt.predict(t - self._t_prev)
+            filt.predict(t - self._t_prev, control)
         self._t_prev = t
         est = filt.update(z)
         filter_seconds = time.perf_counter() - tic_filter
-        summary = self.parameters.summarise(filt.posterior_)
+        summary = self.parameters.summarise(filt.posterior_points())
         alpha, speed = self.model.mapping.predict(est.map)
         missing = tuple(int(i) for i in np.flatnonzero(~np.isfinite(np.asarray(pressures, dtype=float).ravel())))
         misfit, dof, on_edge = est.misfit, est.dof, est.on_boundary

@@ -15,9 +15,11 @@ from ..bodies import Body
 from ..flow.snapshots import SnapshotSet
 from ..pod import POD
 from ..scenario import Scenario
+from ..errors import ConfigError
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
-from .grid import GridBayesFilter
+from .dynamics import KnownRotation
 from .parameters import ParameterPosterior
+from .registry import make_filter
 from .transition import RandomWalk
 
 __all__ = ["OfflineModel"]
@@ -76,6 +78,9 @@ class OfflineModel:
     circulation : float
         Circulation of the flow for a body without a trailing edge [m^2/s]
         (0 for a Kutta body, whose circulation the Kutta condition sets).
+    dynamics : LinearDynamics or None
+        Coefficient dynamics fitted from time-resolved data, the transition
+        of ``filter.motion = "linear"`` (None otherwise).
     body : Body or None
         The robot body (None when read from a file).
     snapshots : SnapshotSet or None
@@ -110,6 +115,7 @@ class OfflineModel:
     library_alpha: np.ndarray
     library_speed: np.ndarray
     circulation: float = 0.0
+    dynamics: object | None = None
     body: Body | None = None
     snapshots: SnapshotSet | None = None
     pod: POD | None = None
@@ -126,31 +132,73 @@ class OfflineModel:
         """Number of sensors N."""
         return self.layout.n_sensors
 
-    def make_filter(self):
-        """A fresh grid filter over the stored grid (every study and live tracking make theirs here).
+    def make_transition(self):
+        """The filter's transition model, by ``filter.motion``.
 
         Returns
         -------
-        GridBayesFilter
-            With a uniform prior over the stored grid.
-        """
-        return GridBayesFilter(
-            self.measurement, self.filter_lower, self.filter_upper, self.filter_points, RandomWalk(self.filter_diffusion),
-        )
+        TransitionModel
+            ``"random_walk"``: :class:`RandomWalk` of ``filter_diffusion``;
+            ``"rotation"``: :class:`~lateralline.estimation.KnownRotation`
+            fitted on the library, with that random walk for the rest;
+            ``"linear"``: the stored :attr:`dynamics`.
 
-    def make_parameters(self, filt):
-        """The (alpha, Q) posterior summariser on a filter's nodes.
+        Raises
+        ------
+        ConfigError
+            For ``"rotation"`` on coefficients that do not rotate (``speed``
+            formulation), or ``"linear"`` without fitted dynamics.
+        """
+        motion = self.scenario.filter.motion
+        if motion == "rotation":
+            return KnownRotation.fit(self.library_coefficients, self.library_alpha, self.library_speed, self.filter_diffusion)
+        if motion == "linear":
+            if self.dynamics is None:
+                raise ConfigError("filter.motion = 'linear' needs coefficient dynamics fitted from time-resolved snapshots "
+                                  "(LinearDynamics.fit, stored in the model as `dynamics`); this model has none")
+            return self.dynamics
+        return RandomWalk(self.filter_diffusion)
+
+    @property
+    def branch(self):
+        """The side of ``D(Lambda) = D(-Lambda)`` the library's coefficients occupy, shape (O,), or None.
+
+        The mean library coefficient direction when no mean was subtracted
+        (the forms are then homogeneous) and every library snapshot lies on
+        its positive side; None otherwise.
+        """
+        if self.scenario.pod.subtract_mean:
+            return None
+        c = np.asarray(self.library_coefficients, dtype=float)
+        b = c.mean(axis=0)
+        return b / np.linalg.norm(b) if np.all(c @ b > 0) else None
+
+    def make_filter(self):
+        """A fresh filter of kind ``filter.kind`` (every study and live tracking make theirs here).
+
+        Returns
+        -------
+        Filter
+            The dense :class:`~lateralline.estimation.GridBayesFilter` over
+            the stored grid by default, with its prior (uniform over the
+            stored bounds).
+        """
+        return make_filter(self.scenario.filter.kind, self.measurement, self.filter_lower, self.filter_upper, self.filter_points,
+                           self.make_transition(), self.scenario.filter, self.branch)
+
+    def make_parameters(self, filt=None):
+        """The (alpha, Q) summariser of a filter's posterior points.
 
         Parameters
         ----------
-        filt : GridBayesFilter
-            A filter made by :meth:`make_filter`.
+        filt : Filter, optional
+            The filter (unused: the summary reads its ``posterior_points()`` each step).
 
         Returns
         -------
         ParameterPosterior
         """
-        return ParameterPosterior(filt.nodes, self.mapping, self.alpha_edges, self.speed_edges, self.credibility, spacing=filt.spacing_)
+        return ParameterPosterior(self.mapping, self.alpha_edges, self.speed_edges, self.credibility)
 
     def speed_field(self, coefficients):
         """Local flow speed on the field grid reconstructed from coefficients.

@@ -1,8 +1,11 @@
 """The filter's posterior over POD coefficients pushed through a mapping to (alpha, Q).
 
-The grid filter's nodes never move, so the mapping is evaluated once per node;
-each instant then costs one weighted histogram and one weighted quantile per
-parameter (Fig. 5.5: the marginal density of the angle of attack over time).
+Every filter describes its posterior by weighted points
+(:class:`~lateralline.estimation.base.PosteriorPoints`); the dense grid's
+nodes never move, so the mapping is evaluated once per node and each instant
+then costs one weighted histogram and one weighted quantile per parameter
+(Fig. 5.5: the marginal density of the angle of attack over time); points
+that move are mapped anew each step.
 """
 
 from __future__ import annotations
@@ -71,18 +74,22 @@ class _BoxMixture:
 
 
 class ParameterPosterior:
-    """Marginals of alpha and Q under a filter's grid posterior.
+    """Marginals of alpha and Q under a filter's posterior, given as weighted points.
 
-    Each node's probability is spread uniformly over the image of its grid
-    cell (to first order: ``+-sum_j |d param / d c_j| h_j / 2`` around the
-    node's value, with ``h`` the grid spacing), so the density has no gaps
-    between the discrete values of the nodes and the quantiles interpolate
-    between them.
+    Each point's probability is spread uniformly over the image of its cell
+    (to first order: ``+-sum_j |d param / d c . e_j|`` around the point's
+    value, with ``e_j`` the cell's half-edge vectors), so a grid density has
+    no gaps between the discrete values of the nodes and the quantiles
+    interpolate between them; points without a cell (particles, a
+    Gaussian's quadrature points) are point masses.
+
+    The mapping is evaluated once per set of points: a filter whose points
+    do not move (the dense grid) returns the same array every step, so each
+    instant then costs one weighted cumulative sum per parameter; points
+    that move are mapped at each step.
 
     Parameters
     ----------
-    nodes : numpy.ndarray, shape (G, O)
-        The filter's grid nodes (``GridBayesFilter.nodes``).
     mapping : object
         Has ``predict(coefficients) -> (alpha [rad], speed [m/s])``.
     alpha_edges : numpy.ndarray, shape (B + 1,)
@@ -91,37 +98,37 @@ class ParameterPosterior:
         Bin edges for the speed density [m/s], increasing.
     credibility : float
         Probability inside the credible intervals (default 0.95).
-    spacing : numpy.ndarray, shape (O,), optional
-        Grid spacing per coefficient (``GridBayesFilter.spacing_``); without
-        it each node is a point mass.
 
     Attributes
     ----------
-    node_alpha_, node_speed_ : numpy.ndarray, shape (G,)
-        The mapping at every node.
+    node_alpha_, node_speed_ : numpy.ndarray, shape (P,)
+        The mapping at the points of the last summary.
     """
 
-    def __init__(self, nodes, mapping, alpha_edges, speed_edges, credibility=0.95, spacing=None):
+    def __init__(self, mapping, alpha_edges, speed_edges, credibility=0.95):
         if not 0 < credibility < 1:
             raise ConfigError(f"credibility must lie strictly between 0 and 1, got {credibility!r}")
+        self.mapping = mapping
         self.alpha_edges = self._edges(alpha_edges, "alpha_edges")
         self.speed_edges = self._edges(speed_edges, "speed_edges")
         self.credibility = float(credibility)
-        nodes = np.asarray(nodes, dtype=float)
-        a, q = mapping.predict(nodes)
+        self._key = None
+
+    def _prepare(self, points, cell):
+        """Map the points (and their cells' corners along each edge) and sort the mixture events."""
+        nodes = np.asarray(points, dtype=float)
+        a, q = self.mapping.predict(nodes)
         self.node_alpha_ = np.asarray(a, dtype=float).ravel()
         self.node_speed_ = np.asarray(q, dtype=float).ravel()
         half_a = np.zeros_like(self.node_alpha_)
         half_q = np.zeros_like(self.node_speed_)
-        if spacing is not None:
-            spacing = np.asarray(spacing, dtype=float)
-            if spacing.shape != (nodes.shape[1],):
-                raise ConfigError(f"spacing must have {nodes.shape[1]} entries, got shape {spacing.shape}")
-            for j, h in enumerate(spacing):
-                step = np.zeros(nodes.shape[1])
-                step[j] = 0.5 * h
-                a_hi, q_hi = mapping.predict(nodes + step)
-                a_lo, q_lo = mapping.predict(nodes - step)
+        if cell is not None:
+            cell = np.asarray(cell, dtype=float)
+            if cell.shape != (nodes.shape[1], nodes.shape[1]):
+                raise ConfigError(f"cell must be {nodes.shape[1]} x {nodes.shape[1]} half-edge vectors, got shape {cell.shape}")
+            for j in range(cell.shape[1]):
+                a_hi, q_hi = self.mapping.predict(nodes + cell[:, j])
+                a_lo, q_lo = self.mapping.predict(nodes - cell[:, j])
                 half_a += 0.5 * np.abs(np.ravel(a_hi) - np.ravel(a_lo))
                 half_q += 0.5 * np.abs(np.ravel(q_hi) - np.ravel(q_lo))
         self._alpha = _BoxMixture(self.node_alpha_, half_a)
@@ -146,16 +153,21 @@ class ParameterPosterior:
 
         Parameters
         ----------
-        posterior : numpy.ndarray, shape (G,) or the grid's shape
-            Node probabilities (summing to one).
+        posterior : PosteriorPoints
+            A filter's ``posterior_points()``: points (P, O), probabilities
+            (P,) summing to one, and the cell half-edges or None.
 
         Returns
         -------
         ParameterSummary
         """
-        w = np.asarray(posterior, dtype=float).ravel()
+        points, cell = posterior.points, posterior.cell
+        if self._key is None or self._key[0] is not points or self._key[1] is not cell:
+            self._prepare(points, cell)
+            self._key = (points, cell)
+        w = np.asarray(posterior.weights, dtype=float).ravel()
         if w.size != self.node_alpha_.size:
-            raise ConfigError(f"posterior has {w.size} nodes, the mapping was evaluated on {self.node_alpha_.size}")
+            raise ConfigError(f"posterior has {w.size} weights for {self.node_alpha_.size} points")
         tail = 0.5 * (1.0 - self.credibility)
         probs = np.array([tail, 0.5, 1.0 - tail])
         da, qa = self._marginal(self._alpha, w, self.alpha_edges, probs)

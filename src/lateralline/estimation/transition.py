@@ -1,10 +1,14 @@
-"""Transition models ``Pr(Lambda(t) | Lambda(t - dt))`` of the coefficients for the grid filter (eq. 2.12).
+"""Transition models ``Pr(Lambda(t) | Lambda(t - dt))`` of the coefficients (eq. 2.12), in linear-Gaussian form.
 
-A transition model is any object with ``propagate(density, spacing, dt)``
-that returns the predicted density on the same grid
-(:class:`~lateralline.estimation.base.TransitionModel`); the filter never
-inspects its type.  (The robot's own rotation is
-:class:`lateralline.flow.SinusoidalRotation`.)
+A transition model is any object with ``step(dt, control=None)`` returning
+a :class:`LinearStep` ``Lambda' = F Lambda + b + w``, ``w ~ N(0, C)``
+(:class:`~lateralline.estimation.base.TransitionModel`).  Gaussian and
+particle filters use ``F``, ``b`` and ``C`` directly; grid filters propagate
+a density with :meth:`LinearStep.propagate` (the random walk by exact-
+variance discrete Gaussian kernels, one axis after the other).  The filters
+never inspect a model's type.  Models with a known input or fitted
+dynamics: :mod:`lateralline.estimation.dynamics`.  (The robot's own
+rotation is :class:`lateralline.flow.SinusoidalRotation`.)
 """
 
 from __future__ import annotations
@@ -12,12 +16,149 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import convolve1d
+from scipy.ndimage import affine_transform, convolve1d
+from scipy.signal import fftconvolve
 from scipy.special import ive
 
 from ..errors import ConfigError
 
-__all__ = ["RandomWalk", "Static"]
+__all__ = ["LinearStep", "RandomWalk", "Static", "discrete_gaussian_kernel"]
+
+
+@dataclass(frozen=True, eq=False)
+class LinearStep:
+    """One step of a linear-Gaussian transition: ``Lambda' = matrix @ Lambda + offset + w``, ``w ~ N(0, cov)``.
+
+    Parameters
+    ----------
+    matrix : numpy.ndarray, shape (O, O)
+        State-transition matrix F.
+    offset : numpy.ndarray, shape (O,)
+        Known shift b (coefficient units).
+    cov : numpy.ndarray, shape (O, O)
+        Process-noise covariance C (coefficient units squared).
+    """
+
+    matrix: np.ndarray
+    offset: np.ndarray
+    cov: np.ndarray
+
+    @property
+    def is_identity(self):
+        """True when ``F = I`` and ``b = 0`` exactly (a pure diffusion)."""
+        return bool(np.array_equal(self.matrix, np.eye(self.matrix.shape[0])) and not np.any(self.offset))
+
+    @property
+    def is_diagonal(self):
+        """True when the process noise is independent per coefficient."""
+        return bool(np.array_equal(self.cov, np.diag(np.diag(self.cov))))
+
+    def diffusion_cells(self, spacing):
+        """Standard deviation of the noise per axis in grid cells (diagonal noise), shape (O,)."""
+        return np.sqrt(np.maximum(np.diag(self.cov), 0.0)) / np.asarray(spacing, dtype=float)
+
+    def propagate(self, density, spacing, origin=None):
+        """Chapman-Kolmogorov prediction of a density on a regular grid.
+
+        Parameters
+        ----------
+        density : numpy.ndarray, shape (n_1, ..., n_O)
+            Posterior on the grid (axes in the order of the coefficients).
+        spacing : numpy.ndarray, shape (O,)
+            Grid spacing along each axis, in coefficient units.
+        origin : numpy.ndarray, shape (O,), optional
+            Coordinates of node (0, ..., 0); needed only when ``F != I`` or
+            ``b != 0`` (the density is then moved by the affine map, with
+            linear interpolation, before the noise spreads it).
+
+        Returns
+        -------
+        numpy.ndarray, same shape
+            Prior; mass that leaves the grid is lost (renormalise after).
+            Diagonal noise is spread with the exact-variance discrete
+            Gaussian kernel per axis; correlated noise with a sampled
+            Gaussian kernel (FFT convolution).
+        """
+        h = np.asarray(spacing, dtype=float)
+        out = density
+        if not self.is_identity:
+            if origin is None:
+                raise ConfigError("moving a grid density by a transition matrix needs the grid's origin")
+            lo = np.asarray(origin, dtype=float)
+            inv = np.linalg.inv(self.matrix)
+            # source index of output node i: (F^-1 (lo + h i - b) - lo) / h
+            m = inv * h[None, :] / h[:, None]
+            off = (inv @ (lo - self.offset) - lo) / h
+            out = affine_transform(density, m, off, order=1, mode="constant", cval=0.0)
+        if self.is_diagonal:
+            for axis, sig in enumerate(self.diffusion_cells(h)):
+                out = diffuse_axis(out, sig, axis)
+        else:
+            out = _correlated_diffusion(out, self.cov / np.outer(h, h))
+        return out if out is not density else density.copy()
+
+
+def discrete_gaussian_kernel(sigma):
+    """Lindeberg's discrete Gaussian ``T(n) = exp(-t) I_n(t)``, ``t = sigma**2``, truncated where its tail is below ~1e-12.
+
+    Parameters
+    ----------
+    sigma : float
+        Standard deviation in grid cells (> 0).
+
+    Returns
+    -------
+    numpy.ndarray, shape (2 r + 1,)
+        The kernel, normalised to sum one; ``r = ceil(7 sigma + 4)``.  It has
+        exactly the variance ``sigma**2`` for any ``sigma``, also below one
+        cell, where a sampled Gaussian would understate it.
+    """
+    t = sigma * sigma
+    radius = int(np.ceil(7.0 * sigma + 4.0))
+    kernel = ive(np.arange(-radius, radius + 1), t)
+    return kernel / kernel.sum()
+
+
+def diffuse_axis(density, sigma, axis):
+    """Convolve along one axis with :func:`discrete_gaussian_kernel` (zero outside the grid).
+
+    Parameters
+    ----------
+    density : numpy.ndarray
+        Density on a regular grid.
+    sigma : float
+        Standard deviation in cells; 0 leaves the density unchanged.
+    axis : int
+        The axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        Same shape (``density`` itself when ``sigma <= 0``).
+    """
+    if sigma <= 0:
+        return density
+    return convolve1d(density, discrete_gaussian_kernel(sigma), axis=axis, mode="constant", cval=0.0)
+
+
+def _correlated_diffusion(density, cov_cells):
+    """Convolve with a sampled Gaussian of covariance ``cov_cells`` [cells^2], truncated at 5 sd per axis."""
+    o = cov_cells.shape[0]
+    reg = cov_cells + 1e-3 * np.eye(o)  # a zero-variance direction keeps a near-delta kernel
+    radius = np.ceil(5.0 * np.sqrt(np.diag(reg))).astype(int)
+    grids = np.meshgrid(*[np.arange(-r, r + 1) for r in radius], indexing="ij")
+    d = np.stack([g.ravel() for g in grids], axis=1).astype(float)
+    logk = -0.5 * np.einsum("gi,ij,gj->g", d, np.linalg.inv(reg), d)
+    kernel = np.exp(logk - logk.max()).reshape(grids[0].shape)
+    out = fftconvolve(density, kernel / kernel.sum(), mode="same")
+    return np.maximum(out, 0.0)
+
+
+def _check_std(std, what):
+    s = np.asarray(std, dtype=float)
+    if s.ndim != 1 or np.any(~np.isfinite(s)) or np.any(s < 0):
+        raise ConfigError(f"{what} must be non-negative, got {s.tolist()}")
+    return s
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,12 +175,27 @@ class RandomWalk:
     std_per_sqrt_s: np.ndarray
 
     def __post_init__(self):
+        _check_std(self.std_per_sqrt_s, "diffusion standard deviations")
+
+    def step(self, dt, control=None):
+        """``F = I``, ``b = 0``, ``C = diag(std^2 dt)``.
+
+        Parameters
+        ----------
+        dt : float
+            Time step [s].
+        control : object, optional
+            Ignored (a random walk has no input).
+
+        Returns
+        -------
+        LinearStep
+        """
         s = np.asarray(self.std_per_sqrt_s, dtype=float)
-        if s.ndim != 1 or np.any(~np.isfinite(s)) or np.any(s < 0):
-            raise ConfigError(f"diffusion standard deviations must be non-negative, got {s.tolist()}")
+        return LinearStep(np.eye(s.size), np.zeros(s.size), np.diag(s * s * dt))
 
     def propagate(self, density, spacing, dt):
-        """Chapman-Kolmogorov prediction by Gaussian convolution.
+        """Chapman-Kolmogorov prediction by Gaussian convolution (``step(dt).propagate``).
 
         Parameters
         ----------
@@ -55,32 +211,38 @@ class RandomWalk:
         numpy.ndarray, same shape
             Prior; mass that diffuses off the grid is lost (renormalise after).
         """
-        sigma_cells = np.asarray(self.std_per_sqrt_s, dtype=float) * np.sqrt(dt) / np.asarray(spacing)
-        out = density
-        for axis, sig in enumerate(sigma_cells):
-            out = _diffuse_axis(out, sig, axis)
-        return out if out is not density else density.copy()
-
-
-def _diffuse_axis(density, sigma, axis):
-    """Convolve along one axis with the discrete Gaussian kernel of variance ``sigma**2`` cells².
-
-    The kernel ``T(n) = exp(-t) I_n(t)``, ``t = sigma**2`` (Lindeberg's discrete
-    analogue of the heat kernel) has exactly the variance of the random walk
-    for any ``sigma``, also below one cell, where a sampled Gaussian would
-    understate it.  It is truncated where its tail mass is below about 1e-12.
-    """
-    if sigma <= 0:
-        return density
-    t = sigma * sigma
-    radius = int(np.ceil(7.0 * sigma + 4.0))
-    kernel = ive(np.arange(-radius, radius + 1), t)
-    return convolve1d(density, kernel / kernel.sum(), axis=axis, mode="constant", cval=0.0)
+        return self.step(dt).propagate(density, spacing)
 
 
 @dataclass(frozen=True)
 class Static:
-    """No change: the prior is the previous posterior (a static parameter)."""
+    """No change: the prior is the previous posterior (a static parameter).
+
+    Parameters
+    ----------
+    n_modes : int, optional
+        Number of coefficients O (needed only by :meth:`step`; grid filters
+        call :meth:`propagate`, which takes it from the density).
+    """
+
+    n_modes: int = 0
+
+    def step(self, dt, control=None):
+        """``F = I``, ``b = 0``, ``C = 0``.
+
+        Parameters
+        ----------
+        dt : float
+            Unused.
+        control : object, optional
+            Unused.
+
+        Returns
+        -------
+        LinearStep
+        """
+        o = int(self.n_modes)
+        return LinearStep(np.eye(o), np.zeros(o), np.zeros((o, o)))
 
     def propagate(self, density, spacing, dt):
         """Return a copy of ``density``.

@@ -84,12 +84,19 @@ class SensorsSection:
 
 @dataclass(frozen=True)
 class FilterSection:
-    """The grid Bayesian filter."""
+    """The recursive Bayesian filter over the POD coefficients."""
 
-    grid_points: int = 151  #: nodes per coefficient (4 modes: use ~31)
+    kind: str = "grid"  #: "grid" (dense, the thesis'), "moving_grid" (point mass following the posterior), "particle", "ukf", "ekf" or "kalman" (linear models)
+    grid_points: int = 151  #: nodes per coefficient of the dense grid, and of the first update of the moving grid (4 modes: use ~31)
     margin: float = 0.10  #: grid extends this fraction of the library range beyond it
     diffusion: list = dc_field(default_factory=lambda: [0.002, 0.04])  #: random-walk std per sqrt(s), as a fraction of each coefficient's range; the last value repeats
     likelihood: str = "correlated"  #: "correlated" (exact) or "independent" (eq. 2.11)
+    motion: str = "random_walk"  #: "random_walk", "rotation" (the robot's known turn rate rotates the coefficients; components POD) or "linear" (dynamics fitted from time-resolved coefficients)
+    moving_points: int = 0  #: moving grid: nodes per coefficient; 0: 41, 25, 11, 7, 5 for 2, 3, 4, 5, 6+ modes
+    sigma_factor: float = 5.0  #: moving grid: half-width in posterior standard deviations
+    particles: int = 2000  #: particle filter: number of particles
+    roughening: float = 0.2  #: particle filter: jitter after resampling, K in sd = K E N^(-1/O) (E: particle spread per coefficient)
+    seed: int = 0  #: seeds the particle filter
 
 
 @dataclass(frozen=True)
@@ -216,9 +223,10 @@ class Scenario:
         coordinates [m]) and noise
         (fraction of the free-stream dynamic pressure, or absolute [Pa]).
     filter : FilterSection
-        The grid Bayesian filter: nodes per coefficient, grid margin,
-        random-walk diffusion (fraction of each coefficient's range per
-        sqrt(s)) and likelihood.
+        The recursive filter: its kind, grid nodes per coefficient, grid
+        margin, random-walk diffusion (fraction of each coefficient's range
+        per sqrt(s)), likelihood, motion model, and the moving-grid and
+        particle settings.
     motion : MotionSection
         The simulated rotation: free-stream speed [m/s], amplitude and offset
         [deg], frequency [Hz], duration [s] and sample rate [Hz].
@@ -282,6 +290,8 @@ CHOICES = {
     ("pod", "formulation"): ("components", "speed"),
     ("pod", "method"): ("svd", "snapshots"),
     ("filter", "likelihood"): ("correlated", "independent"),
+    ("filter", "kind"): ("grid", "moving_grid", "particle", "ukf", "ekf", "kalman"),
+    ("filter", "motion"): ("random_walk", "rotation", "linear"),
     ("mapping", "kind"): ("mlp", "interpolation"),
     ("placement", "criterion"): ("trace_inv", "min_eig", "cond"),
 }

@@ -1,0 +1,77 @@
+"""What the dense and the moving point-mass grids share: the sub-cell peak of a lattice density and weighted moments."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["refine_peak", "weighted_moments"]
+
+_DESIGNS = {}
+
+
+def _design_pinv(o):
+    """Pseudo-inverse of the quadratic design on the 3^O window, and the window offsets (computed once per O)."""
+    if o not in _DESIGNS:
+        offsets = np.stack(np.meshgrid(*([np.arange(-1, 2)] * o), indexing="ij"), axis=-1).reshape(-1, o)
+        iu = np.triu_indices(o)
+        design = np.concatenate([np.ones((offsets.shape[0], 1)), offsets, offsets[:, iu[0]] * offsets[:, iu[1]]], axis=1)
+        _DESIGNS[o] = (design, iu)
+    return _DESIGNS[o]
+
+
+def refine_peak(density, idx):
+    """Offset (in cells) of the peak of a quadratic fitted to ``log density`` around node ``idx``.
+
+    Parameters
+    ----------
+    density : numpy.ndarray, shape (n_1, ..., n_O)
+        Non-negative density on a lattice.
+    idx : tuple of int
+        The node with the largest density.
+
+    Returns
+    -------
+    numpy.ndarray, shape (O,)
+        The offset of the fitted maximum, zero on the lattice's edge, where
+        the fit is not concave, or where the maximum lies more than one cell away.
+    """
+    o = len(idx)
+    if any(i == 0 or i == n - 1 for i, n in zip(idx, density.shape)):
+        return np.zeros(o)
+    design, iu = _design_pinv(o)
+    window = density[tuple(slice(i - 1, i + 2) for i in idx)]
+    logp = np.log(np.maximum(window.reshape(-1), 1e-300))
+    coef, *_ = np.linalg.lstsq(design, logp, rcond=None)
+    grad = coef[1 : 1 + o]
+    hess = np.zeros((o, o))
+    hess[iu] = coef[1 + o :]
+    hess = hess + hess.T  # diagonal doubled: d2/dx2 of a x^2 is 2a
+    try:
+        eig = np.linalg.eigvalsh(hess)
+        if np.all(eig < 0):
+            step = -np.linalg.solve(hess, grad)
+            if np.all(np.abs(step) <= 1.0):
+                return step
+    except np.linalg.LinAlgError:
+        pass
+    return np.zeros(o)
+
+
+def weighted_moments(points, weights):
+    """Mean and covariance of weighted points.
+
+    Parameters
+    ----------
+    points : numpy.ndarray, shape (P, O)
+        The points.
+    weights : numpy.ndarray, shape (P,)
+        Probabilities (summing to one).
+
+    Returns
+    -------
+    mean : numpy.ndarray, shape (O,)
+    cov : numpy.ndarray, shape (O, O)
+    """
+    mean = weights @ points
+    dev = points - mean
+    return mean, (dev * weights[:, None]).T @ dev

@@ -1,0 +1,195 @@
+"""Particle filter over POD coefficients: sequential importance resampling, vectorised over the particles.
+
+Each step: ``predict`` moves every particle through the linear-Gaussian
+transition with its own noise draw; ``update`` multiplies the weights by the
+likelihood of the whitened residual (in log space); when the effective
+sample size falls below half the particles, systematic resampling (one
+uniform draw, N evenly spaced positions in the cumulative weights) then
+roughening (Gordon, Salmond & Smith 1993: Gaussian jitter of standard
+deviation ``K E N^(-1/O)`` per coefficient, ``E`` the particles' spread)
+keeps the cloud from collapsing.  Every random number comes from the
+``numpy.random.Generator`` passed in.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..sensors import MeasurementModel
+from .base import FilterEstimate, PosteriorPoints
+from .grid import check_bounds
+from .lattice import weighted_moments
+
+__all__ = ["ParticleFilter", "systematic_resample"]
+
+
+def systematic_resample(weights, rng: np.random.Generator):
+    """Indices of a systematic resample of ``weights``.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray, shape (N,)
+        Probabilities summing to one.
+    rng : numpy.random.Generator
+        Gives the one uniform offset.
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (N,)
+        Particle ``i`` appears ``floor(N w_i)`` or ``ceil(N w_i)`` times.
+    """
+    n = weights.size
+    positions = (rng.random() + np.arange(n)) / n
+    cum = np.cumsum(weights)
+    cum[-1] = 1.0
+    return np.minimum(np.searchsorted(cum, positions, side="right"), n - 1)
+
+
+class ParticleFilter:
+    """Bootstrap particle filter with systematic resampling and roughening.
+
+    Parameters
+    ----------
+    model : MeasurementModel
+        ``predict`` (vectorised over particles) and ``whitener``.
+    lower, upper : array_like, shape (O,)
+        Bounds of the library's coefficients: the initial particles are
+        uniform over them.
+    transition : TransitionModel
+        Prior over one step.
+    rng : numpy.random.Generator
+        The source of every random draw (initial cloud, process noise,
+        resampling offset, roughening).
+    n_particles : int
+        Number of particles N.
+    roughening : float
+        The constant K of the jitter after resampling (0: none).
+    resample_below : float
+        Resample when the effective sample size is below this fraction of N.
+
+    Attributes
+    ----------
+    particles_ : numpy.ndarray, shape (N, O)
+    weights_ : numpy.ndarray, shape (N,)
+        Probabilities.
+    resampled_ : int
+        Resampling steps since the last reset.
+    """
+
+    def __init__(self, model: MeasurementModel, lower, upper, transition, rng: np.random.Generator, n_particles=2000,
+                 roughening=0.2, resample_below=0.5):
+        self.model = model
+        self.lower_, self.upper_ = check_bounds(model, lower, upper)
+        if int(n_particles) < 10:
+            raise ConfigError(f"the particle filter needs at least 10 particles, got {n_particles!r}")
+        if not roughening >= 0 or not 0 < resample_below <= 1:
+            raise ConfigError(f"roughening must be >= 0 and resample_below in (0, 1], got {roughening!r}, {resample_below!r}")
+        self.transition = transition
+        self.rng = rng
+        self.n_particles = int(n_particles)
+        self.roughening = float(roughening)
+        self.resample_below = float(resample_below)
+        self.reset()
+
+    def reset(self, prior=None):
+        """Start again from particles ``prior`` (shape (N, O), equal weights), or uniform draws over the bounds.
+
+        Parameters
+        ----------
+        prior : numpy.ndarray, shape (N, O), optional
+            Initial particles.
+        """
+        o = self.model.n_modes
+        if prior is None:
+            prior = self.lower_ + self.rng.random((self.n_particles, o)) * (self.upper_ - self.lower_)
+        prior = np.asarray(prior, dtype=float)
+        if prior.ndim != 2 or prior.shape[1] != o or not np.all(np.isfinite(prior)):
+            raise ConfigError(f"initial particles must be a finite array of shape (N, {o})")
+        self.particles_ = prior.copy()
+        self.weights_ = np.full(prior.shape[0], 1.0 / prior.shape[0])
+        self.misfit_, self.dof_, self.resampled_ = float("nan"), 0, 0
+
+    def predict(self, dt, control=None):
+        """Move each particle through the transition, with its own noise draw.
+
+        Parameters
+        ----------
+        dt : float
+            Time step [s], non-negative.
+        control : object, optional
+            The transition model's known input.
+        """
+        if not dt >= 0:
+            raise ConfigError(f"time step must be non-negative, got {dt!r} s")
+        step = self.transition.step(dt, control)
+        x = self.particles_ @ step.matrix.T + step.offset
+        if np.any(step.cov):
+            lam, vec = np.linalg.eigh(step.cov)
+            root = vec * np.sqrt(np.maximum(lam, 0.0))
+            x += self.rng.standard_normal(x.shape) @ root.T
+        self.particles_ = x
+
+    def update(self, z):
+        """Weigh the particles by the likelihood of ``z``; resample and roughen when the weights degenerate.
+
+        Parameters
+        ----------
+        z : numpy.ndarray, shape (K,) or None
+            The model's outputs; NaN entries are missing; None (or all
+            missing) skips the update.
+
+        Returns
+        -------
+        FilterEstimate
+        """
+        self.misfit_, self.dof_ = float("nan"), 0
+        if z is not None:
+            z = np.asarray(z, dtype=float)
+            if z.shape != (self.model.n_outputs,):
+                raise ConfigError(f"measurement must have {self.model.n_outputs} outputs, got shape {z.shape}")
+            w = self.model.whitener(np.isfinite(z))
+            if w.shape[0]:
+                resid = self.model.predict(self.particles_) @ w.T - w @ np.nan_to_num(z)
+                chi2 = np.einsum("nr,nr->n", resid, resid)
+                logw = np.log(np.maximum(self.weights_, 1e-300)) - 0.5 * chi2
+                logw -= logw.max()
+                wts = np.exp(logw)
+                self.weights_ = wts / wts.sum()
+                self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
+                if 1.0 / np.sum(self.weights_**2) < self.resample_below * self.n_particles:
+                    self._resample()
+        return self.estimate()
+
+    def _resample(self):
+        idx = systematic_resample(self.weights_, self.rng)
+        x = self.particles_[idx]
+        if self.roughening > 0:
+            spread = x.max(axis=0) - x.min(axis=0)
+            sd = self.roughening * spread * x.shape[0] ** (-1.0 / x.shape[1])
+            x = x + self.rng.standard_normal(x.shape) * sd
+        self.particles_ = x
+        self.weights_ = np.full(x.shape[0], 1.0 / x.shape[0])
+        self.resampled_ += 1
+
+    def estimate(self):
+        """Weighted mean and covariance; a particle cloud has no density to maximise, so the MAP reported is the mean.
+
+        Returns
+        -------
+        FilterEstimate
+            ``on_boundary`` is True when the mean lies outside the bounds.
+        """
+        mean, cov = weighted_moments(self.particles_, self.weights_)
+        out = bool(np.any(mean < self.lower_) or np.any(mean > self.upper_))
+        return FilterEstimate(map=mean, map_node=mean.copy(), mean=mean.copy(), cov=cov, misfit=self.misfit_, dof=self.dof_,
+                              on_boundary=out)
+
+    def posterior_points(self):
+        """The particles and their weights (point masses).
+
+        Returns
+        -------
+        PosteriorPoints
+        """
+        return PosteriorPoints(self.particles_, self.weights_)

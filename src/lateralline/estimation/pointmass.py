@@ -1,0 +1,232 @@
+"""Moving point-mass grid: a small lattice aligned with the posterior, re-placed every step (Lagrangian PMF).
+
+The point-mass filter of Šimandl, Královec & Söderström (2006) and Duník
+et al., in the Lagrangian form of Matoušek et al. (2023) that Stone Soup's
+``PointMassPredictor`` implements.  Each prediction over a step
+``Lambda' = F Lambda + b + w``, ``w ~ N(0, C)``:
+
+1. a new lattice, ``n`` nodes per axis, along the eigenvectors of
+   ``P + F^-1 C F^-T`` (``P`` the posterior covariance) and
+   ``sigma_factor`` standard deviations wide, centred on the posterior mean;
+2. the posterior interpolated onto it (multilinear, zero outside the old lattice);
+3. the lattice mapped through ``F`` and ``b``: its nodes are the prediction's;
+4. the noise ``w`` spread by one convolution: on the mapped lattice the
+   transition kernel depends only on the index difference, so it is
+   evaluated once and convolved (FFT), truncated where it is below 1e-16.
+
+The update multiplies by the likelihood at the nodes.  Before the first
+prediction the lattice is the dense grid over the library's bounds with
+``init_points`` nodes per axis, so that the first (broad-prior) update is
+resolved as finely as the dense filter's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import map_coordinates
+from scipy.signal import fftconvolve
+
+from ..errors import ConfigError
+from ..sensors import MeasurementModel
+from .base import FilterEstimate, PosteriorPoints
+from .grid import check_bounds
+from .lattice import refine_peak, weighted_moments
+
+__all__ = ["MovingGridFilter", "default_moving_points"]
+
+
+def default_moving_points(n_modes):
+    """Nodes per axis of the moving grid when ``filter.moving_points = 0``: 41, 25, 11, 7, 5 for 2, 3, 4, 5, >= 6 modes.
+
+    Parameters
+    ----------
+    n_modes : int
+        O.
+
+    Returns
+    -------
+    int
+    """
+    return {1: 201, 2: 41, 3: 25, 4: 11, 5: 7}.get(int(n_modes), 5)
+
+
+class MovingGridFilter:
+    """Point-mass filter on a small lattice that follows the posterior.
+
+    Parameters
+    ----------
+    model : MeasurementModel
+        ``predict`` (vectorised over nodes) and ``whitener``.
+    lower, upper : array_like, shape (O,)
+        Bounds of the library's coefficients: the initial lattice and the
+        domain that ``on_boundary`` refers to.
+    transition : TransitionModel
+        Prior over one step.
+    n_points : int
+        Nodes per axis of the moving lattice (odd numbers centre a node on the mean).
+    init_points : int
+        Nodes per axis of the initial lattice over the bounds.
+    sigma_factor : float
+        Half-width of the moving lattice in standard deviations.
+
+    Attributes
+    ----------
+    weights_ : numpy.ndarray, shape (n_1, ..., n_O)
+        Probabilities of the nodes.
+    centre_ : numpy.ndarray, shape (O,)
+        Node coordinates are ``centre_ + frame_ @ u`` ...
+    frame_ : numpy.ndarray, shape (O, O)
+        ... with ``u`` on the lattice ``dims_`` (one increasing array per axis).
+    """
+
+    def __init__(self, model: MeasurementModel, lower, upper, transition, n_points=41, init_points=151, sigma_factor=5.0):
+        self.model = model
+        self.lower_, self.upper_ = check_bounds(model, lower, upper)
+        if int(n_points) < 3 or int(init_points) < 3:
+            raise ConfigError(f"the moving grid needs at least 3 nodes per axis, got {n_points!r} and {init_points!r}")
+        if not sigma_factor > 0:
+            raise ConfigError(f"moving-grid sigma factor must be positive, got {sigma_factor!r}")
+        self.transition = transition
+        self.n_points = int(n_points)
+        self.init_points = int(init_points)
+        self.sigma_factor = float(sigma_factor)
+        self.reset()
+
+    # ------------------------------------------------------------ lattice
+    def _set_lattice(self, centre, frame, half_widths, n):
+        self.centre_ = centre
+        self.frame_ = frame
+        self.dims_ = [np.linspace(-g, g, n) for g in half_widths]
+        self.delta_ = np.array([d[1] - d[0] for d in self.dims_])
+        mesh = np.meshgrid(*self.dims_, indexing="ij")
+        u = np.stack([m.ravel() for m in mesh], axis=1)
+        self._nodes = centre + u @ frame.T
+        self._cell = frame * (0.5 * self.delta_)[None, :]
+
+    @property
+    def nodes(self):
+        """The current lattice's nodes, shape (G, O)."""
+        return self._nodes
+
+    def reset(self, prior=None):
+        """Start again from a uniform density on the initial lattice over the bounds, or ``prior`` on it.
+
+        Parameters
+        ----------
+        prior : numpy.ndarray, shape (init_points,) * O, optional
+            Non-negative weights of the initial lattice's nodes.
+        """
+        o = self.model.n_modes
+        centre = 0.5 * (self.lower_ + self.upper_)
+        self._set_lattice(centre, np.eye(o), 0.5 * (self.upper_ - self.lower_), self.init_points)
+        shape = (self.init_points,) * o
+        prior = np.ones(shape) if prior is None else np.asarray(prior, dtype=float)
+        if prior.shape != shape or np.any(prior < 0) or not prior.sum() > 0:
+            raise ConfigError(f"prior must be a non-negative array of shape {shape}")
+        self.weights_ = prior / prior.sum()
+        self.misfit_, self.dof_ = float("nan"), 0
+
+    def predict(self, dt, control=None):
+        """Re-place the lattice for the prediction and spread the transition noise over it.
+
+        Parameters
+        ----------
+        dt : float
+            Time step [s], non-negative.
+        control : object, optional
+            The transition model's known input.
+        """
+        if not dt >= 0:
+            raise ConfigError(f"time step must be non-negative, got {dt!r} s")
+        step = self.transition.step(dt, control)
+        f, c = step.matrix, step.cov
+        o = f.shape[0]
+        mean, cov = weighted_moments(self._nodes, self.weights_.ravel())
+        f_inv = np.linalg.inv(f)
+        lam, vec = np.linalg.eigh(cov + f_inv @ c @ f_inv.T)
+        half = self.sigma_factor * np.sqrt(np.maximum(lam, 1e-30 * max(lam.max(), 1e-300)))
+        old = (self.centre_, self.frame_, self.dims_, self.delta_, self.weights_)
+        self._set_lattice(mean, vec, half, self.n_points)
+        # (2) the posterior at the new nodes, in the old lattice's index coordinates
+        u_old = np.linalg.solve(old[1], (self._nodes - old[0]).T)
+        index = (u_old - np.array([d[0] for d in old[2]])[:, None]) / old[3][:, None]
+        shape = (self.n_points,) * o
+        dens = map_coordinates(old[4], index, order=1, mode="constant", cval=0.0).reshape(shape)
+        # (3) the lattice through the transition
+        self.centre_, self.frame_ = f @ mean + step.offset, f @ vec
+        self._nodes = self._nodes @ f.T + step.offset
+        self._cell = self.frame_ * (0.5 * self.delta_)[None, :]
+        # (4) the noise: kernel N(frame (u_i - u_j); 0, C) on index differences, regularised by 1e-6 of a cell
+        if np.any(c):
+            cell_cov = self.frame_ @ np.diag(self.delta_**2) @ self.frame_.T
+            prec = np.linalg.inv(c + 1e-6 * cell_cov)
+            mesh = np.meshgrid(*[np.arange(-(self.n_points - 1), self.n_points) * h for h in self.delta_], indexing="ij")
+            d = np.stack([m.ravel() for m in mesh], axis=1) @ self.frame_.T
+            logk = -0.5 * np.einsum("gi,ij,gj->g", d, prec, d).reshape((2 * self.n_points - 1,) * o)
+            kernel = np.exp(logk - logk.max())
+            keep = kernel > 1e-16
+            crop = []
+            for axis in range(o):
+                other = tuple(a for a in range(o) if a != axis)
+                hit = np.flatnonzero(keep.any(axis=other) if other else keep)
+                r = int(max(self.n_points - 1 - hit[0], hit[-1] - (self.n_points - 1)))
+                crop.append(slice(self.n_points - 1 - r, self.n_points + r))
+            kernel = kernel[tuple(crop)]
+            if kernel.size > 1:
+                dens = np.maximum(fftconvolve(dens, kernel, mode="same"), 0.0)
+        total = dens.sum()
+        self.weights_ = dens / total if total > 0 else np.full(shape, 1.0 / dens.size)
+
+    def update(self, z):
+        """Multiply by the likelihood at the nodes and normalise.
+
+        Parameters
+        ----------
+        z : numpy.ndarray, shape (K,) or None
+            The model's outputs; NaN entries are missing; None (or all
+            missing) skips the update.
+
+        Returns
+        -------
+        FilterEstimate
+        """
+        self.misfit_, self.dof_ = float("nan"), 0
+        if z is not None:
+            z = np.asarray(z, dtype=float)
+            if z.shape != (self.model.n_outputs,):
+                raise ConfigError(f"measurement must have {self.model.n_outputs} outputs, got shape {z.shape}")
+            w = self.model.whitener(np.isfinite(z))
+            if w.shape[0]:
+                resid = self.model.predict(self._nodes) @ w.T - w @ np.nan_to_num(z)
+                chi2 = np.einsum("gr,gr->g", resid, resid)
+                logpost = np.log(np.maximum(self.weights_.ravel(), 1e-300)) - 0.5 * chi2
+                post = np.exp(logpost - logpost.max())
+                self.weights_ = (post / post.sum()).reshape(self.weights_.shape)
+                self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
+        return self.estimate()
+
+    def estimate(self):
+        """MAP (best node refined by a quadratic in lattice coordinates), mean, covariance, misfit.
+
+        Returns
+        -------
+        FilterEstimate
+            ``on_boundary`` is True when the MAP lies outside the bounds.
+        """
+        flat = self.weights_.ravel()
+        mean, cov = weighted_moments(self._nodes, flat)
+        k = int(np.argmax(flat))
+        idx = np.unravel_index(k, self.weights_.shape)
+        node = self._nodes[k].copy()
+        refined = node + self.frame_ @ (refine_peak(self.weights_, idx) * self.delta_)
+        out = bool(np.any(refined < self.lower_) or np.any(refined > self.upper_))
+        return FilterEstimate(map=refined, map_node=node, mean=mean, cov=cov, misfit=self.misfit_, dof=self.dof_, on_boundary=out)
+
+    def posterior_points(self):
+        """The lattice's nodes (a new array after each prediction), their probabilities and cells.
+
+        Returns
+        -------
+        PosteriorPoints
+        """
+        return PosteriorPoints(self._nodes, self.weights_.ravel(), self._cell)
