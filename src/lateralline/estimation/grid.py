@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate, PosteriorPoints
-from .lattice import refine_peak, weighted_moments
+from .lattice import lattice_moments, refine_peak
 from .transition import diffuse_axis, discrete_gaussian_kernel
 
 __all__ = ["GridBayesFilter", "check_bounds"]
@@ -210,9 +210,9 @@ class GridBayesFilter:
         key = available.tobytes()
         if key not in self._cache:
             w = self.model.whitener(available)
-            pw = self._pred @ w.T  # (G, R)
-            half = 0.5 * np.einsum("gr,gr->g", pw, pw)
-            self._cache[key] = (w, pw.reshape(self.shape_ + (w.shape[0],)), pw.T.astype(np.float32), half.astype(np.float32))
+            pw = np.ascontiguousarray((self._pred @ w.T).T)  # (R, G)
+            half = 0.5 * np.einsum("rg,rg->g", pw, pw)
+            self._cache[key] = (w, pw.reshape((w.shape[0],) + self.shape_), pw.astype(np.float32), half.astype(np.float32))
         return self._cache[key]
 
     def update(self, z):
@@ -243,12 +243,17 @@ class GridBayesFilter:
     def _assimilate(self, zw, pw, pw32, half32):
         # the best node over the whole grid: max of zw.pw - |pw|^2/2 in float32, its chi-square in float64
         best = int(np.argmax(zw.astype(np.float32) @ pw32 - half32))
-        r = pw.reshape(-1, zw.size)[best] - zw
+        r = pw.reshape(zw.size, -1)[:, best] - zw
         self.misfit_ = float(r @ r)
         box = self._prior_box
         for attempt in range(2):
-            resid = pw[box] - zw
-            logpost = np.log(np.maximum(self.prior_[box], _FLOOR)) - 0.5 * np.einsum("...r,...r->...", resid, resid)
+            chi2 = None
+            for k in range(zw.size):  # the squared whitened residual, one output at a time over the box
+                d = pw[(k,) + box] - zw[k]
+                d *= d
+                chi2 = d if chi2 is None else np.add(chi2, d, out=chi2)
+            logpost = np.log(np.maximum(self.prior_[box], _FLOOR))
+            logpost -= 0.5 * chi2
             peak = logpost.max()
             outside = self.size_ - logpost.size
             # a node outside the box holds the floor prior and a likelihood of at most exp(-misfit/2) (+1: the float32 search)
@@ -277,11 +282,7 @@ class GridBayesFilter:
         sub = self.posterior_[box]
         local = np.unravel_index(int(np.argmax(sub)), sub.shape)
         idx = tuple(int(i) + b.start for i, b in zip(local, box))
-        if box == self._full:
-            mean, cov = weighted_moments(self._nodes, self.posterior_.ravel())
-        else:
-            mesh = np.meshgrid(*[ax[b] for ax, b in zip(self.axes_, box)], indexing="ij")
-            mean, cov = weighted_moments(np.stack([m.ravel() for m in mesh], axis=1), sub.ravel())
+        mean, cov = lattice_moments(sub, [ax[b] for ax, b in zip(self.axes_, box)])
         node = np.array([ax[i] for ax, i in zip(self.axes_, idx)])
         refined = node + refine_peak(self.posterior_, idx) * self.spacing_
         edge = any(i in (0, n - 1) for i, n in zip(idx, self.shape_))

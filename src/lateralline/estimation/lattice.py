@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["refine_peak", "weighted_moments"]
+__all__ = ["refine_peak", "weighted_moments", "lattice_moments"]
 
 _DESIGNS = {}
 
@@ -15,7 +15,7 @@ def _design_pinv(o):
         offsets = np.stack(np.meshgrid(*([np.arange(-1, 2)] * o), indexing="ij"), axis=-1).reshape(-1, o)
         iu = np.triu_indices(o)
         design = np.concatenate([np.ones((offsets.shape[0], 1)), offsets, offsets[:, iu[0]] * offsets[:, iu[1]]], axis=1)
-        _DESIGNS[o] = (design, iu)
+        _DESIGNS[o] = (np.linalg.pinv(design), iu)
     return _DESIGNS[o]
 
 
@@ -38,20 +38,19 @@ def refine_peak(density, idx):
     o = len(idx)
     if any(i == 0 or i == n - 1 for i, n in zip(idx, density.shape)):
         return np.zeros(o)
-    design, iu = _design_pinv(o)
+    pinv, iu = _design_pinv(o)
     window = density[tuple(slice(i - 1, i + 2) for i in idx)]
     logp = np.log(np.maximum(window.reshape(-1), 1e-300))
-    coef, *_ = np.linalg.lstsq(design, logp, rcond=None)
+    coef = pinv @ logp  # the least-squares quadratic (the design has full column rank)
     grad = coef[1 : 1 + o]
     hess = np.zeros((o, o))
     hess[iu] = coef[1 + o :]
     hess = hess + hess.T  # diagonal doubled: d2/dx2 of a x^2 is 2a
     try:
-        eig = np.linalg.eigvalsh(hess)
-        if np.all(eig < 0):
-            step = -np.linalg.solve(hess, grad)
-            if np.all(np.abs(step) <= 1.0):
-                return step
+        np.linalg.cholesky(-hess)  # raises unless the fit is concave (negative definite)
+        step = -np.linalg.solve(hess, grad)
+        if np.all(np.abs(step) <= 1.0):
+            return step
     except np.linalg.LinAlgError:
         pass
     return np.zeros(o)
@@ -75,3 +74,36 @@ def weighted_moments(points, weights):
     mean = weights @ points
     dev = points - mean
     return mean, (dev * weights[:, None]).T @ dev
+
+
+def lattice_moments(density, axes):
+    """Mean and covariance of a density on a tensor lattice, from its one- and two-coefficient marginals.
+
+    Parameters
+    ----------
+    density : numpy.ndarray, shape (n_1, ..., n_O)
+        Probabilities (summing to one) of the nodes.
+    axes : list of numpy.ndarray
+        Node coordinates along each axis, shapes (n_j,).
+
+    Returns
+    -------
+    mean : numpy.ndarray, shape (O,)
+    cov : numpy.ndarray, shape (O, O)
+        Central moments (computed about the mean, without cancellation).
+    """
+    o = density.ndim
+    everything = tuple(range(o))
+    mean = np.empty(o)
+    dev = []
+    for j, ax in enumerate(axes):
+        marg = density.sum(axis=everything[:j] + everything[j + 1:]) if o > 1 else density
+        mean[j] = marg @ ax
+        dev.append((ax - mean[j], marg))
+    cov = np.empty((o, o))
+    for j in range(o):
+        cov[j, j] = dev[j][1] @ dev[j][0] ** 2
+        for k in range(j + 1, o):
+            pair = density.sum(axis=tuple(a for a in everything if a not in (j, k))) if o > 2 else density
+            cov[j, k] = cov[k, j] = dev[j][0] @ pair @ dev[k][0]
+    return mean, cov

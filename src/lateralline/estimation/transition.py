@@ -14,6 +14,7 @@ rotation is :class:`lateralline.flow.SinusoidalRotation`.)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.ndimage import affine_transform, convolve1d
@@ -43,12 +44,12 @@ class LinearStep:
     offset: np.ndarray
     cov: np.ndarray
 
-    @property
+    @cached_property
     def is_identity(self):
         """True when ``F = I`` and ``b = 0`` exactly (a pure diffusion)."""
         return bool(np.array_equal(self.matrix, np.eye(self.matrix.shape[0])) and not np.any(self.offset))
 
-    @property
+    @cached_property
     def is_diagonal(self):
         """True when the process noise is independent per coefficient."""
         return bool(np.array_equal(self.cov, np.diag(np.diag(self.cov))))
@@ -98,6 +99,7 @@ class LinearStep:
         return out if out is not density else density.copy()
 
 
+@lru_cache(maxsize=64)
 def discrete_gaussian_kernel(sigma):
     """Lindeberg's discrete Gaussian ``T(n) = exp(-t) I_n(t)``, ``t = sigma**2``, truncated where its tail is below ~1e-12.
 
@@ -111,12 +113,15 @@ def discrete_gaussian_kernel(sigma):
     numpy.ndarray, shape (2 r + 1,)
         The kernel, normalised to sum one; ``r = ceil(7 sigma + 4)``.  It has
         exactly the variance ``sigma**2`` for any ``sigma``, also below one
-        cell, where a sampled Gaussian would understate it.
+        cell, where a sampled Gaussian would understate it.  Cached, hence
+        read-only.
     """
     t = sigma * sigma
     radius = int(np.ceil(7.0 * sigma + 4.0))
     kernel = ive(np.arange(-radius, radius + 1), t)
-    return kernel / kernel.sum()
+    kernel = kernel / kernel.sum()
+    kernel.flags.writeable = False
+    return kernel
 
 
 def diffuse_axis(density, sigma, axis):
@@ -138,7 +143,7 @@ def diffuse_axis(density, sigma, axis):
     """
     if sigma <= 0:
         return density
-    return convolve1d(density, discrete_gaussian_kernel(sigma), axis=axis, mode="constant", cval=0.0)
+    return convolve1d(density, discrete_gaussian_kernel(float(sigma)), axis=axis, mode="constant", cval=0.0)
 
 
 def _correlated_diffusion(density, cov_cells):
@@ -191,8 +196,13 @@ class RandomWalk:
         -------
         LinearStep
         """
-        s = np.asarray(self.std_per_sqrt_s, dtype=float)
-        return LinearStep(np.eye(s.size), np.zeros(s.size), np.diag(s * s * dt))
+        cache = self.__dict__.setdefault("_steps", {})
+        if dt not in cache:
+            if len(cache) > 64:
+                cache.clear()
+            s = np.asarray(self.std_per_sqrt_s, dtype=float)
+            cache[dt] = LinearStep(np.eye(s.size), np.zeros(s.size), np.diag(s * s * dt))
+        return cache[dt]
 
     def propagate(self, density, spacing, dt):
         """Chapman-Kolmogorov prediction by Gaussian convolution (``step(dt).propagate``).
