@@ -24,26 +24,29 @@ from .lattice import weighted_moments
 __all__ = ["ParticleFilter", "systematic_resample"]
 
 
-def systematic_resample(weights, rng: np.random.Generator):
+def systematic_resample(weights, rng: np.random.Generator, n=None):
     """Indices of a systematic resample of ``weights``.
 
     Parameters
     ----------
-    weights : numpy.ndarray, shape (N,)
+    weights : numpy.ndarray, shape (M,)
         Probabilities summing to one.
     rng : numpy.random.Generator
         Gives the one uniform offset.
+    n : int, optional
+        Number of draws N (default M).
 
     Returns
     -------
     numpy.ndarray of int, shape (N,)
         Particle ``i`` appears ``floor(N w_i)`` or ``ceil(N w_i)`` times.
     """
-    n = weights.size
+    m = weights.size
+    n = m if n is None else int(n)
     positions = (rng.random() + np.arange(n)) / n
     cum = np.cumsum(weights)
     cum[-1] = 1.0
-    return np.minimum(np.searchsorted(cum, positions, side="right"), n - 1)
+    return np.minimum(np.searchsorted(cum, positions, side="right"), m - 1)
 
 
 class ParticleFilter:
@@ -67,6 +70,10 @@ class ParticleFilter:
         The constant K of the jitter after resampling (0: none).
     resample_below : float
         Resample when the effective sample size is below this fraction of N.
+    init_factor : int
+        The initial uniform cloud has ``init_factor * N`` particles, cut to N
+        at the first update (a broad prior and a narrow likelihood would
+        otherwise leave a handful of particles in it).
 
     Attributes
     ----------
@@ -78,7 +85,7 @@ class ParticleFilter:
     """
 
     def __init__(self, model: MeasurementModel, lower, upper, transition, rng: np.random.Generator, n_particles=2000,
-                 roughening=0.2, resample_below=0.5):
+                 roughening=0.2, resample_below=0.5, init_factor=20):
         self.model = model
         self.lower_, self.upper_ = check_bounds(model, lower, upper)
         if int(n_particles) < 10:
@@ -90,6 +97,7 @@ class ParticleFilter:
         self.n_particles = int(n_particles)
         self.roughening = float(roughening)
         self.resample_below = float(resample_below)
+        self.init_factor = max(int(init_factor), 1)
         self.reset()
 
     def reset(self, prior=None):
@@ -102,7 +110,7 @@ class ParticleFilter:
         """
         o = self.model.n_modes
         if prior is None:
-            prior = self.lower_ + self.rng.random((self.n_particles, o)) * (self.upper_ - self.lower_)
+            prior = self.lower_ + self.rng.random((self.n_particles * self.init_factor, o)) * (self.upper_ - self.lower_)
         prior = np.asarray(prior, dtype=float)
         if prior.ndim != 2 or prior.shape[1] != o or not np.all(np.isfinite(prior)):
             raise ConfigError(f"initial particles must be a finite array of shape (N, {o})")
@@ -157,12 +165,13 @@ class ParticleFilter:
                 wts = np.exp(logw)
                 self.weights_ = wts / wts.sum()
                 self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
-                if 1.0 / np.sum(self.weights_**2) < self.resample_below * self.n_particles:
+                ess = 1.0 / np.sum(self.weights_**2)
+                if ess < self.resample_below * self.n_particles or self.weights_.size != self.n_particles:
                     self._resample()
         return self.estimate()
 
     def _resample(self):
-        idx = systematic_resample(self.weights_, self.rng)
+        idx = systematic_resample(self.weights_, self.rng, self.n_particles)
         x = self.particles_[idx]
         if self.roughening > 0:
             spread = x.max(axis=0) - x.min(axis=0)
