@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, LateralLineError, ModelFileError
-from ..estimation import MAPPINGS, OfflineModel
+from ..estimation import MAPPINGS, LinearDynamics, OfflineModel
 from ..scenario import Scenario, scenario_from_toml, scenario_to_toml
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from .files import atomic_write
@@ -111,6 +111,11 @@ def save_model(model: OfflineModel, path):
 
     arrays = _arrays(model)
     data = {name: (_VARIABLES[name], arr, {"sha256": _array_digest(name, arr)}) for name, arr in arrays.items()}
+    if model.dynamics is not None:  # fitted linear dynamics (filter.motion = "linear"), prefixed "dynamics_"
+        for name, arr in model.dynamics.to_arrays().items():
+            arr = np.ascontiguousarray(arr, dtype=np.float64)
+            key = f"dynamics_{name}"
+            data[key] = (tuple(f"{key}_{i}" for i in range(arr.ndim)), arr, {"sha256": _array_digest(key, arr)})
     mapping_arrays, mapping_attrs = model.mapping.to_arrays()
     for name, arr in mapping_arrays.items():
         arr = np.ascontiguousarray(arr, dtype=np.float64)
@@ -164,7 +169,7 @@ def _check_header(ds, where):
 
 def _check_arrays(ds, where):
     """Every array present, float64, with the format's dimensions; checksums match."""
-    mapping_vars = [n for n in ds.data_vars if n.startswith("mapping_")]
+    mapping_vars = [n for n in ds.data_vars if n.startswith(("mapping_", "dynamics_"))]
     for name in list(_VARIABLES) + mapping_vars:
         if name not in ds.data_vars:
             raise ModelFileError(f"{where} lacks the array {name!r} (truncated or edited by hand?)")
@@ -276,6 +281,8 @@ def load_model(path, expected: Scenario | None = None) -> OfflineModel:
             v["sensor_modes"], layout, noise, float(ds.attrs["density_kg_m3"]), sc.pod.formulation, bool(ds.attrs["correlated_noise"]),
         )
         prefix = "mapping_attr_"
+        dyn = {k[len("dynamics_"):]: a for k, a in v.items() if k.startswith("dynamics_")}
+        dynamics = LinearDynamics.from_arrays(dyn) if dyn else None
         mapping = MAPPINGS[ds.attrs["mapping_kind"]].from_arrays(
             {k[len("mapping_"):]: a for k, a in v.items() if k.startswith("mapping_")},
             {k[len(prefix):]: a for k, a in ds.attrs.items() if k.startswith(prefix)},
@@ -300,6 +307,6 @@ def load_model(path, expected: Scenario | None = None) -> OfflineModel:
         field_x=v["field_x"], field_y=v["field_y"], field_mask=v["field_mask"].astype(bool), field_modes=v["field_modes"],
         field_mean=v["field_mean"], singular_values=v["singular_values"], library_coefficients=v["library_coefficients"],
         library_alpha=v["library_alpha"], library_speed=v["library_speed"],
-        circulation=float(ds.attrs.get("circulation_m2_s", 0.0)),
+        circulation=float(ds.attrs.get("circulation_m2_s", 0.0)), dynamics=dynamics,
         version=str(ds.attrs.get("lateralline_version", "")), created=str(ds.attrs.get("created", "")),
     )

@@ -149,9 +149,13 @@ def simulate_closed_loop(model: OfflineModel, dynamics: RotationDynamics, contro
     }
     controller.reset()
     state = np.array([float(alpha0), 0.0])
+    previous = None
     for k, t in enumerate(times):
         p = model.noise.sample(truth.sensor_pressure(speed, state[0], density), rng)
-        est = estimator.update(t, p)
+        # an integrating gyro: the mean turn rate since the last sample (used by filter.motion = "rotation")
+        turn = 0.0 if previous is None else (state[0] - previous) / dt
+        previous = state[0]
+        est = estimator.update(t, p, control=turn)
         tic = time.perf_counter()
         torque = controller.step(alpha_desired - est.alpha)
         out["update_seconds"][k] = est.latency_s + time.perf_counter() - tic

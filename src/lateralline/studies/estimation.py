@@ -168,7 +168,9 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
     }
     for k, (t, a) in enumerate(zip(times, alpha)):
         p = model.noise.sample(truth.sensor_pressure(speed, a, density), rng)
-        est = estimator.update(t, p)
+        # the robot knows its own rotation (the commanded motion): the mean turn rate since the last sample
+        turn = (a - alpha[k - 1]) / (t - times[k - 1]) if k else 0.0
+        est = estimator.update(t, p, control=turn)
         u, v = truth.field(speed, a)
         true_speed = np.hypot(u, v)
         est_speed = pod.reconstruct_speed(est.coefficients)
