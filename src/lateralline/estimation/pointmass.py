@@ -5,14 +5,18 @@ et al., in the Lagrangian form of Matoušek et al. (2023) that Stone Soup's
 ``PointMassPredictor`` implements.  Each prediction over a step
 ``Lambda' = F Lambda + b + w``, ``w ~ N(0, C)``:
 
-1. a new lattice, ``n`` nodes per axis, along the eigenvectors of
-   ``P + F^-1 C F^-T`` (``P`` the posterior covariance) and
-   ``sigma_factor`` standard deviations wide, centred on the posterior mean;
+1. a new lattice, ``n`` nodes per axis, centred on the posterior mean and
+   ``sigma_factor`` standard deviations of ``P + F^-1 C F^-T`` (``P`` the
+   posterior covariance) wide along each axis; Stone Soup takes the
+   eigenvectors of that matrix as axes, we take the frame in which the
+   noise ``F^-1 C F^-T`` is the identity and the extent diagonal (the
+   joint diagonalisation of both), so that step 4 is separable;
 2. the posterior interpolated onto it (multilinear, zero outside the old lattice);
 3. the lattice mapped through ``F`` and ``b``: its nodes are the prediction's;
-4. the noise ``w`` spread by one convolution: on the mapped lattice the
-   transition kernel depends only on the index difference, so it is
-   evaluated once and convolved (FFT), truncated where it is below 1e-16.
+4. the noise ``w`` spread by convolution: on the mapped lattice the
+   transition kernel depends only on the index difference, and in this
+   frame it is a product of one-dimensional Gaussians of ``1 / delta_j``
+   cells (the exact-variance discrete Gaussian, one axis after the other).
 
 The update multiplies by the likelihood at the nodes.  Before the first
 prediction the lattice is the dense grid over the library's bounds with
@@ -24,13 +28,13 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.ndimage import map_coordinates
-from scipy.signal import fftconvolve
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate, PosteriorPoints
 from .grid import check_bounds
 from .lattice import refine_peak, weighted_moments
+from .transition import diffuse_axis
 
 __all__ = ["MovingGridFilter", "default_moving_points"]
 
@@ -143,37 +147,29 @@ class MovingGridFilter:
         o = f.shape[0]
         mean, cov = weighted_moments(self._nodes, self.weights_.ravel())
         f_inv = np.linalg.inv(f)
-        lam, vec = np.linalg.eigh(cov + f_inv @ c @ f_inv.T)
-        half = self.sigma_factor * np.sqrt(np.maximum(lam, 1e-30 * max(lam.max(), 1e-300)))
+        q = f_inv @ c @ f_inv.T  # the noise, mapped back before the transition
+        extent = cov + q
+        # (1) the frame x = mean + V u in which both the noise (identity) and the extent (diag(mu)) are
+        # diagonal: V = L U, L L^T = q (regularised), U the eigenvectors of L^-1 (P + q) L^-T
+        root = np.linalg.cholesky(q + 1e-9 * extent + 1e-300 * np.eye(o))
+        root_inv = np.linalg.inv(root)
+        mu, rot = np.linalg.eigh(root_inv @ extent @ root_inv.T)
+        frame = root @ rot
         old = (self.centre_, self.frame_, self.dims_, self.delta_, self.weights_)
-        self._set_lattice(mean, vec, half, self.n_points)
+        self._set_lattice(mean, frame, self.sigma_factor * np.sqrt(np.maximum(mu, 1.0)), self.n_points)
         # (2) the posterior at the new nodes, in the old lattice's index coordinates
         u_old = np.linalg.solve(old[1], (self._nodes - old[0]).T)
         index = (u_old - np.array([d[0] for d in old[2]])[:, None]) / old[3][:, None]
         shape = (self.n_points,) * o
         dens = map_coordinates(old[4], index, order=1, mode="constant", cval=0.0).reshape(shape)
         # (3) the lattice through the transition
-        self.centre_, self.frame_ = f @ mean + step.offset, f @ vec
+        self.centre_, self.frame_ = f @ mean + step.offset, f @ frame
         self._nodes = self._nodes @ f.T + step.offset
         self._cell = self.frame_ * (0.5 * self.delta_)[None, :]
-        # (4) the noise: kernel N(frame (u_i - u_j); 0, C) on index differences, regularised by 1e-6 of a cell
+        # (4) the noise: unit variance along every u axis, i.e. 1 / delta cells, one axis after the other
         if np.any(c):
-            cell_cov = self.frame_ @ np.diag(self.delta_**2) @ self.frame_.T
-            prec = np.linalg.inv(c + 1e-6 * cell_cov)
-            mesh = np.meshgrid(*[np.arange(-(self.n_points - 1), self.n_points) * h for h in self.delta_], indexing="ij")
-            d = np.stack([m.ravel() for m in mesh], axis=1) @ self.frame_.T
-            logk = -0.5 * np.einsum("gi,ij,gj->g", d, prec, d).reshape((2 * self.n_points - 1,) * o)
-            kernel = np.exp(logk - logk.max())
-            keep = kernel > 1e-16
-            crop = []
-            for axis in range(o):
-                other = tuple(a for a in range(o) if a != axis)
-                hit = np.flatnonzero(keep.any(axis=other) if other else keep)
-                r = int(max(self.n_points - 1 - hit[0], hit[-1] - (self.n_points - 1)))
-                crop.append(slice(self.n_points - 1 - r, self.n_points + r))
-            kernel = kernel[tuple(crop)]
-            if kernel.size > 1:
-                dens = np.maximum(fftconvolve(dens, kernel, mode="same"), 0.0)
+            for axis, h in enumerate(self.delta_):
+                dens = diffuse_axis(dens, 1.0 / h, axis)
         total = dens.sum()
         self.weights_ = dens / total if total > 0 else np.full(shape, 1.0 / dens.size)
 

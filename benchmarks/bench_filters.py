@@ -1,0 +1,233 @@
+"""Benchmark: every filter, per case: update latency (median, p99), accuracy (Ē, alpha and Q RMSE), memory.
+
+Run the full table:   python benchmarks/bench_filters.py            (several minutes)
+CI smoke (seconds):   python benchmarks/bench_filters.py --smoke
+With pytest-benchmark: pytest benchmarks/bench_filters.py --benchmark-only   (LATERALLINE_BENCH_SMOKE=1 for the smoke cases)
+
+Every optimised path is timed in the same process as the plain reference
+written below (a numpy dense-grid point-mass step over the whole grid:
+Lindeberg diffusion per axis, log-space likelihood, normalisation, MAP and
+moments, i.e. the algorithm of the dense filter before the windowing), so
+each speed-up is a ratio that holds on a busy machine.  Latency is the
+filter's predict + update + estimate per sample (``Estimate.filter_seconds``);
+accuracy comes from the chapter-4 study (the robot rotating in a uniform
+stream) with each filter in the live ``Estimator``.  One BLAS thread.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import tracemalloc  # noqa: E402
+from dataclasses import fields, replace  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from lateralline import load_scenario  # noqa: E402
+from lateralline.estimation import FilterEstimate, OfflineModel, PosteriorPoints, RandomWalk  # noqa: E402
+from lateralline.estimation.lattice import refine_peak  # noqa: E402
+from lateralline.offline import build_model  # noqa: E402
+from lateralline.studies.closed_loop import build_control, simulate_closed_loop  # noqa: E402
+from lateralline.studies.estimation import rotation_of, simulate_estimation  # noqa: E402
+
+SMOKE = os.environ.get("LATERALLINE_BENCH_SMOKE", "") not in ("", "0") or "--smoke" in sys.argv
+QUICK = ["field.nx=61", "field.ny=31", "mapping.restarts=1"]
+SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.diffusion=[0.002, 0.04, 0.04, 0.04]"]
+KINDS = ("grid", "moving_grid", "particle", "ukf", "ekf")
+
+
+class PlainGrid:
+    """The plain reference: a dense point-mass step over the whole grid, nothing precomputed but the predictions."""
+
+    def __init__(self, model, lower, upper, n_points, diffusion):
+        self.model = model
+        self.axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(lower, upper, n_points)]
+        self.spacing = (np.asarray(upper) - np.asarray(lower)) / (np.asarray(n_points) - 1)
+        self.shape = tuple(int(n) for n in n_points)
+        mesh = np.meshgrid(*self.axes, indexing="ij")
+        self.nodes = np.stack([m.ravel() for m in mesh], axis=1)
+        self.pred = model.predict(self.nodes)
+        self.walk = RandomWalk(np.asarray(diffusion))
+        self.reset()
+
+    def reset(self, prior=None):
+        self.post = np.full(self.shape, 1.0 / np.prod(self.shape))
+
+    def predict(self, dt, control=None):
+        prior = self.walk.propagate(self.post, self.spacing, dt)
+        self.post = prior / prior.sum()
+
+    def update(self, z):
+        w = self.model.whitener(np.isfinite(z))
+        resid = self.pred @ w.T - w @ np.nan_to_num(z)
+        chi2 = np.einsum("gr,gr->g", resid, resid)
+        logpost = np.log(np.maximum(self.post.ravel(), 1e-300)) - 0.5 * chi2
+        post = np.exp(logpost - logpost.max())
+        self.post = (post / post.sum()).reshape(self.shape)
+        flat = self.post.ravel()
+        mean = flat @ self.nodes
+        dev = self.nodes - mean
+        idx = np.unravel_index(int(np.argmax(flat)), self.shape)
+        node = np.array([ax[i] for ax, i in zip(self.axes, idx)])
+        mp = node + refine_peak(self.post, idx) * self.spacing
+        return FilterEstimate(map=mp, map_node=node, mean=mean, cov=(dev * flat[:, None]).T @ dev, misfit=float(chi2.min()),
+                              dof=int(w.shape[0]))
+
+    def posterior_points(self):
+        return PosteriorPoints(self.nodes, self.post.ravel(), np.diag(0.5 * self.spacing))
+
+
+class _PlainModel(OfflineModel):
+    def make_filter(self):
+        return PlainGrid(self.measurement, self.filter_lower, self.filter_upper, self.filter_points, self.filter_diffusion)
+
+
+def with_filter(model, kind, **settings):
+    """The same offline model with another ``filter.kind`` (and settings); ``"plain"`` is the reference above."""
+    sc = model.scenario
+    if kind == "plain":
+        return _PlainModel(**{f.name: getattr(model, f.name) for f in fields(model)})
+    return replace(model, scenario=replace(sc, filter=replace(sc.filter, kind=kind, **settings)))
+
+
+def estimation_case(model, seed, duration=None):
+    """One chapter-4 run: latencies [s], median Ē [%], alpha RMSE [deg], Q RMSE [m/s] (t >= 1 s), the MAP series."""
+    sc = model.scenario
+    m = sc.motion
+    run = simulate_estimation(model, rotation_of(sc), speed=m.speed_m_s, duration=duration or m.duration_s,
+                              sample_rate=m.sample_rate_hz, rng=np.random.default_rng(seed), field_times=())
+    sel = run.times >= 1.0
+    q_rmse = float(np.sqrt(np.mean((run.speed_est[sel] - run.speed_true[sel]) ** 2)))
+    return run.update_seconds[1:], run.median_ebar(1.0), float(np.degrees(run.alpha_rmse(1.0))), q_rmse, run.coeff_map
+
+
+def peak_memory(model, steps=5):
+    """Peak traced allocation [MB] of building the filter and running a few steps."""
+    rng = np.random.default_rng(0)
+    z = model.measurement.predict(model.library_coefficients[len(model.library_coefficients) // 2])
+    tracemalloc.start()
+    filt = model.make_filter()
+    for k in range(steps):
+        if k:
+            filt.predict(0.05)
+        filt.update(z + rng.normal(0, 1e-3, z.shape))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak / 1e6
+
+
+def table(label, model, kinds, seeds, duration=None, settings=None):
+    """Rows ``(case, kind, median ms, p99 ms, Ē, alpha RMSE, Q RMSE, MB, same MAP as plain)`` for one case."""
+    rows, ref_maps = [], None
+    for kind in kinds:
+        mdl = with_filter(model, kind, **(settings or {}).get(kind, {}))
+        lat, eb, ar, qr = [], [], [], []
+        same = None
+        for seed in seeds:
+            t, e, a, q, maps = estimation_case(mdl, seed, duration)
+            lat.append(t)
+            eb.append(e)
+            ar.append(a)
+            qr.append(q)
+            if seed == seeds[0]:
+                if kind == "plain":
+                    ref_maps = maps
+                elif ref_maps is not None:
+                    same = bool(np.allclose(maps, ref_maps, rtol=1e-9, atol=1e-12 * np.abs(ref_maps).max()))
+        t = np.concatenate(lat) * 1e3
+        rows.append((label, kind, float(np.median(t)), float(np.percentile(t, 99)), float(np.mean(eb)), float(np.mean(ar)),
+                     float(np.mean(qr)), peak_memory(mdl), same))
+    return rows
+
+
+def control_case(model, seed):
+    """The chapter-5 loop: per-sample step (filter + mapping + PID) median and p99 [ms], max |alpha| after settle_after_s [deg]."""
+    sc = model.scenario
+    dyn, pid, _ = build_control(sc)
+    c = sc.control
+    run = simulate_closed_loop(model, dyn, pid, speed=sc.motion.speed_m_s, alpha0=np.radians(c.alpha0_deg),
+                               alpha_desired=np.radians(c.alpha_desired_deg), duration=c.duration_s, rng=np.random.default_rng(seed))
+    worst = run.max_abs_error_after(c.settle_after_s)
+    ms = run.update_seconds[1:] * 1e3
+    return float(np.median(ms)), float(np.percentile(ms, 99)), float(np.degrees(worst))
+
+
+def print_rows(rows, ref_kind="plain"):
+    ref = {r[0]: r[2] for r in rows if r[1] == ref_kind}
+    print("| case | filter | median ms | p99 ms | speed-up vs plain | Ē % | α RMSE deg | Q RMSE mm/s | peak MB | same MAP as plain |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for case, kind, med, p99, eb, ar, qr, mb, same in rows:
+        ratio = f"{ref[case] / med:.1f}x" if case in ref else "-"
+        print(f"| {case} | {kind} | {med:.3f} | {p99:.3f} | {ratio} | {eb:.2f} | {ar:.3f} | {qr * 1e3:.1f} | {mb:.1f} | "
+              f"{'-' if same is None else ('yes' if same else 'no')} |")
+
+
+def machine():
+    return (f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores (one BLAS thread), Python {platform.python_version()}, "
+            f"numpy {np.__version__}")
+
+
+def main():
+    print("machine:", machine(), "| smoke" if SMOKE else "")
+    seeds2 = (0,) if SMOKE else tuple(range(10))
+    dur = 3.0 if SMOKE else None
+    two = build_model(load_scenario("joukowski", QUICK + (["motion.duration_s=3"] if SMOKE else [])))
+    rows = table("2 modes, 151^2", two, ("plain",) + KINDS, seeds2, dur)
+    if not SMOKE:
+        circle = build_model(load_scenario("circle", QUICK))
+        rows += table("circle, 2 modes, 151^2", circle, ("plain",) + KINDS, seeds2)
+        four = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=41"]))
+        rows += table("4 speed modes, 41^4", four, ("plain", "grid", "moving_grid", "particle", "ukf", "ekf"), (0, 1, 2), 5.0)
+    else:
+        four = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=15", "motion.duration_s=2"]))
+        rows += table("4 speed modes, 15^4 (smoke)", four, ("plain", "grid", "moving_grid", "ukf"), (0,), 2.0)
+    print_rows(rows)
+    if not SMOKE:
+        print("\nclosed loop, 4 speed modes (20 Hz: 50 ms per sample):")
+        loop = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=31"]))
+        for kind in ("grid", "moving_grid", "particle", "ukf", "ekf"):
+            med, p99, worst = control_case(with_filter(loop, kind), 0)
+            print(f"  {kind:12s} step median {med:.2f} ms, p99 {p99:.2f} ms, max |alpha| after 7 s {worst:.2f} deg, "
+                  f"real time: {'yes' if p99 < 50 else 'no'}")
+
+
+# ---------------------------------------------------------------- pytest-benchmark
+def _bench_model():
+    over = QUICK + ["motion.duration_s=2"]
+    return build_model(load_scenario("joukowski", over))
+
+
+def _steps(model, kind):
+    filt = with_filter(model, kind).make_filter()
+    zs = [model.measurement.predict(c) for c in model.library_coefficients[100:110]]
+    filt.update(zs[0])
+    state = {"k": 0}
+
+    def step():
+        state["k"] += 1
+        filt.predict(0.05)
+        filt.update(zs[state["k"] % len(zs)])
+
+    return step
+
+
+def _make_bench(kind):
+    def test(benchmark):
+        model = _bench_model()
+        benchmark.pedantic(_steps(model, kind), rounds=20 if SMOKE else 200, iterations=1, warmup_rounds=2)
+    test.__name__ = f"test_step_{kind}"
+    return test
+
+
+for _kind in ("plain",) + KINDS:
+    globals()[f"test_step_{_kind}"] = _make_bench(_kind)
+
+
+if __name__ == "__main__":
+    main()
