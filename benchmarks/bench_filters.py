@@ -122,14 +122,14 @@ def peak_memory(model, steps=5):
     return peak / 1e6
 
 
-def table(label, model, kinds, seeds, duration=None, settings=None):
+def table(label, model, kinds, seeds, duration=None, settings=None, seeds_for=None):
     """Rows ``(case, kind, median ms, p99 ms, Ē, alpha RMSE, Q RMSE, MB, same MAP as plain)`` for one case."""
     rows, ref_maps = [], None
     for kind in kinds:
         mdl = with_filter(model, kind, **(settings or {}).get(kind, {}))
         lat, eb, ar, qr = [], [], [], []
         same = None
-        for seed in seeds:
+        for seed in (seeds_for or {}).get(kind, seeds):
             t, e, a, q, maps = estimation_case(mdl, seed, duration)
             lat.append(t)
             eb.append(e)
@@ -183,18 +183,93 @@ def main():
         circle = build_model(load_scenario("circle", QUICK))
         rows += table("circle, 2 modes, 151^2", circle, ("plain",) + KINDS, seeds2)
         four = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=41"]))
-        rows += table("4 speed modes, 41^4", four, ("plain", "grid", "moving_grid", "particle", "ukf", "ekf"), (0, 1, 2), 5.0)
+        rows += table("4 speed modes, 41^4", four, ("plain", "grid", "moving_grid", "particle", "ukf", "ekf"), (0, 1, 2), 5.0,
+                      seeds_for={"plain": (0,)})
+        eight = build_model(load_scenario("joukowski", QUICK + ["pod.formulation='speed'", "pod.n_modes=8", "filter.grid_points=3"]))
+        rows += table("8 speed modes", eight, ("particle", "ukf", "ekf"), (0, 1, 2), 5.0)
     else:
         four = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=15", "motion.duration_s=2"]))
         rows += table("4 speed modes, 15^4 (smoke)", four, ("plain", "grid", "moving_grid", "ukf"), (0,), 2.0)
     print_rows(rows)
+    print()
+    wake_rate()
     if not SMOKE:
+        print("\nknown rotation against the random walk (chapter 4, components, 2 modes, 10 seeds):")
+        rotation_gain()
         print("\nclosed loop, 4 speed modes (20 Hz: 50 ms per sample):")
         loop = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=31"]))
         for kind in ("grid", "moving_grid", "particle", "ukf", "ekf"):
             med, p99, worst = control_case(with_filter(loop, kind), 0)
             print(f"  {kind:12s} step median {med:.2f} ms, p99 {p99:.2f} ms, max |alpha| after 7 s {worst:.2f} deg, "
                   f"real time: {'yes' if p99 < 50 else 'no'}")
+
+
+def wake_rate(path="/work/shared/data/cylinder-re100-nek5000/cyl_re100_nek_pod.npz"):
+    """Eight wake modes (Nek5000 cylinder, Re = 100) from 4 noisy linear probes: KF with fitted dynamics, updates per second."""
+    from pathlib import Path
+
+    from lateralline.estimation import KalmanFilter, LinearDynamics
+
+    local = Path(__file__).resolve().parents[2] / "shared" / "data" / "cylinder-re100-nek5000" / "cyl_re100_nek_pod.npz"
+    src = local if local.exists() else Path(path)
+    if src.exists():
+        a = np.load(src, allow_pickle=False)["a"][1500:, :8]
+        label = "Nek5000 wake, 8 modes"
+    else:  # a synthetic 8-mode linear oscillator (four rotating pairs)
+        t = np.arange(1500) * 0.1
+        a = np.stack([np.cos(w * t + p) for w in (1.0, 2.0, 3.0, 4.0) for p in (0.0, np.pi / 2)], axis=1)
+        label = "synthetic 8-mode oscillator (no Nek5000 data here)"
+    dyn = LinearDynamics.fit(a[:750], 0.1)
+    rng = np.random.default_rng(0)
+    m = rng.normal(size=(4, 8))
+    sigma = 0.05 * np.abs(a @ m.T).std(axis=0)
+
+    class Probes:
+        n_modes, n_sensors, n_outputs = 8, 4, 4
+
+        def predict(self, c):
+            return np.asarray(c) @ m.T
+
+        def jacobian(self, c):
+            return m.copy()
+
+        def whitener(self, available=None):
+            return np.diag(1.0 / sigma)
+
+    kf = KalmanFilter(Probes(), a.min(axis=0) * 1.2, a.max(axis=0) * 1.2, dyn)
+    ts, err = [], []
+    for k, truth in enumerate(a[750:]):
+        z = truth @ m.T + sigma * rng.normal(size=4)
+        tic = time.perf_counter()
+        if k:
+            kf.predict(0.1)
+        est = kf.update(z)
+        ts.append(time.perf_counter() - tic)
+        err.append(est.mean - truth)
+    ts = np.array(ts[1:]) * 1e3
+    print(f"{label}: Kalman filter with fitted linear dynamics, 4 probes: median {np.median(ts):.3f} ms "
+          f"({1e3 / np.median(ts):.0f} updates/s), p99 {np.percentile(ts, 99):.3f} ms, coefficient RMSE {np.sqrt(np.mean(np.square(err[50:]))):.3g}")
+
+
+def rotation_gain(seeds=tuple(range(10)), overrides=()):
+    """Chapter-4 study, dense grid: the random walk against the known rotation (the robot's turn rate), Ē and alpha RMSE."""
+    model = build_model(load_scenario("joukowski", list(overrides)))
+    rng_range = model.filter_upper - model.filter_lower
+    variants = {
+        "random walk, diffusion [0.002, 0.04] (default)": {},
+        "known rotation, same diffusion": {"motion": "rotation"},
+        "known rotation, diffusion [0.002, 0.002]": {"motion": "rotation", "diffusion": [0.002, 0.002]},
+        "known rotation, diffusion [0.0005, 0.0005]": {"motion": "rotation", "diffusion": [0.0005, 0.0005]},
+    }
+    print("| motion model | median Ē % (mean over seeds) | α RMSE deg | Q RMSE mm/s |")
+    print("|---|---|---|---|")
+    for label, kw in variants.items():
+        mdl = with_filter(model, "grid", **kw)
+        if "diffusion" in kw:
+            mdl = replace(mdl, filter_diffusion=np.asarray(kw["diffusion"], float) * rng_range)
+        res = [estimation_case(mdl, seed)[1:4] for seed in seeds]
+        e, a, q = np.mean(res, axis=0)
+        print(f"| {label} | {e:.3f} | {a:.3f} | {q * 1e3:.2f} |", flush=True)
 
 
 # ---------------------------------------------------------------- pytest-benchmark

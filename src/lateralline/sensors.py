@@ -405,7 +405,9 @@ class PressureDifferences:
     def predict(self, coefficients):
         """Predicted differences ``D_s``, shape (..., O) -> (..., K) [Pa]."""
         lam = self._augment(coefficients)
-        return np.einsum("...a,kab,...b->...k", lam, self.forms_, lam, optimize=True)
+        k, t = self.forms_.shape[:2]
+        half = (lam.reshape(-1, t) @ self.forms_.reshape(k * t, t).T).reshape(-1, k, t)  # A_k L, one matrix product
+        return np.einsum("gka,ga->gk", half, lam.reshape(-1, t)).reshape(lam.shape[:-1] + (k,))
 
     def sensor_speed_squared(self, coefficients):
         """``|w_i|^2`` at the sensors, shape (..., O) -> (..., N) [m^2/s^2]."""

@@ -80,12 +80,14 @@ def build(
         "formulation": sc.pod.formulation, "n_modes": model.n_modes, "energy_fraction": energy,
         "n_sensors": model.n_sensors, "sensor_xy_m": [[float(z.real), float(z.imag)] for z in model.layout.z],
         "noise_pa": model.noise.sigma.tolist(), "filter_points": model.filter_points.tolist(),
+        "filter_kind": sc.filter.kind, "filter_motion": sc.filter.motion,
         "mapping": model.mapping.kind, "mapping_errors": errors, "lateralline_version": model.version,
     }
     lines = [
         f"{sc.name}: {sc.pod.formulation} POD of {model.library_alpha.size} snapshots, {model.n_modes} modes "
         f"({energy * 100:.6g} % of the energy), {model.n_sensors} sensors, noise {model.noise.sigma[0]:.3g} Pa, "
-        f"filter grid {' x '.join(str(n) for n in model.filter_points)}, {model.mapping.kind} mapping",
+        (f"filter grid {' x '.join(str(n) for n in model.filter_points)}" if sc.filter.kind == "grid" else f"{sc.filter.kind} filter")
+        + ("" if sc.filter.motion == "random_walk" else f" ({sc.filter.motion} motion)") + f", {model.mapping.kind} mapping",
     ]
     if "validation" in errors:
         lines.append(f"mapping RMS error on held-out library samples: {errors['validation']['alpha_deg']:.3g} deg, "
