@@ -18,7 +18,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["FilterEstimate", "PosteriorPoints", "Filter", "TransitionModel", "Mapping"]
+from ..errors import ConfigError
+
+__all__ = ["FilterEstimate", "PosteriorPoints", "Filter", "TransitionModel", "Mapping", "whitened_measurement", "check_step"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,6 +79,42 @@ class PosteriorPoints:
     points: np.ndarray
     weights: np.ndarray
     cell: np.ndarray | None = None
+
+
+def check_step(dt):
+    """Refuse a negative or non-finite time step ``dt`` [s] (every filter's ``predict``)."""
+    if not dt >= 0:
+        raise ConfigError(f"time step must be non-negative, got {dt!r} s")
+
+
+def whitened_measurement(model, z):
+    """The whitener of the outputs that reported, and the whitened measurement (every filter's ``update``).
+
+    Parameters
+    ----------
+    model : MeasurementModel
+        Gives ``n_outputs`` and ``whitener``.
+    z : numpy.ndarray, shape (K,) or None
+        The model's outputs; NaN entries are missing.
+
+    Returns
+    -------
+    tuple of numpy.ndarray or None
+        ``(W (R, K), W z (R,))``, or None when there is nothing to
+        assimilate (``z`` is None or every output is missing).
+
+    Raises
+    ------
+    ConfigError
+        If ``z`` does not have K entries.
+    """
+    if z is None:
+        return None
+    z = np.asarray(z, dtype=float)
+    if z.shape != (model.n_outputs,):
+        raise ConfigError(f"measurement must have {model.n_outputs} outputs, got shape {z.shape}")
+    w = model.whitener(np.isfinite(z))
+    return (w, w @ np.nan_to_num(z)) if w.shape[0] else None
 
 
 @runtime_checkable

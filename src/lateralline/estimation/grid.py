@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import FilterEstimate, PosteriorPoints
+from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .lattice import lattice_moments, refine_peak
 from .transition import diffuse_axis, discrete_gaussian_kernel
 
@@ -179,8 +179,7 @@ class GridBayesFilter:
         numpy.ndarray, shape (n_1, ..., n_O)
             The prior (normalised).
         """
-        if not dt >= 0:
-            raise ConfigError(f"time step must be non-negative, got {dt!r} s")
+        check_step(dt)
         step = self.transition.step(dt, control)
         o = len(self.shape_)
         if step.matrix.shape != (o, o):
@@ -206,13 +205,12 @@ class GridBayesFilter:
         self._prior_box = self.box_ = box
         return self.prior_
 
-    def _whitened(self, available):
+    def _whitened(self, available, w):
         key = available.tobytes()
         if key not in self._cache:
-            w = self.model.whitener(available)
             pw = np.ascontiguousarray((self._pred @ w.T).T)  # (R, G)
             half = 0.5 * np.einsum("rg,rg->g", pw, pw)
-            self._cache[key] = (w, pw.reshape((w.shape[0],) + self.shape_), pw.astype(np.float32), half.astype(np.float32))
+            self._cache[key] = (pw.reshape((w.shape[0],) + self.shape_), pw.astype(np.float32), half.astype(np.float32))
         return self._cache[key]
 
     def update(self, z):
@@ -230,14 +228,11 @@ class GridBayesFilter:
         FilterEstimate
         """
         self.misfit_, self.dof_ = float("nan"), 0
-        if z is not None:
-            z = np.asarray(z, dtype=float)
-            if z.shape != (self.model.n_outputs,):
-                raise ConfigError(f"measurement must have {self.model.n_outputs} outputs, got shape {z.shape}")
-            w, pw, pw32, half32 = self._whitened(np.isfinite(z))
-            if w.shape[0]:
-                self._assimilate(w @ np.nan_to_num(z), pw, pw32, half32)
-                self.dof_ = int(w.shape[0])
+        data = whitened_measurement(self.model, z)
+        if data is not None:
+            w, zw = data
+            self._assimilate(zw, *self._whitened(np.isfinite(z), w))
+            self.dof_ = int(w.shape[0])
         return self.estimate()
 
     def _assimilate(self, zw, pw, pw32, half32):

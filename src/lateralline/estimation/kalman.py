@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import FilterEstimate, PosteriorPoints
+from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .grid import check_bounds
 
 __all__ = ["KalmanFilter", "ExtendedKalmanFilter", "UnscentedKalmanFilter", "standard_points"]
@@ -108,8 +108,7 @@ class _Gaussian:
         control : object, optional
             The transition model's known input.
         """
-        if not dt >= 0:
-            raise ConfigError(f"time step must be non-negative, got {dt!r} s")
+        check_step(dt)
         step = self.transition.step(dt, control)
         f = step.matrix
         self.mean_ = f @ self.mean_ + step.offset
@@ -131,19 +130,15 @@ class _Gaussian:
         FilterEstimate
         """
         self.misfit_, self.dof_ = float("nan"), 0
-        if z is not None:
-            z = np.asarray(z, dtype=float)
-            if z.shape != (self.model.n_outputs,):
-                raise ConfigError(f"measurement must have {self.model.n_outputs} outputs, got shape {z.shape}")
-            w = self.model.whitener(np.isfinite(z))
-            if w.shape[0]:
-                yw = w @ np.nan_to_num(z)
-                self._assimilate(w, yw)
-                if self.branch is not None and self.branch @ self.mean_ < 0:
-                    self.mean_ = -self.mean_
-                r = w @ self.model.predict(self.mean_) - yw
-                self.misfit_, self.dof_ = float(r @ r), int(w.shape[0])
-                self._points = None
+        data = whitened_measurement(self.model, z)
+        if data is not None:
+            w, yw = data
+            self._assimilate(w, yw)
+            if self.branch is not None and self.branch @ self.mean_ < 0:
+                self.mean_ = -self.mean_
+            r = w @ self.model.predict(self.mean_) - yw
+            self.misfit_, self.dof_ = float(r @ r), int(w.shape[0])
+            self._points = None
         return self.estimate()
 
     @staticmethod

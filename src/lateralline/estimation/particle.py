@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import FilterEstimate, PosteriorPoints
+from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .grid import check_bounds
 from .lattice import weighted_moments
 
@@ -128,8 +128,7 @@ class ParticleFilter:
         control : object, optional
             The transition model's known input.
         """
-        if not dt >= 0:
-            raise ConfigError(f"time step must be non-negative, got {dt!r} s")
+        check_step(dt)
         step = self.transition.step(dt, control)
         x = self.particles_ @ step.matrix.T + step.offset
         if np.any(step.cov):
@@ -152,22 +151,19 @@ class ParticleFilter:
         FilterEstimate
         """
         self.misfit_, self.dof_ = float("nan"), 0
-        if z is not None:
-            z = np.asarray(z, dtype=float)
-            if z.shape != (self.model.n_outputs,):
-                raise ConfigError(f"measurement must have {self.model.n_outputs} outputs, got shape {z.shape}")
-            w = self.model.whitener(np.isfinite(z))
-            if w.shape[0]:
-                resid = self.model.predict(self.particles_) @ w.T - w @ np.nan_to_num(z)
-                chi2 = np.einsum("nr,nr->n", resid, resid)
-                logw = np.log(np.maximum(self.weights_, 1e-300)) - 0.5 * chi2
-                logw -= logw.max()
-                wts = np.exp(logw)
-                self.weights_ = wts / wts.sum()
-                self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
-                ess = 1.0 / np.sum(self.weights_**2)
-                if ess < self.resample_below * self.n_particles or self.weights_.size != self.n_particles:
-                    self._resample()
+        data = whitened_measurement(self.model, z)
+        if data is not None:
+            w, zw = data
+            resid = self.model.predict(self.particles_) @ w.T - zw
+            chi2 = np.einsum("nr,nr->n", resid, resid)
+            logw = np.log(np.maximum(self.weights_, 1e-300)) - 0.5 * chi2
+            logw -= logw.max()
+            wts = np.exp(logw)
+            self.weights_ = wts / wts.sum()
+            self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
+            ess = 1.0 / np.sum(self.weights_**2)
+            if ess < self.resample_below * self.n_particles or self.weights_.size != self.n_particles:
+                self._resample()
         return self.estimate()
 
     def _resample(self):

@@ -31,7 +31,7 @@ from scipy.ndimage import map_coordinates
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import FilterEstimate, PosteriorPoints
+from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .grid import check_bounds
 from .lattice import refine_peak, weighted_moments
 from .transition import diffuse_axis
@@ -140,8 +140,7 @@ class MovingGridFilter:
         control : object, optional
             The transition model's known input.
         """
-        if not dt >= 0:
-            raise ConfigError(f"time step must be non-negative, got {dt!r} s")
+        check_step(dt)
         step = self.transition.step(dt, control)
         f, c = step.matrix, step.cov
         o = f.shape[0]
@@ -187,18 +186,15 @@ class MovingGridFilter:
         FilterEstimate
         """
         self.misfit_, self.dof_ = float("nan"), 0
-        if z is not None:
-            z = np.asarray(z, dtype=float)
-            if z.shape != (self.model.n_outputs,):
-                raise ConfigError(f"measurement must have {self.model.n_outputs} outputs, got shape {z.shape}")
-            w = self.model.whitener(np.isfinite(z))
-            if w.shape[0]:
-                resid = self.model.predict(self._nodes) @ w.T - w @ np.nan_to_num(z)
-                chi2 = np.einsum("gr,gr->g", resid, resid)
-                logpost = np.log(np.maximum(self.weights_.ravel(), 1e-300)) - 0.5 * chi2
-                post = np.exp(logpost - logpost.max())
-                self.weights_ = (post / post.sum()).reshape(self.weights_.shape)
-                self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
+        data = whitened_measurement(self.model, z)
+        if data is not None:
+            w, zw = data
+            resid = self.model.predict(self._nodes) @ w.T - zw
+            chi2 = np.einsum("gr,gr->g", resid, resid)
+            logpost = np.log(np.maximum(self.weights_.ravel(), 1e-300)) - 0.5 * chi2
+            post = np.exp(logpost - logpost.max())
+            self.weights_ = (post / post.sum()).reshape(self.weights_.shape)
+            self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
         return self.estimate()
 
     def estimate(self):
