@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["refine_peak", "weighted_moments", "lattice_moments"]
+__all__ = ["refine_peak", "weighted_moments", "lattice_moments", "reweight"]
 
 _DESIGNS = {}
 
@@ -107,3 +107,23 @@ def lattice_moments(density, axes):
             pair = density.sum(axis=tuple(a for a in everything if a not in (j, k))) if o > 2 else density
             cov[j, k] = cov[k, j] = dev[j][0] @ pair @ dev[k][0]
     return mean, cov
+
+
+def reweight(weights, chi2):
+    """Bayes' rule on weighted points in log space: ``w_i exp(-chi2_i / 2)``, normalised.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray, shape (P,)
+        Prior probabilities.
+    chi2 : numpy.ndarray, shape (P,)
+        Squared whitened residual of the measurement at each point.
+
+    Returns
+    -------
+    numpy.ndarray, shape (P,)
+        Posterior probabilities (a prior weight below 1e-300 counts as 1e-300).
+    """
+    logw = np.log(np.maximum(weights, 1e-300)) - 0.5 * chi2
+    post = np.exp(logw - logw.max())
+    return post / post.sum()

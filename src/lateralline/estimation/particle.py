@@ -19,7 +19,7 @@ from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .grid import check_bounds
-from .lattice import weighted_moments
+from .lattice import reweight, weighted_moments
 
 __all__ = ["ParticleFilter", "systematic_resample"]
 
@@ -156,10 +156,7 @@ class ParticleFilter:
             w, zw = data
             resid = self.model.predict(self.particles_) @ w.T - zw
             chi2 = np.einsum("nr,nr->n", resid, resid)
-            logw = np.log(np.maximum(self.weights_, 1e-300)) - 0.5 * chi2
-            logw -= logw.max()
-            wts = np.exp(logw)
-            self.weights_ = wts / wts.sum()
+            self.weights_ = reweight(self.weights_, chi2)
             self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
             ess = 1.0 / np.sum(self.weights_**2)
             if ess < self.resample_below * self.n_particles or self.weights_.size != self.n_particles:

@@ -33,7 +33,7 @@ from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .grid import check_bounds
-from .lattice import refine_peak, weighted_moments
+from .lattice import refine_peak, reweight, weighted_moments
 from .transition import diffuse_axis
 
 __all__ = ["MovingGridFilter", "default_moving_points"]
@@ -191,9 +191,7 @@ class MovingGridFilter:
             w, zw = data
             resid = self.model.predict(self._nodes) @ w.T - zw
             chi2 = np.einsum("gr,gr->g", resid, resid)
-            logpost = np.log(np.maximum(self.weights_.ravel(), 1e-300)) - 0.5 * chi2
-            post = np.exp(logpost - logpost.max())
-            self.weights_ = (post / post.sum()).reshape(self.weights_.shape)
+            self.weights_ = reweight(self.weights_.ravel(), chi2).reshape(self.weights_.shape)
             self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
         return self.estimate()
 
