@@ -175,3 +175,20 @@ def test_every_filter_kind_runs_the_estimator_and_rotation_needs_components(foil
         KnownRotation.fit(np.abs(foil.library_coefficients) ** 1.5, foil.library_alpha, foil.library_speed, np.zeros(2))
     with pytest.raises(ConfigError, match="filter.kind"):
         load_scenario("joukowski", ["filter.kind='dense'"])
+
+
+def test_cli_runs_the_study_with_another_filter_and_refuses_an_unknown_kind():
+    import json
+
+    from typer.testing import CliRunner
+
+    from lateralline.cli import app
+
+    common = ["--set", "field.nx=41", "--set", "field.ny=21", "--set", "mapping.restarts=1", "--set", "motion.duration_s=2"]
+    res = CliRunner().invoke(app, ["estimate", "joukowski", "--set", "filter.kind='ukf'", "--set", "filter.motion='rotation'",
+                                   *common, "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["median_ebar_after_1s_percent"] < 5.0 and len(out["coeff_map"]) == 41
+    bad = CliRunner().invoke(app, ["estimate", "joukowski", "--set", "filter.kind='dense'", *common])
+    assert bad.exit_code != 0 and "filter.kind must be" in bad.output
