@@ -83,11 +83,12 @@ def build(
         "filter_kind": sc.filter.kind, "filter_motion": sc.filter.motion,
         "mapping": model.mapping.kind, "mapping_errors": errors, "lateralline_version": model.version,
     }
+    filt = f"filter grid {' x '.join(str(n) for n in model.filter_points)}" if sc.filter.kind == "grid" else f"{sc.filter.kind} filter"
+    filt += "" if sc.filter.motion == "random_walk" else f" ({sc.filter.motion} motion)"
     lines = [
         f"{sc.name}: {sc.pod.formulation} POD of {model.library_alpha.size} snapshots, {model.n_modes} modes "
         f"({energy * 100:.6g} % of the energy), {model.n_sensors} sensors, noise {model.noise.sigma[0]:.3g} Pa, "
-        (f"filter grid {' x '.join(str(n) for n in model.filter_points)}" if sc.filter.kind == "grid" else f"{sc.filter.kind} filter")
-        + ("" if sc.filter.motion == "random_walk" else f" ({sc.filter.motion} motion)") + f", {model.mapping.kind} mapping",
+        f"{filt}, {model.mapping.kind} mapping",
     ]
     if "validation" in errors:
         lines.append(f"mapping RMS error on held-out library samples: {errors['validation']['alpha_deg']:.3g} deg, "
