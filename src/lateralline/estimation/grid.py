@@ -134,10 +134,10 @@ class GridBayesFilter:
         return self._nodes
 
     # ------------------------------------------------------------ the box
-    def _box_of(self, density, region):
-        """Bounding box (inside ``region``) of ``density[region] > support * max``."""
+    def _box_of(self, density, region, relative):
+        """Bounding box (inside ``region``) of ``density[region] > relative * max``."""
         sub = density[region]
-        keep = sub > self.support * sub.max()
+        keep = sub > relative * sub.max()
         box = []
         for axis, sl in enumerate(region):
             other = tuple(a for a in range(keep.ndim) if a != axis)
@@ -159,8 +159,7 @@ class GridBayesFilter:
             raise ConfigError(f"prior must be a non-negative array of shape {self.shape_}")
         self.posterior_ = prior / prior.sum()
         self.prior_ = self.posterior_.copy()
-        self.box_ = self._full
-        self._prior_box = self._full
+        self.box_ = self._prior_box = self._box_of(self.posterior_, self._full, 0.0)  # where the prior is not zero
         self.misfit_, self.dof_ = float("nan"), 0
         self.full_updates_ = 0
 
@@ -260,7 +259,7 @@ class GridBayesFilter:
         post = np.exp(logpost, out=logpost)
         post /= post.sum()
         self._write(self.posterior_, self.box_, box, post)
-        self.box_ = self._box_of(self.posterior_, box) if self.support > 0 else box
+        self.box_ = self._box_of(self.posterior_, box, self.support) if self.support > 0 else box
         if self.box_ != box:  # drop what lies below the support in the margin of the box
             keep = self.posterior_[self.box_].copy()
             self._write(self.posterior_, box, self.box_, keep)
