@@ -1,6 +1,6 @@
 """Benchmark: every filter, per case: update latency (median, p99), accuracy (Ē, alpha and Q RMSE), memory.
 
-Run the full table:   python benchmarks/bench_filters.py            (several minutes)
+Run the full table:   python benchmarks/bench_filters.py [--seeds 10]   (tens of minutes)
 CI smoke (seconds):   python benchmarks/bench_filters.py --smoke
 With pytest-benchmark: pytest benchmarks/bench_filters.py --benchmark-only   (LATERALLINE_BENCH_SMOKE=1 for the smoke cases)
 
@@ -143,6 +143,7 @@ def table(label, model, kinds, seeds, duration=None, settings=None, seeds_for=No
         t = np.concatenate(lat) * 1e3
         rows.append((label, kind, float(np.median(t)), float(np.percentile(t, 99)), float(np.mean(eb)), float(np.mean(ar)),
                      float(np.mean(qr)), peak_memory(mdl), same))
+        print(f"  done: {label}, {kind}: median {rows[-1][2]:.3f} ms, Ē {rows[-1][4]:.3f} %", file=sys.stderr, flush=True)
     return rows
 
 
@@ -175,7 +176,8 @@ def machine():
 
 def main():
     print("machine:", machine(), "| smoke" if SMOKE else "")
-    seeds2 = (0,) if SMOKE else tuple(range(10))
+    n_seeds = int(sys.argv[sys.argv.index("--seeds") + 1]) if "--seeds" in sys.argv else 10
+    seeds2 = (0,) if SMOKE else tuple(range(n_seeds))
     dur = 3.0 if SMOKE else None
     two = build_model(load_scenario("joukowski", QUICK + (["motion.duration_s=3"] if SMOKE else [])))
     rows = table("2 modes, 151^2", two, ("plain",) + KINDS, seeds2, dur)
@@ -183,19 +185,21 @@ def main():
         circle = build_model(load_scenario("circle", QUICK))
         rows += table("circle, 2 modes, 151^2", circle, ("plain",) + KINDS, seeds2)
         four = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=41"]))
-        rows += table("4 speed modes, 41^4", four, ("plain", "grid", "moving_grid", "particle", "ukf", "ekf"), (0, 1, 2), 5.0,
+        rows += table("4 speed modes, 41^4", four, ("plain", "grid", "moving_grid", "particle", "ukf", "ekf"), seeds2[:3], 5.0,
                       seeds_for={"plain": (0,)})
         eight = build_model(load_scenario("joukowski", QUICK + ["pod.formulation='speed'", "pod.n_modes=8", "filter.grid_points=3"]))
-        rows += table("8 speed modes", eight, ("particle", "ukf", "ekf"), (0, 1, 2), 5.0)
+        rows += table("8 speed modes", eight, ("particle", "ukf", "ekf"), seeds2[:3], 5.0)
+        print_rows(rows)
     else:
         four = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=15", "motion.duration_s=2"]))
         rows += table("4 speed modes, 15^4 (smoke)", four, ("plain", "grid", "moving_grid", "ukf"), (0,), 2.0)
-    print_rows(rows)
+    if SMOKE:
+        print_rows(rows)
     print()
     wake_rate()
     if not SMOKE:
-        print("\nknown rotation against the random walk (chapter 4, components, 2 modes, 10 seeds):")
-        rotation_gain()
+        print(f"\nknown rotation against the random walk (chapter 4, components, 2 modes, {len(seeds2)} seeds):")
+        rotation_gain(seeds2)
         print("\nclosed loop, 4 speed modes (20 Hz: 50 ms per sample):")
         loop = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=31"]))
         for kind in ("grid", "moving_grid", "particle", "ukf", "ekf"):

@@ -1,8 +1,9 @@
 """Regenerate docs/performance.md and docs/img/cost_growth.png: the filter benchmark table and the cost growth.
 
-Run: python scripts/performance_tables.py [--bench-output FILE] [--smoke]
+Run: python scripts/performance_tables.py [--bench-output FILE] [--growth-json FILE] [--smoke]
   --bench-output FILE  take the benchmark table from a saved run of benchmarks/bench_filters.py
-                       (otherwise it is run here: about 30 min on 2 shared cores)
+                       (otherwise it is run here: tens of minutes on 2 shared cores)
+  --growth-json FILE   reuse the cost-growth measurements saved there (measured and saved if it is missing)
   --smoke              small scans and the smoke benchmark (a minute; not for publication)
 
 Cost growth: the update latency (predict + update + estimate) of each filter
@@ -44,7 +45,7 @@ spec.loader.exec_module(bench)
 
 
 def latency(filt, zs, steps):
-    """Median predict + update (+ estimate) [ms] over ``steps`` samples after one warm-up update."""
+    """Fastest predict + update (+ estimate) [ms] over ``steps`` samples after one warm-up update."""
     filt.update(zs[0])
     ts = []
     for k in range(1, steps + 1):
@@ -52,7 +53,7 @@ def latency(filt, zs, steps):
         filt.predict(0.05)
         filt.update(zs[k % len(zs)])
         ts.append(time.perf_counter() - tic)
-    return float(np.median(ts) * 1e3)
+    return float(np.min(ts) * 1e3)  # the intrinsic cost: a shared machine only ever adds to it
 
 
 def measurements(model, measurement, o, n=20):
@@ -170,12 +171,25 @@ def markdown(table, modes, sizes):
     return "\n".join(lines) + "\n"
 
 
-def main():
-    steps = 10 if SMOKE else 40
+def growth(steps):
+    import json
+
+    cache = Path(sys.argv[sys.argv.index("--growth-json") + 1]) if "--growth-json" in sys.argv else None
+    if cache is not None and cache.exists():
+        raw = json.loads(cache.read_text())
+        return tuple({k: (np.array(x), np.array(y), t) for k, (x, y, t) in part.items()} for part in raw)
     print("cost growth against mode count", flush=True)
     modes = by_modes(steps)
     print("cost growth against nodes / particles", flush=True)
     sizes = by_size(steps)
+    if cache is not None:
+        raw = [{k: (np.asarray(x).tolist(), np.asarray(y).tolist(), t) for k, (x, y, t) in part.items()} for part in (modes, sizes)]
+        atomic_write(cache, lambda p: Path(p).write_text(json.dumps(raw)))
+    return modes, sizes
+
+
+def main():
+    modes, sizes = growth(10 if SMOKE else 40)
     table = bench_table()
     fig = plotting.plot_cost_growth(modes, sizes)
     atomic_write(ROOT / "docs" / "img" / "cost_growth.png", lambda p: fig.savefig(p, dpi=100, format="png"))

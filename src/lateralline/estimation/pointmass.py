@@ -157,8 +157,8 @@ class MovingGridFilter:
         old = (self.centre_, self.frame_, self.dims_, self.delta_, self.weights_)
         self._set_lattice(mean, frame, self.sigma_factor * np.sqrt(np.maximum(mu, 1.0)), self.n_points)
         # (2) the posterior at the new nodes, in the old lattice's index coordinates
-        u_old = np.linalg.solve(old[1], (self._nodes - old[0]).T)
-        index = (u_old - np.array([d[0] for d in old[2]])[:, None]) / old[3][:, None]
+        to_index = np.linalg.inv(old[1]).T / old[3][None, :]
+        index = ((self._nodes - old[0]) @ to_index - np.array([d[0] for d in old[2]]) / old[3]).T
         shape = (self.n_points,) * o
         dens = map_coordinates(old[4], index, order=1, mode="constant", cval=0.0).reshape(shape)
         # (3) the lattice through the transition
