@@ -277,14 +277,21 @@ def rotation_gain(seeds=tuple(range(10)), overrides=()):
 
 
 # ---------------------------------------------------------------- pytest-benchmark
+_MODELS = {}
+
+
 def _bench_model():
-    over = QUICK + ["motion.duration_s=2"]
-    return build_model(load_scenario("joukowski", over))
+    if "two" not in _MODELS:
+        _MODELS["two"] = build_model(load_scenario("joukowski", QUICK + ["motion.duration_s=2"]))
+    return _MODELS["two"]
 
 
 def _steps(model, kind):
     filt = with_filter(model, kind).make_filter()
-    zs = [model.measurement.predict(c) for c in model.library_coefficients[100:110]]
+    rng = np.random.default_rng(0)  # one flow condition, noisy readings (a steady stream, as at the end of the chapter-4 run)
+    z0 = model.measurement.predict(model.library_coefficients[115])
+    zs = [z0
+          + model.measurement.observe(model.noise.sample(np.zeros(model.n_sensors), rng)) for _ in range(10)]
     filt.update(zs[0])
     state = {"k": 0}
 

@@ -87,7 +87,7 @@ def check_step(dt):
         raise ConfigError(f"time step must be non-negative, got {dt!r} s")
 
 
-def whitened_measurement(model, z):
+def whitened_measurement(model, z, cache=None):
     """The whitener of the outputs that reported, and the whitened measurement (every filter's ``update``).
 
     Parameters
@@ -96,6 +96,8 @@ def whitened_measurement(model, z):
         Gives ``n_outputs`` and ``whitener``.
     z : numpy.ndarray, shape (K,) or None
         The model's outputs; NaN entries are missing.
+    cache : dict, optional
+        The filter's own memo of whiteners by the pattern of missing outputs.
 
     Returns
     -------
@@ -113,8 +115,14 @@ def whitened_measurement(model, z):
     z = np.asarray(z, dtype=float)
     if z.shape != (model.n_outputs,):
         raise ConfigError(f"measurement must have {model.n_outputs} outputs, got shape {z.shape}")
-    w = model.whitener(np.isfinite(z))
-    return (w, w @ np.nan_to_num(z)) if w.shape[0] else None
+    ok = np.isfinite(z)
+    key = ok.tobytes()
+    w = None if cache is None else cache.get(key)
+    if w is None:
+        w = model.whitener(ok)
+        if cache is not None:
+            cache[key] = w
+    return (w, w @ np.where(ok, z, 0.0)) if w.shape[0] else None
 
 
 @runtime_checkable

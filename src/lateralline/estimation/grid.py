@@ -126,6 +126,8 @@ class GridBayesFilter:
         self._cell = np.diag(0.5 * self.spacing_)
         self._full = tuple(slice(0, k) for k in self.shape_)
         self._cache = {}
+        self._whiteners = {}
+        self._reach = (None, None, None)
         self.reset()
 
     @property
@@ -185,8 +187,10 @@ class GridBayesFilter:
             raise ConfigError(f"the transition model has {step.matrix.shape[0]} coefficients, the filter {o}")
         old = self._prior_box
         if step.is_identity and step.is_diagonal:
-            sig = step.diffusion_cells(self.spacing_)
-            reach = [(discrete_gaussian_kernel(s).size // 2 if s > 0 else 0) for s in sig]
+            if self._reach[0] is not step:  # a transition model returns the same step for the same dt
+                sig = step.diffusion_cells(self.spacing_)
+                self._reach = (step, sig, [(discrete_gaussian_kernel(float(s)).size // 2 if s > 0 else 0) for s in sig])
+            sig, reach = self._reach[1:]
             box = tuple(slice(max(0, b.start - r), min(n, b.stop + r)) for b, r, n in zip(self.box_, reach, self.shape_))
             out = self.posterior_[box]
             for axis, s in enumerate(sig):
@@ -227,7 +231,7 @@ class GridBayesFilter:
         FilterEstimate
         """
         self.misfit_, self.dof_ = float("nan"), 0
-        data = whitened_measurement(self.model, z)
+        data = whitened_measurement(self.model, z, self._whiteners)
         if data is not None:
             w, zw = data
             self._assimilate(zw, *self._whitened(np.isfinite(z), w))

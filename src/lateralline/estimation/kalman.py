@@ -76,6 +76,7 @@ class _Gaussian:
         self.lower_, self.upper_ = check_bounds(model, lower, upper)
         self.transition = transition
         self.branch = None if branch is None else np.asarray(branch, dtype=float) / np.linalg.norm(branch)
+        self._whiteners = {}
         self.reset()
 
     def reset(self, prior=None):
@@ -130,7 +131,7 @@ class _Gaussian:
         FilterEstimate
         """
         self.misfit_, self.dof_ = float("nan"), 0
-        data = whitened_measurement(self.model, z)
+        data = whitened_measurement(self.model, z, self._whiteners)
         if data is not None:
             w, yw = data
             self._assimilate(w, yw)

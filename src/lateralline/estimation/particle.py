@@ -98,6 +98,7 @@ class ParticleFilter:
         self.roughening = float(roughening)
         self.resample_below = float(resample_below)
         self.init_factor = max(int(init_factor), 1)
+        self._whiteners = {}
         self.reset()
 
     def reset(self, prior=None):
@@ -151,7 +152,7 @@ class ParticleFilter:
         FilterEstimate
         """
         self.misfit_, self.dof_ = float("nan"), 0
-        data = whitened_measurement(self.model, z)
+        data = whitened_measurement(self.model, z, self._whiteners)
         if data is not None:
             w, zw = data
             resid = self.model.predict(self.particles_) @ w.T - zw

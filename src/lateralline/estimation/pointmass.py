@@ -94,6 +94,7 @@ class MovingGridFilter:
         self.n_points = int(n_points)
         self.init_points = int(init_points)
         self.sigma_factor = float(sigma_factor)
+        self._whiteners = {}
         self.reset()
 
     # ------------------------------------------------------------ lattice
@@ -186,7 +187,7 @@ class MovingGridFilter:
         FilterEstimate
         """
         self.misfit_, self.dof_ = float("nan"), 0
-        data = whitened_measurement(self.model, z)
+        data = whitened_measurement(self.model, z, self._whiteners)
         if data is not None:
             w, zw = data
             resid = self.model.predict(self._nodes) @ w.T - zw
