@@ -158,6 +158,11 @@ def markdown(table, modes, sizes):
         table.strip(), "",
         "## Cost growth", "",
         "![cost growth](img/cost_growth.png)", "",
+        "Each point is the fastest of the steps timed (a shared machine only ever adds to a step's time). Against the "
+        "mode count the grids keep to what fits: the dense grid 151, 41, 15, 9, 7 nodes per axis and the moving grid "
+        "41, 25, 11, 7, 5 for 2 to 6 modes, so their growth per mode mixes the node count with the dimension; the "
+        "particle filter has 2000 particles throughout. Fitted: the slope of log latency against log size (or, for "
+        "the grids against the mode count, the factor per mode); theory: the operation count of the step.", "",
         "| filter | against mode count | against nodes / particles (2 modes) |", "|---|---|---|",
     ]
     for label in sorted(set(modes) | set(sizes)):
