@@ -1,6 +1,7 @@
 """Benchmark: every filter, per case: update latency (median, p99), accuracy (Ē, alpha and Q RMSE), memory.
 
-Run the full table:   python benchmarks/bench_filters.py [--seeds 10]   (tens of minutes)
+Run the full table:   python benchmarks/bench_filters.py [--seeds 10] [--grid4 41] [--skip-rotation]   (an hour or more:
+                      at 41^4 the (alpha, Q) summary over 2.8 million nodes dominates each sample of the dense grids)
 CI smoke (seconds):   python benchmarks/bench_filters.py --smoke
 With pytest-benchmark: pytest benchmarks/bench_filters.py --benchmark-only   (LATERALLINE_BENCH_SMOKE=1 for the smoke cases)
 
@@ -184,8 +185,9 @@ def main():
     if not SMOKE:
         circle = build_model(load_scenario("circle", QUICK))
         rows += table("circle, 2 modes, 151^2", circle, ("plain",) + KINDS, seeds2)
-        four = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=41"]))
-        rows += table("4 speed modes, 41^4", four, ("plain", "grid", "moving_grid", "particle", "ukf", "ekf"), seeds2[:3], 5.0,
+        n4 = int(sys.argv[sys.argv.index("--grid4") + 1]) if "--grid4" in sys.argv else 41
+        four = build_model(load_scenario("joukowski", QUICK + SPEED4 + [f"filter.grid_points={n4}"]))
+        rows += table(f"4 speed modes, {n4}^4", four, ("plain", "grid", "moving_grid", "particle", "ukf", "ekf"), seeds2[:3], 5.0,
                       seeds_for={"plain": (0,)})
         eight = build_model(load_scenario("joukowski", QUICK + ["pod.formulation='speed'", "pod.n_modes=8", "filter.grid_points=3"]))
         rows += table("8 speed modes", eight, ("particle", "ukf", "ekf"), seeds2[:3], 5.0)
@@ -198,8 +200,9 @@ def main():
     print()
     wake_rate()
     if not SMOKE:
-        print(f"\nknown rotation against the random walk (chapter 4, components, 2 modes, {len(seeds2)} seeds):")
-        rotation_gain(seeds2)
+        if "--skip-rotation" not in sys.argv:
+            print(f"\nknown rotation against the random walk (chapter 4, components, 2 modes, {len(seeds2)} seeds):")
+            rotation_gain(seeds2)
         print("\nclosed loop, 4 speed modes (20 Hz: 50 ms per sample):")
         loop = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=31"]))
         for kind in ("grid", "moving_grid", "particle", "ukf", "ekf"):
