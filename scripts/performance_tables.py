@@ -4,6 +4,7 @@ Run: python scripts/performance_tables.py [--bench-output FILE] [--growth-json F
   --bench-output FILE  take the benchmark table from a saved run of benchmarks/bench_filters.py
                        (otherwise it is run here: tens of minutes on 2 shared cores)
   --growth-json FILE   reuse the cost-growth measurements saved there (measured and saved if it is missing)
+  --notes FILE         append this markdown (how the run was made, other measured tables)
   --smoke              small scans and the smoke benchmark (a minute; not for publication)
 
 Cost growth: the update latency (predict + update + estimate) of each filter
@@ -72,7 +73,7 @@ def builders(o):
         "plain dense grid": (lambda m, lo, hi, w: bench.PlainGrid(m, lo, hi, [n_grid[o]] * o, w.std_per_sqrt_s)) if o in n_grid else None,
         "moving grid": (lambda m, lo, hi, w: MovingGridFilter(m, lo, hi, w, n_points=n_moving[o], init_points=n_grid.get(o, 5)))
         if o in n_moving else None,
-        "particle (N = 2000)": lambda m, lo, hi, w: ParticleFilter(m, lo, hi, w, np.random.default_rng(0), n_particles=2000),
+        "particle": lambda m, lo, hi, w: ParticleFilter(m, lo, hi, w, np.random.default_rng(0), n_particles=2000),
         "UKF": lambda m, lo, hi, w: UnscentedKalmanFilter(m, lo, hi, w),
         "EKF (iterated)": lambda m, lo, hi, w: ExtendedKalmanFilter(m, lo, hi, w),
     }
@@ -100,7 +101,7 @@ def by_modes(steps):
             out[label][1].append(latency(make(meas, lo, hi, walk), zs, steps))
             print(f"  O = {o}: {label} {out[label][1][-1]:.3f} ms", flush=True)
     theory = {"dense grid (windowed)": "", "plain dense grid": "theory: n per mode", "moving grid": "theory: n per mode",
-              "particle (N = 2000)": "theory O^1-2 (K O^2 forms)", "UKF": "theory O^3", "EKF (iterated)": "theory O^3"}
+              "particle": "theory O^1-2 (K O^2 forms)", "UKF": "theory O^3", "EKF (iterated)": "theory O^3"}
     res = {}
     for label, (x, y) in out.items():
         if label.startswith(("plain", "moving", "dense")):
@@ -199,6 +200,8 @@ def main():
     fig = plotting.plot_cost_growth(modes, sizes)
     atomic_write(ROOT / "docs" / "img" / "cost_growth.png", lambda p: fig.savefig(p, dpi=100, format="png"))
     text = markdown(table, modes, sizes)
+    if "--notes" in sys.argv:
+        text += "\n" + Path(sys.argv[sys.argv.index("--notes") + 1]).read_text()
     atomic_write(ROOT / "docs" / "performance.md", lambda p: Path(p).write_text(text))
     print(text)
 
