@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["refine_peak", "weighted_moments", "lattice_moments", "reweight"]
+__all__ = ["refine_peak", "weighted_moments", "lattice_moments", "reweight", "chi_square"]
 
 _DESIGNS = {}
 
@@ -127,3 +127,25 @@ def reweight(weights, chi2):
     logw = np.log(np.maximum(weights, 1e-300)) - 0.5 * chi2
     post = np.exp(logw - logw.max())
     return post / post.sum()
+
+
+def chi_square(model, points, w, zw):
+    """Squared whitened residual ``|W predict(x) - W z|^2`` of a measurement at each point.
+
+    Parameters
+    ----------
+    model : MeasurementModel
+        Its ``predict`` (vectorised over points).
+    points : numpy.ndarray, shape (P, O)
+        Coefficients.
+    w : numpy.ndarray, shape (R, K)
+        The whitener of the outputs that reported.
+    zw : numpy.ndarray, shape (R,)
+        The whitened measurement.
+
+    Returns
+    -------
+    numpy.ndarray, shape (P,)
+    """
+    resid = model.predict(points) @ w.T - zw
+    return np.einsum("pr,pr->p", resid, resid)

@@ -19,7 +19,7 @@ from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .grid import check_bounds
-from .lattice import reweight, weighted_moments
+from .lattice import chi_square, reweight, weighted_moments
 
 __all__ = ["ParticleFilter", "systematic_resample"]
 
@@ -155,8 +155,7 @@ class ParticleFilter:
         data = whitened_measurement(self.model, z, self._whiteners)
         if data is not None:
             w, zw = data
-            resid = self.model.predict(self.particles_) @ w.T - zw
-            chi2 = np.einsum("nr,nr->n", resid, resid)
+            chi2 = chi_square(self.model, self.particles_, w, zw)
             self.weights_ = reweight(self.weights_, chi2)
             self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
             ess = 1.0 / np.sum(self.weights_**2)

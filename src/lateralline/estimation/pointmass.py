@@ -33,7 +33,7 @@ from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .grid import check_bounds
-from .lattice import refine_peak, reweight, weighted_moments
+from .lattice import chi_square, refine_peak, reweight, weighted_moments
 from .transition import diffuse_axis
 
 __all__ = ["MovingGridFilter", "default_moving_points"]
@@ -190,8 +190,7 @@ class MovingGridFilter:
         data = whitened_measurement(self.model, z, self._whiteners)
         if data is not None:
             w, zw = data
-            resid = self.model.predict(self._nodes) @ w.T - zw
-            chi2 = np.einsum("gr,gr->g", resid, resid)
+            chi2 = chi_square(self.model, self._nodes, w, zw)
             self.weights_ = reweight(self.weights_.ravel(), chi2).reshape(self.weights_.shape)
             self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
         return self.estimate()
