@@ -1,4 +1,4 @@
-"""The wake study's Kalman filter and fitted dynamics, and the study on the Nek5000 data.
+"""The Kalman filter and fitted dynamics on linear sensors (as the wake study uses them), and the study on the Nek5000 data.
 
 Independent references: the closed-form Gaussian posterior (information
 form, written out here), the grid Bayes filter on the same linear problem,
@@ -8,10 +8,8 @@ an exactly linear rotation for the least-squares dynamics.
 import numpy as np
 import pytest
 
-from lateralline.estimation.grid import GridBayesFilter
-from lateralline.estimation.transition import Static
+from lateralline.estimation import GridBayesFilter, KalmanFilter, LinearDynamics, Static
 from lateralline.sensors import LinearSensors
-from lateralline.studies.wake_filters import KalmanFilter, LinearDynamics, fit_linear_dynamics
 
 RNG = np.random.default_rng(11)
 
@@ -27,7 +25,8 @@ def test_kalman_update_equals_the_closed_form_posterior(differences):
     model, rows, sigma = problem(differences)
     m0, p0 = np.array([0.2, -0.1]), np.array([[1.0, 0.3], [0.3, 0.5]])
     readings = rows @ np.array([1.0, 0.7, -0.4]) + sigma * RNG.normal(size=4)
-    kf = KalmanFilter(model, LinearDynamics(np.eye(2), np.zeros(2), np.zeros((2, 2)), 1.0), m0, p0)
+    kf = KalmanFilter(model, np.full(2, -5.0), np.full(2, 5.0), Static(2))
+    kf.reset((m0, p0))
     est = kf.update(model.observe(readings))
     # closed form: with differences, the N-1 independent contrasts r_0 - r_i carry all the information
     t = np.eye(4) if not differences else np.column_stack([np.ones(3), -np.eye(3)])
@@ -43,9 +42,10 @@ def test_kalman_update_equals_the_closed_form_posterior(differences):
 def test_kalman_equals_the_grid_filter_on_the_same_linear_problem():
     model, rows, sigma = problem(True)
     readings = rows @ np.array([1.0, 0.3, -0.2]) + sigma * RNG.normal(size=4)
-    grid = GridBayesFilter(model, np.array([-4.0, -4.0]), np.array([4.0, 4.0]), np.array([401, 401]), Static())
+    grid = GridBayesFilter(model, np.array([-4.0, -4.0]), np.array([4.0, 4.0]), np.array([401, 401]), Static(2))
     g = grid.update(model.observe(readings))
-    kf = KalmanFilter(model, LinearDynamics(np.eye(2), np.zeros(2), np.zeros((2, 2)), 1.0), np.zeros(2), np.eye(2) * 1e8)
+    kf = KalmanFilter(model, np.full(2, -4.0), np.full(2, 4.0), Static(2))
+    kf.reset((np.zeros(2), np.eye(2) * 1e8))
     k = kf.update(model.observe(readings))
     np.testing.assert_allclose(g.mean, k.mean, atol=2e-3)
     np.testing.assert_allclose(g.cov, k.cov, atol=2e-3, rtol=2e-2)
@@ -57,10 +57,10 @@ def test_fitted_dynamics_recover_an_exact_rotation():
     c = [np.array([1.0, 0.0])]
     for _ in range(40):
         c.append(rot @ c[-1] + np.array([0.1, -0.2]))
-    d = fit_linear_dynamics(np.array(c), 0.2)
-    np.testing.assert_allclose(d.F, rot, atol=1e-10)
-    np.testing.assert_allclose(d.b, [0.1, -0.2], atol=1e-10)
-    assert np.abs(d.Q).max() < 1e-20
+    d = LinearDynamics.fit(np.array(c), 0.2)
+    np.testing.assert_allclose(d.matrix, rot, atol=1e-10)
+    np.testing.assert_allclose(d.offset, [0.1, -0.2], atol=1e-10)
+    assert np.abs(d.cov).max() < 1e-20
 
 
 def test_wake_study_tracks_the_shedding_phase():

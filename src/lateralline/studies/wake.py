@@ -28,13 +28,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..estimation import KalmanFilter, LinearDynamics, RandomWalk
 from ..errors import ConfigError, ModelFileError
 from ..flow.scattered import interpolate_scattered
 from ..flow.snapshots import SnapshotSet
 from ..io.arrays import read_npz
 from ..pod import POD, percent_error
 from ..sensors import LinearSensors, VelocityProbes
-from .wake_filters import KalmanFilter, fit_linear_dynamics, random_walk_dynamics
 
 __all__ = ["NEK5000_FILE", "find_nek5000", "load_nek5000", "wake_snapshots", "probe_ring", "WakeRun", "WakeStudy", "run_wake_study"]
 
@@ -284,8 +284,10 @@ def run_wake_study(path=None, n_probes=(2, 4, 8), sigmas=(0.01, 0.05, 0.1), n_mo
     if not 1 <= n_modes <= pod.n_available:
         raise ConfigError(f"n_modes must be between 1 and {pod.n_available}, got {n_modes}")
     c_train = pod.coefficients_[:, :n_modes]
-    fitted = fit_linear_dynamics(c_train, dt)
-    walk = random_walk_dynamics(np.std(np.diff(c_train, axis=0), axis=0) / np.sqrt(dt), dt)
+    fitted = LinearDynamics.fit(c_train, dt)
+    walk = RandomWalk(np.std(np.diff(c_train, axis=0), axis=0) / np.sqrt(dt))
+    span = np.ptp(c_train, axis=0)
+    lower, upper = c_train.min(axis=0) - span, c_train.max(axis=0) + span
     test_set = wake_snapshots(data, start + stride * train, test, stride)
     truth_vec = pod.field_vectors(test_set.u, test_set.v)
     true_c = pod.transform(truth_vec, n_modes)
@@ -309,7 +311,8 @@ def run_wake_study(path=None, n_probes=(2, 4, 8), sigmas=(0.01, 0.05, 0.1), n_mo
             interp_err[n] = float(np.max(np.abs(model.interpolation_error_)))
         model, readings = models[n]
         meas = LinearSensors(model.rows, sigma, labels=model.labels)
-        kf = KalmanFilter(meas, fitted if motion == "fitted" else walk, prior_mean, prior_cov)
+        kf = KalmanFilter(meas, lower, upper, fitted if motion == "fitted" else walk)
+        kf.reset((prior_mean, prior_cov))
         noisy = readings + sigma * rng.normal(size=readings.shape)
         est = np.empty_like(true_c)
         for t in range(test):
