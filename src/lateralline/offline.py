@@ -18,7 +18,7 @@ import numpy as np
 
 from .bodies import Body, make_body, prism_inertia
 from .errors import ConfigError, ModelFileError
-from .estimation import MAPPINGS, OfflineModel
+from .estimation import MAPPINGS, OfflineModel, ambiguous_pair
 from .flow.snapshots import FieldGrid, SnapshotSet, default_field_grid, generate_library, parameter_grid
 from .io.netcdf import load_mapping
 from .pod import POD
@@ -29,7 +29,7 @@ from .version import __version__
 __all__ = [
     "OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout",
     "circulation_of", "build_grid", "build_layout", "build_library", "build_pod", "build_noise", "build_measurement", "filter_grid",
-    "build_mapping", "parameter_bins",
+    "build_mapping", "check_representable", "parameter_bins",
 ]
 
 
@@ -184,8 +184,6 @@ def build_library(sc: Scenario, body: Body, layout: SensorLayout) -> SnapshotSet
     speed, alpha = parameter_grid(
         lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg
     )
-    if not lib.probe_step_deg > 0:
-        raise ConfigError(f"library.probe_step_deg must be positive, got {lib.probe_step_deg!r}")
     ring = np.radians(np.arange(0.0, 360.0 - 1e-9, lib.probe_step_deg))
     probes = np.concatenate([layout.theta, ring])
     return generate_library(body, build_grid(sc), speed, alpha, probes, circulation=circulation_of(sc, body))
@@ -300,20 +298,7 @@ def filter_grid(sc: Scenario, pod: POD):
         If a ``filter`` setting is invalid.
     """
     o = sc.pod.n_modes
-    fs = sc.filter
-    if not fs.margin >= 0:
-        raise ConfigError(f"filter.margin must be non-negative, got {fs.margin!r}")
-    if not fs.diffusion:
-        raise ConfigError("filter.diffusion must hold at least one value")
-    max_nodes = 2.0e7
-    if fs.grid_points ** o > max_nodes:
-        fit = int(np.floor(max_nodes ** (1.0 / o)))
-        raise ConfigError(
-            f"filter grid of {fs.grid_points}^{o} = {float(fs.grid_points) ** o:.3g} nodes is too large "
-            f"(limit {max_nodes:.0e}); set filter.grid_points to at most {fit} for {o} modes"
-        )
-    if any(not (isinstance(d, (int, float)) and d >= 0) for d in fs.diffusion):
-        raise ConfigError(f"filter.diffusion values must be non-negative numbers, got {fs.diffusion!r}")
+    fs = sc.filter  # bounds and size checked by the scenario's validation (budget.py)
     c = pod.coefficients_[:, :o]
     lo, hi = c.min(axis=0), c.max(axis=0)
     span = np.maximum(hi - lo, 1e-12 * max(1.0, np.abs(c).max()))
@@ -355,6 +340,7 @@ def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, k
         If ``mapping.file`` is unreadable or was trained on another POD model
         or another number of modes.
     """
+    check_representable(sc, pod, snapshots)
     mp = sc.mapping
     if mp.file and hidden is None and kind is None:
         mapping = load_mapping(mp.file, pod=pod)
@@ -363,6 +349,41 @@ def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, k
         return mapping
     mapping = MAPPINGS[kind or mp.kind].from_settings(mp, hidden=hidden)
     return mapping.fit(pod.coefficients_[:, : sc.pod.n_modes], snapshots.alpha, snapshots.speed, progress=progress)
+
+
+def check_representable(sc: Scenario, pod: POD, snapshots: SnapshotSet):
+    """Refuse ``pod.n_modes`` coefficients that take the same values at two different library flows.
+
+    No mapping can invert them: one ``components`` mode of a symmetric body
+    is the same at +alpha and -alpha (alpha estimates off by the whole range).
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses ``pod.n_modes`` and the library's steps.
+    pod : POD
+        Fitted on ``snapshots``.
+    snapshots : SnapshotSet
+        The library.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``pod.n_modes``, the two flows and which parameter is lost.
+    """
+    o, lib = sc.pod.n_modes, sc.library
+    pair = ambiguous_pair(pod.coefficients_[:, :o], snapshots.alpha, snapshots.speed,
+                          np.radians(lib.alpha_step_deg), lib.speed_step_m_s)
+    if pair is None:
+        return
+    i, j = pair
+    a, q = np.degrees(snapshots.alpha[[i, j]]), snapshots.speed[[i, j]]
+    lost = "alpha" if abs(a[0] - a[1]) >= 2 * lib.alpha_step_deg else "the speed"
+    raise ConfigError(
+        f"pod.n_modes = {o} cannot represent {lost}: the first {o} {pod.formulation} POD coefficients are the same "
+        f"(within 0.1 % of their range) at alpha = {a[0]:g} deg, Q = {q[0]:g} m/s and alpha = {a[1]:g} deg, Q = {q[1]:g} m/s, "
+        f"so no filter or mapping can tell these flows apart; use more modes"
+    )
 
 
 def parameter_bins(sc: Scenario):

@@ -97,7 +97,7 @@ def test_pod_json_formulations():
         (["estimate", "joukowski", "--set", "filter.grid_pointz=3"], "unknown scenario key filter.grid_pointz"),
         (["estimate", "joukowski", "--set", "sensors.coordinates_m=[[0,0],[0.01,0]]"], r"sensor at \(0, 0\) m is inside the body"),
         (["estimate", "joukowski", "--set", "sensors.coordinates_m=[[-0.0935764345,0.0085827493],[-0.2,0]]"], "off the body surface"),
-        (["estimate", "joukowski", "--set", "motion.speed_m_s=-0.3"], "motion.speed_m_s must be positive, got -0.3"),
+        (["estimate", "joukowski", "--set", "motion.speed_m_s=-0.3"], "motion.speed_m_s must be a positive speed up to 100 m/s, got -0.3"),
         (["pod", "joukowski", "--set", "library.speed_min_m_s=-0.1"], "library.speed_min_m_s must be a positive speed"),
         (["pod", "joukowski", "--set", "field.x_min_m=-0.01", "--set", "field.x_max_m=0.01",
           "--set", "field.y_min_m=-0.001", "--set", "field.y_max_m=0.001"], "no fluid points"),

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["FittedMapping", "pod_fingerprint", "rmse_report"]
+__all__ = ["FittedMapping", "pod_fingerprint", "rmse_report", "ambiguous_pair"]
 
 
 def _check_training(coefficients, alpha, speed):
@@ -59,6 +59,42 @@ def rmse_report(alpha_pred, speed_pred, alpha, speed):
     da = np.degrees(np.asarray(alpha_pred) - np.asarray(alpha))
     dq = np.asarray(speed_pred) - np.asarray(speed)
     return {"alpha_deg": float(np.sqrt(np.mean(da**2))), "speed_m_s": float(np.sqrt(np.mean(dq**2)))}
+
+
+def ambiguous_pair(coefficients, alpha, speed, alpha_step, speed_step, tolerance=1e-3):
+    """Two library flows that the coefficients cannot tell apart, if any (no mapping can then invert them).
+
+    Parameters
+    ----------
+    coefficients : numpy.ndarray, shape (M, O)
+        Library coefficients.
+    alpha, speed : numpy.ndarray, shape (M,)
+        Their flow conditions [rad], [m/s].
+    alpha_step, speed_step : float
+        The library's spacing [rad], [m/s]: flows at least two steps apart
+        in either parameter count as different.
+    tolerance : float
+        Coefficient distance, as a fraction of each coefficient's range over
+        the library, below which two flows count as the same.
+
+    Returns
+    -------
+    tuple of int or None
+        ``(i, j)``: the most different pair (in library steps) among those
+        with coefficients within ``tolerance``; None if there is none.
+    """
+    c = np.asarray(coefficients, dtype=float)
+    span = np.ptp(c, axis=0)
+    c = c / np.where(span > 0, span, 1.0)
+    a = np.asarray(alpha, dtype=float) / max(alpha_step, 1e-300)
+    q = np.asarray(speed, dtype=float) / max(speed_step, 1e-300)
+    far = np.maximum(np.abs(a[:, None] - a[None, :]), np.abs(q[:, None] - q[None, :]))
+    near = np.max(np.abs(c[:, None, :] - c[None, :, :]), axis=2) < tolerance
+    bad = np.where(near & (far >= 2.0), far, 0.0)
+    if not bad.any():
+        return None
+    i, j = np.unravel_index(int(np.argmax(bad)), bad.shape)
+    return int(min(i, j)), int(max(i, j))
 
 
 def pod_fingerprint(pod, n_modes):

@@ -147,6 +147,8 @@ class RunSection:
     """Reproducibility."""
 
     seed: int = 0  #: seeds the simulated sensor noise
+    memory_limit_gb: float = 4.0  #: refuse settings whose predicted peak memory exceeds this [GB] (raise it for larger grids)
+    time_limit_s: float = 3600.0  #: refuse settings whose predicted run time of one part exceeds this [s]
 
 
 @dataclass(frozen=True)
@@ -170,6 +172,20 @@ class PlacementSection:
     mc_random: int = 3  #: random symmetric placements added to the candidates
 
 
+@dataclass(frozen=True)
+class HealthSection:
+    """Sensor fault detection, the robust likelihood and time gaps of the live estimator (docs/reliability.md)."""
+
+    detect: bool = True  #: test every sensor each sample (leave-one-sensor-out, stuck readings) and flag faults in the health
+    exclude: bool = True  #: leave a sensor found faulty out of the updates until its readings are consistent again
+    window_s: float = 1.0  #: window of the per-sensor innovation statistics [s]
+    false_alarm: float = 1e-6  #: probability that a healthy sensor is flagged in one window
+    stuck_samples: int = 8  #: that many identical readings of a sensor mark it stuck
+    residuals: str = "gaussian"  #: likelihood of the whitened residuals: "gaussian" or "student-t" (robust to outliers)
+    student_dof: float = 4.0  #: degrees of freedom of the Student-t likelihood
+    max_gap_s: float = 10.0  #: a gap between two samples longer than this resets the filter to its prior [s]
+
+
 SECTIONS = {
     "body": BodySection,
     "fluid": FluidSection,
@@ -183,6 +199,7 @@ SECTIONS = {
     "control": ControlSection,
     "run": RunSection,
     "placement": PlacementSection,
+    "health": HealthSection,
 }
 
 
@@ -234,6 +251,9 @@ class Scenario:
     placement : PlacementSection
         Sensor placement: operating point, perturbation, sensor size [deg],
         angle grids [deg], index weights, optimiser and Monte Carlo settings.
+    health : HealthSection
+        Live fault detection: tests, window [s], false-alarm probability,
+        exclusion, robust likelihood and the longest time gap [s].
     """
 
     name: str = "joukowski"
@@ -249,6 +269,7 @@ class Scenario:
     control: ControlSection = dc_field(default_factory=ControlSection)
     run: RunSection = dc_field(default_factory=RunSection)
     placement: PlacementSection = dc_field(default_factory=PlacementSection)
+    health: HealthSection = dc_field(default_factory=HealthSection)
 
     def to_dict(self):
         """Nested plain dict (TOML-ready)."""
@@ -284,4 +305,5 @@ CHOICES = {
     ("filter", "likelihood"): ("correlated", "independent"),
     ("mapping", "kind"): ("mlp", "interpolation"),
     ("placement", "criterion"): ("trace_inv", "min_eig", "cond"),
+    ("health", "residuals"): ("gaussian", "student-t"),
 }

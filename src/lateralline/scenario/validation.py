@@ -2,73 +2,57 @@
 
 from __future__ import annotations
 
-import dataclasses
-import math
-
 from ..errors import ConfigError
-from .sections import CHOICES, SECTIONS, PlacementSection, Scenario
+from .bounds import check_bounds, check_relations
+from .budget import check_budget
+from .sections import CHOICES, PlacementSection, Scenario
 
 __all__ = ["validate", "check_within_library"]
 
 
-def validate(scenario: Scenario):
-    """Check every setting that needs neither the body nor the POD.
+def validate(scenario: Scenario, parts=("library", "probes", "panels", "filter", "run")):
+    """Check every setting that needs neither the body nor the POD: the one validation layer.
+
+    ``lateralline config show`` and every command call it (through
+    :func:`~lateralline.scenario.read_scenario`), so a scenario that one
+    command refuses is refused by all and by ``config show``.  In order:
+    the choices (:data:`~lateralline.scenario.CHOICES`), the physical bounds
+    of every number (:data:`~lateralline.scenario.bounds.BOUNDS`), the
+    relations between settings, the closed-loop and placement settings, and
+    the predicted memory and time against the budget
+    (:func:`~lateralline.scenario.budget.check_budget`).  What needs the body
+    or the POD (sensors on the surface, modes that can represent alpha and
+    Q) is checked where those are built, in :mod:`lateralline.offline`.
 
     Parameters
     ----------
     scenario : Scenario
         Read but not necessarily resolved.
+    parts : sequence of str
+        The parts whose cost is checked (:func:`~lateralline.scenario.budget.estimate_cost`).
 
     Raises
     ------
     ConfigError
-        Naming the first key whose value is non-finite, out of range or not
-        one of its choices (:data:`~lateralline.scenario.CHOICES`).
+        Naming the first key whose value is non-finite, out of range, not
+        one of its choices, in conflict with another, or too costly.
     """
     for (sec, key), options in CHOICES.items():
         value = getattr(getattr(scenario, sec), key)
         if value not in options:
             raise ConfigError(f"{sec}.{key} must be {_one_of(options)}, got {value!r}")
-    for sec in SECTIONS:
-        if sec == "field":
-            continue  # NaN there means "derive from the body"
-        for key, value in dataclasses.asdict(getattr(scenario, sec)).items():
-            if (sec, key) == ("control", "inertia_kg_m2") and value != value:
-                continue  # NaN: derive from the body
-            if isinstance(value, float) and not math.isfinite(value):
-                raise ConfigError(f"{sec}.{key} must be a finite number, got {value!r}")
-    if scenario.run.seed < 0:
-        raise ConfigError(f"run.seed must be a non-negative integer, got {scenario.run.seed}")
     c = scenario.control
     if c.inertia_kg_m2 == c.inertia_kg_m2 and not c.inertia_kg_m2 > 0:
         raise ConfigError(f"control.inertia_kg_m2 must be positive (or nan to derive it from the body), got {c.inertia_kg_m2!r}")
-    for key in ("span_m", "duration_s", "tolerance_deg"):
-        if not getattr(c, key) > 0:
-            raise ConfigError(f"control.{key} must be positive, got {getattr(c, key)!r}")
-    if c.torque_limit_n_m < 0:
-        raise ConfigError(f"control.torque_limit_n_m must be positive, or 0 for no limit, got {c.torque_limit_n_m!r}")
-    mp = scenario.mapping
-    for key in ("hidden", "restarts", "max_epochs", "patience", "test_points"):
-        if getattr(mp, key) < 1:
-            raise ConfigError(f"mapping.{key} must be at least 1, got {getattr(mp, key)!r}")
-    if mp.seed < 0:
-        raise ConfigError(f"mapping.seed must be a non-negative integer, got {mp.seed}")
-    if any(not (isinstance(h, int) and not isinstance(h, bool) and h >= 1) for h in mp.compare_hidden) or not mp.compare_hidden:
-        raise ConfigError(f"mapping.compare_hidden must be a non-empty list of positive integers, got {mp.compare_hidden!r}")
-    if not mp.alpha_bin_deg > 0 or not 0 < mp.credibility < 1:
-        raise ConfigError(
-            f"mapping.alpha_bin_deg must be positive and mapping.credibility in (0, 1), got {mp.alpha_bin_deg!r}, {mp.credibility!r}"
-        )
-    if scenario.pod.max_modes_report < 1:
-        raise ConfigError(f"pod.max_modes_report must be at least 1, got {scenario.pod.max_modes_report}")
-    if scenario.sensors.noise_pa < 0:
-        raise ConfigError(f"sensors.noise_pa must be non-negative, got {scenario.sensors.noise_pa!r}")
+    check_bounds(scenario)
+    check_relations(scenario)
     m = scenario.motion
     if m.duration_s * m.sample_rate_hz > 1e6:
         raise ConfigError(
             f"motion.duration_s x motion.sample_rate_hz = {m.duration_s * m.sample_rate_hz:.3g} samples; at most 1e6 are allowed"
         )
     _validate_placement(scenario.placement)
+    check_budget(scenario, parts)
 
 
 def _validate_placement(p: PlacementSection):
