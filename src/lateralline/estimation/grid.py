@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate
+from .health import GaussianResiduals
 
 __all__ = ["GridBayesFilter"]
 
@@ -33,6 +34,10 @@ class GridBayesFilter:
         Grid nodes per coefficient.
     transition : TransitionModel
         Prior over one step: ``propagate(density, spacing, dt)``.
+    residuals : object, optional
+        Likelihood of the squared whitened residual norms,
+        ``residuals.loglik(chi2, dof)`` (default
+        :class:`~lateralline.estimation.health.GaussianResiduals`, eq. 2.10).
 
     Attributes
     ----------
@@ -51,7 +56,7 @@ class GridBayesFilter:
         differences, all their pairs for eq. 2.11.
     """
 
-    def __init__(self, model: MeasurementModel, lower, upper, n_points, transition):
+    def __init__(self, model: MeasurementModel, lower, upper, n_points, transition, residuals=None):
         lower = np.asarray(lower, dtype=float)
         upper = np.asarray(upper, dtype=float)
         o = model.n_modes
@@ -64,6 +69,7 @@ class GridBayesFilter:
             raise ConfigError(f"filter grid needs at least 3 nodes per coefficient, got {n.tolist()}")
         self.model = model
         self.transition = transition
+        self.residuals = GaussianResiduals() if residuals is None else residuals
         self.axes_ = [np.linspace(lo, hi, k) for lo, hi, k in zip(lower, upper, n)]
         self.spacing_ = (upper - lower) / (n - 1)
         self.shape_ = tuple(int(k) for k in n)
@@ -129,9 +135,10 @@ class GridBayesFilter:
             w, pred_w = self._whitened(np.isfinite(z))
             if w.shape[0]:
                 resid = pred_w - w @ np.nan_to_num(z)
-                loglik = -0.5 * np.einsum("gr,gr->g", resid, resid).reshape(self.shape_)
+                chi2 = np.einsum("gr,gr->g", resid, resid)
+                loglik = self.residuals.loglik(chi2, w.shape[0]).reshape(self.shape_)  # the likelihood of the whitened residuals
                 self.log_likelihood_ = loglik
-                self.misfit_ = float(-2.0 * loglik.max())
+                self.misfit_ = float(chi2.min())
                 self.dof_ = int(w.shape[0])
                 logpost = np.log(np.maximum(self.prior_, 1e-300)) + loglik
                 logpost -= logpost.max()

@@ -17,6 +17,11 @@ Health flag of an estimate, in order of precedence:
 
 ``"no-data"``
     Fewer than two sensors reported: the estimate is the prediction alone.
+``"reset:gap"``
+    The time since the previous sample exceeded ``health.max_gap_s``
+    (default 10 s): the filter was reset to its prior instead of letting the
+    random walk diffuse over the gap (the old posterior says nothing after
+    it), and the tests' windows were emptied.
 ``"outside-envelope"``
     The MAP node lies on the edge of the filter grid (the flow is probably
     outside the library's (Q, alpha) range), or no node of the grid explains
@@ -24,11 +29,25 @@ Health flag of an estimate, in order of precedence:
     grid exceeds the level that noise alone reaches with probability
     :data:`MISFIT_PROBABILITY` (wrong noise level, a faulty sensor, a flow the
     model does not describe).
+``"fault:<i>,<j>..."``
+    Those sensors (1-based) were found faulty by the tests of
+    :class:`~lateralline.estimation.health.SensorHealth` (stuck, a window of
+    readings inconsistent with the others, or a spike in this sample; the
+    kinds are in :attr:`Estimate.faults`) and, with ``health.exclude``, left
+    out of the update.
+``"inconsistent"``
+    The readings of the last ``health.window_s`` disagree with one another
+    beyond noise, but no single sensor can be blamed (too few redundant
+    sensors to isolate it): treat the estimate with suspicion.
 ``"missing:<i>,<j>..."``
     Those sensors (1-based, the column numbers of ``p1 ... pN``) gave no
     reading (NaN); the others were used.
 ``"ok"``
     Otherwise.
+
+Times are data too: a time that is not finite, not after the previous one,
+or beyond :data:`MAX_TIME_S` in magnitude (nanosecond or millisecond
+timestamps) is refused with a :class:`~lateralline.errors.StreamError`.
 """
 
 from __future__ import annotations
@@ -41,11 +60,14 @@ import numpy as np
 from scipy.special import chdtri
 
 from ..errors import ModelFileError, StreamError
+from .health import SensorHealth
 
-__all__ = ["MISFIT_PROBABILITY", "Estimate", "Estimator", "LiveModel"]
+__all__ = ["MISFIT_PROBABILITY", "MAX_TIME_S", "Estimate", "Estimator", "LiveModel"]
 
 #: false-alarm probability per sample of the misfit test of the health flag
 MISFIT_PROBABILITY = 1e-6
+#: largest sample time accepted [s] (about 3000 years: larger values are milli-, micro- or nanoseconds)
+MAX_TIME_S = 1e11
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,8 +100,9 @@ class Estimate:
     credibility : float
         Probability inside the intervals.
     health : str
-        ``"ok"``, ``"missing:<i>,..."``, ``"outside-envelope"`` or
-        ``"no-data"`` (see the module docstring).
+        ``"ok"``, ``"missing:<i>,..."``, ``"inconsistent"``, ``"fault:<i>,..."``,
+        ``"outside-envelope"``, ``"reset:gap"`` or ``"no-data"`` (see the
+        module docstring).
     missing : tuple of int
         0-based indices of the sensors without a reading.
     misfit : float
@@ -96,6 +119,12 @@ class Estimate:
         Wall time of the filter's predict and update alone [s].
     alpha_density : numpy.ndarray, shape (B,)
         Marginal posterior density of alpha on the model's bins [1/rad].
+    faults : dict of int to str
+        0-based sensor -> ``"stuck"``, ``"inconsistent"`` or ``"spike"``.
+    excluded : tuple of int
+        0-based sensors left out of this update because they were found faulty.
+    reset : bool
+        The filter was reset to its prior before this sample (a time gap).
     """
 
     time: float
@@ -117,6 +146,9 @@ class Estimate:
     latency_s: float
     filter_seconds: float = float("nan")
     alpha_density: np.ndarray | None = None
+    faults: dict | None = None
+    excluded: tuple = ()
+    reset: bool = False
 
     def to_dict(self):
         """JSON-ready summary (angles in degrees, as ``lateralline track`` prints it).
@@ -127,7 +159,8 @@ class Estimate:
             ``t_s``, ``coefficients``, ``coefficients_mean``, ``alpha_deg``,
             ``alpha_median_deg``, ``alpha_interval_deg``, ``speed_m_s``,
             ``speed_median_m_s``, ``speed_interval_m_s``, ``credibility``,
-            ``health``, ``misfit``, ``dof``, ``latency_ms``.
+            ``health``, ``faults`` (1-based sensor -> kind), ``misfit``,
+            ``dof``, ``latency_ms``.
         """
         return {
             "t_s": self.time,
@@ -141,6 +174,7 @@ class Estimate:
             "speed_interval_m_s": self.speed_interval.tolist(),
             "credibility": self.credibility,
             "health": self.health,
+            "faults": {str(k + 1): v for k, v in sorted((self.faults or {}).items())},
             "misfit": None if np.isnan(self.misfit) else self.misfit,
             "dof": self.dof,
             "latency_ms": self.latency_s * 1e3,
@@ -194,6 +228,7 @@ class Estimator:
         self.source = source
         self.filter = model.make_filter()
         self.parameters = model.make_parameters(self.filter)
+        self.health = SensorHealth(model.measurement, model.scenario.health)
         self.reset()
 
     @property
@@ -201,8 +236,9 @@ class Estimator:
         """Number of pressures N expected per sample."""
         return self.model.layout.n_sensors
     def reset(self):
-        """Forget all samples: uniform prior, no previous time."""
+        """Forget all samples: uniform prior, no previous time, empty health windows."""
         self.filter.reset()
+        self.health.reset()
         self._t_prev = None
 
     def observe(self, pressures):
@@ -255,27 +291,47 @@ class Estimator:
             If the number of pressures is not the model's number of sensors.
         """
         tic = time.perf_counter()
-        t = float(t)
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise StreamError(f"sample time must be a number of seconds, got {t!r}") from None
         if not np.isfinite(t):
             raise StreamError(f"sample time must be a finite number of seconds, got {t!r}")
+        if abs(t) > MAX_TIME_S:
+            raise StreamError(f"sample time {t!r} s is beyond {MAX_TIME_S:g} s: times must be in seconds "
+                              "(divide nanosecond, microsecond or millisecond timestamps)")
         if self._t_prev is not None and not t > self._t_prev:
             raise StreamError(f"sample time {t!r} s is not after the previous sample's {self._t_prev!r} s")
-        z = self.observe(pressures)
+        readings = np.asarray(pressures, dtype=float).ravel()
+        self.observe(readings)  # checks the number of readings
         filt = self.filter
         tic_filter = time.perf_counter()
-        if self._t_prev is not None:
+        gap = self._t_prev is not None and t - self._t_prev > self.model.scenario.health.max_gap_s
+        if gap:
+            filt.reset()
+            self.health.reset()
+        elif self._t_prev is not None:
             filt.predict(t - self._t_prev)
         self._t_prev = t
-        est = filt.update(z)
+        verdict = self.health.assess(t, readings, filt.nodes, filt.prior_)
+        used = readings.copy()
+        used[list(verdict.exclude)] = np.nan
+        est = filt.update(self.observe(used))
         filter_seconds = time.perf_counter() - tic_filter
         summary = self.parameters.summarise(filt.posterior_)
         alpha, speed = self.model.mapping.predict(est.map)
-        missing = tuple(int(i) for i in np.flatnonzero(~np.isfinite(np.asarray(pressures, dtype=float).ravel())))
+        missing = tuple(int(i) for i in np.flatnonzero(~np.isfinite(readings)))
         misfit, dof, on_edge = est.misfit, est.dof, est.on_boundary
         if dof == 0:
             health = "no-data"
+        elif gap:
+            health = "reset:gap"
         elif on_edge or misfit > chdtri(dof, MISFIT_PROBABILITY):
             health = "outside-envelope"
+        elif verdict.faults:
+            health = "fault:" + ",".join(str(i + 1) for i in sorted(verdict.faults))
+        elif verdict.inconsistent:
+            health = "inconsistent"
         elif missing:
             health = "missing:" + ",".join(str(i + 1) for i in missing)
         else:
@@ -286,5 +342,5 @@ class Estimator:
             speed=float(speed), speed_median=summary.speed_median, speed_interval=summary.speed_interval,
             credibility=self.parameters.credibility, health=health, missing=missing, misfit=misfit, dof=dof,
             on_edge=on_edge, latency_s=time.perf_counter() - tic, filter_seconds=filter_seconds,
-            alpha_density=summary.alpha_density,
+            alpha_density=summary.alpha_density, faults=verdict.faults, excluded=verdict.exclude, reset=bool(gap),
         )

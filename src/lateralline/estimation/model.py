@@ -17,6 +17,7 @@ from ..pod import POD
 from ..scenario import Scenario
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from .grid import GridBayesFilter
+from .health import residuals_of
 from .parameters import ParameterPosterior
 from .transition import RandomWalk
 
@@ -136,6 +137,7 @@ class OfflineModel:
         """
         return GridBayesFilter(
             self.measurement, self.filter_lower, self.filter_upper, self.filter_points, RandomWalk(self.filter_diffusion),
+            residuals=residuals_of(self.scenario.health),
         )
 
     def make_parameters(self, filt):

@@ -68,14 +68,24 @@ def _diffuse_axis(density, sigma, axis):
     The kernel ``T(n) = exp(-t) I_n(t)``, ``t = sigma**2`` (Lindeberg's discrete
     analogue of the heat kernel) has exactly the variance of the random walk
     for any ``sigma``, also below one cell, where a sampled Gaussian would
-    understate it.  It is truncated where its tail mass is below about 1e-12.
+    understate it.  It is truncated where its tail mass is below about 1e-12,
+    and never beyond the axis length: offsets past it only carry mass off the
+    grid, so a huge variance (a long time gap) costs no more than the grid
+    itself (that kernel is used unnormalised: the mass it carries off the
+    grid is lost, as with any kernel).
     """
     if sigma <= 0:
         return density
     t = sigma * sigma
-    radius = int(np.ceil(7.0 * sigma + 4.0))
-    kernel = ive(np.arange(-radius, radius + 1), t)
-    return convolve1d(density, kernel / kernel.sum(), axis=axis, mode="constant", cval=0.0)
+    radius = int(min(np.ceil(7.0 * sigma + 4.0), 2.0**40))
+    longest = density.shape[axis] - 1
+    if radius <= longest:
+        kernel = ive(np.arange(-radius, radius + 1), t)
+        return convolve1d(density, kernel / kernel.sum(), axis=axis, mode="constant", cval=0.0)
+    k = np.arange(-longest, longest + 1)
+    # far wider than the grid, the kernel is the Gaussian (where ive overflows)
+    kernel = ive(k, t) if t < 1e8 else np.exp(-0.5 * k * k / t) / np.sqrt(2.0 * np.pi * t)
+    return convolve1d(density, kernel, axis=axis, mode="constant", cval=0.0)
 
 
 @dataclass(frozen=True)
