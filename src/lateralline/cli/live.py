@@ -12,8 +12,8 @@ import numpy as np
 import typer
 
 from ..errors import ConfigError, StreamError
-from ..io.files import write_text
-from .app import SCENARIO_HELP, SET_HELP, _emit, _friendly, _progress, app, config_app
+from ..io.files import atomic_write, check_output_file, write_text
+from .app import SCENARIO_HELP, SET_HELP, ForceOpt, _check_stdout, _emit, _friendly, _progress, app, config_app, scenario_inputs
 
 __all__ = []
 
@@ -28,7 +28,9 @@ def config_show(
     from ..offline import load_scenario
     from ..scenario import scenario_to_toml
 
-    typer.echo(scenario_to_toml(load_scenario(scenario, set_)), nl=False)
+    text = scenario_to_toml(load_scenario(scenario, set_))
+    _check_stdout()
+    typer.echo(text, nl=False)
 
 
 @app.command()
@@ -56,22 +58,24 @@ def build(
     out: Path = typer.Option(..., "--out", metavar="FILE", help="The model file to write (netCDF-4, e.g. model.nc)."),
     set_: List[str] = typer.Option([], "--set", help=SET_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+    force: ForceOpt = False,
 ):
     """Offline stage, once per robot: snapshot library, POD, mode selection, mapping; saves one model file for `track`."""
     import time
 
-    from ..io.model_file import load_model, save_model
+    from ..io.model_file import is_model_file, load_model, save_model
     from ..offline import build_model, load_scenario
 
     sc = load_scenario(scenario, set_)
-    if out.is_dir():
-        raise ConfigError(f"--out {str(out)!r} is a directory; give the model file name, e.g. {str(out / 'model.nc')!r}")
-    if not out.parent.is_dir():
-        raise ConfigError(f"--out {str(out)!r}: directory {str(out.parent)!r} does not exist")
+    check_output_file(out, is_model_file, "a lateralline model file", force, "--out", scenario_inputs(scenario, sc))
+    _check_stdout()
     tic = time.perf_counter()
     model = build_model(sc, progress=_progress("training the mapping"))
-    save_model(model, out)
-    load_model(out, sc)  # the file just written must pass every check of `track`
+    def save_checked(path):
+        save_model(model, path)
+        load_model(path, sc)  # the file written must pass every check of `track` before it replaces the old one
+
+    atomic_write(out, save_checked)
     seconds = time.perf_counter() - tic
     energy = float(np.sum(model.singular_values[: model.n_modes] ** 2) / np.sum(model.singular_values**2))
     errors = getattr(model.mapping, "errors_", {})
@@ -101,47 +105,74 @@ def track(
     input_: str = typer.Option("-", "--input", metavar="FILE", help="CSV lines 't, p1, ..., pN' (time in seconds, gauge pressures [Pa]); '-' is stdin."),
     output: Optional[Path] = typer.Option(None, "--output", metavar="FILE", help="Write the JSON lines to this file instead of stdout."),
     scenario: Optional[str] = typer.Option(None, "--scenario", metavar="SCENARIO", help="Refuse the model unless it was built from this scenario."),
+    force: ForceOpt = False,
 ):
     """Live estimation: one JSON line per pressure sample (time, POD coefficients, alpha and Q with credible intervals, health).
 
-    Input: CSV lines 't, p1, ..., pN' with the time in seconds and the N sensors' gauge pressures [Pa] in the order of the scenario's sensors. Empty fields and NaN are missing readings (that sensor's pairs are left out); blank lines, lines starting with '#' and a header line before the first sample are skipped; a line with the wrong number of fields, a field that is not a number, or a time not after the previous one stops with an error naming the line.
+    Input: CSV lines 't, p1, ..., pN' with the time in seconds and the N sensors' gauge pressures [Pa] in the order of the scenario's sensors, read as UTF-8 bytes from the file or standard input alike (a UTF-8 byte-order mark is dropped). Empty fields and NaN are missing readings (that sensor's pairs are left out); fields may be quoted; blank lines and lines starting with '#' are skipped; the first other line is a header if one of its fields is not a number (the only header allowed); a line with the wrong number of fields, a field that is not a number, bytes that are not UTF-8, or a time that is not finite, not after the previous one or beyond 1e11 s (use seconds, not nanoseconds) stops with an error naming the line. A time gap longer than health.max_gap_s resets the filter to its prior. An input without samples is an error. With --output FILE the JSON lines are written to a temporary file renamed at the end (nothing is written on an error); FILE may not be an input and must be an earlier track output unless --force.
 
-    Output, one JSON object per sample: t_s, coefficients (MAP), coefficients_mean, alpha_deg and speed_m_s (the mapping of the MAP), alpha_median_deg, alpha_interval_deg, speed_median_m_s, speed_interval_m_s (credible intervals at the scenario's mapping.credibility), credibility, health ("ok", "missing:<sensor numbers>", "outside-envelope": MAP on the edge of the filter grid or readings no flow of the model explains, "no-data": fewer than two readings), misfit (chi-square of the best grid node) and dof, latency_ms. At the end of the stream the per-sample latency (median, 95th percentile, max) is printed on stderr.
+    Output, one JSON object per sample: t_s, coefficients (MAP), coefficients_mean, alpha_deg and speed_m_s (the mapping of the MAP), alpha_median_deg, alpha_interval_deg, speed_median_m_s, speed_interval_m_s (credible intervals at the scenario's mapping.credibility), credibility, health ("ok"; "missing:<sensor numbers>"; "inconsistent": the readings disagree beyond noise but no single sensor can be blamed; "fault:<sensor numbers>": sensors found stuck, inconsistent with the others over health.window_s, or spiking, and left out of the update; "outside-envelope": MAP on the edge of the filter grid or readings no flow of the model explains; "reset:gap": the filter restarted after a time gap; "no-data": fewer than two readings), faults (sensor number -> "stuck", "inconsistent" or "spike"), misfit (chi-square of the best grid node) and dof, latency_ms. At the end of the stream the per-sample latency (median, 95th percentile, max) is printed on stderr.
     """
     import time
 
     from ..estimation import Estimator
     from ..io.model_file import load_model
-    from ..io.stream import read_samples
+    from ..io.stream import read_samples, stream_lines
     from ..offline import load_scenario
 
     expected = load_scenario(scenario) if scenario is not None else None
     est = Estimator(load_model(model_file, expected), source=f"model file {str(model_file)!r}")
-    n = est.n_sensors
-    latencies = []
-    src = sys.stdin if input_ == "-" else open(input_, encoding="utf-8")
-    dst = sys.stdout if output is None else open(output, "w", encoding="utf-8")
-    try:
-        tic = time.perf_counter()
-        for lineno, t, pressures in read_samples(iter(src.readline, ""), n):
-            try:
-                result = est.update(t, pressures)
-            except StreamError as exc:
-                raise StreamError(f"line {lineno}: {exc}") from None
-            dst.write(json.dumps(result.to_dict()) + "\n")
-            dst.flush()
-            latencies.append(time.perf_counter() - tic)
-            tic = time.perf_counter()
-    except KeyboardInterrupt:
-        pass
-    finally:
-        if src is not sys.stdin:
-            src.close()
-        if dst is not sys.stdout:
-            dst.close()
-    if latencies:
-        ms = np.array(latencies) * 1e3
-        typer.echo(f"track: {ms.size} samples; per-sample latency (parse, filter, posterior, JSON) median {np.median(ms):.2f} ms, "
-                   f"95th percentile {np.percentile(ms, 95):.2f} ms, max {ms.max():.2f} ms", err=True)
+    inputs = [("the model file", model_file), ("the --input file", None if input_ == "-" else input_),
+              ("the --scenario file", scenario)]
+    if output is not None:
+        check_output_file(output, _is_track_output, "an output of lateralline track (JSON lines)", force, "--output", inputs)
     else:
-        typer.echo("track: no samples in the input", err=True)
+        _check_stdout()
+    if input_ != "-" and not Path(input_).is_file():
+        raise ConfigError(f"--input {input_!r} is {'a directory' if Path(input_).is_dir() else 'not a file'}")
+    latencies = []
+
+    def run(dst):
+        tic = time.perf_counter()
+        try:
+            for lineno, t, pressures in read_samples(stream_lines(input_), est.n_sensors):
+                try:
+                    result = est.update(t, pressures)
+                except StreamError as exc:
+                    raise StreamError(f"line {lineno}: {exc}") from None
+                dst.write(json.dumps(result.to_dict()) + "\n")
+                dst.flush()
+                latencies.append(time.perf_counter() - tic)
+                tic = time.perf_counter()
+        except KeyboardInterrupt:
+            pass  # Ctrl-C ends a live stream: what was estimated is kept
+        if not latencies:
+            raise StreamError(f"no samples in the input {'(standard input)' if input_ == '-' else repr(input_)}: "
+                              "expected lines t, p1, ..., pN after at most one header line")
+
+    if output is None:
+        run(sys.stdout)
+    else:
+        def write(path):
+            with open(path, "w", encoding="utf-8") as dst:
+                run(dst)
+
+        atomic_write(output, write)
+    ms = np.array(latencies) * 1e3
+    typer.echo(f"track: {ms.size} samples; per-sample latency (parse, filter, posterior, JSON) median {np.median(ms):.2f} ms, "
+               f"95th percentile {np.percentile(ms, 95):.2f} ms, max {ms.max():.2f} ms", err=True)
+
+
+def _is_track_output(path):
+    """True for an empty file or one whose first line is a JSON object of ``track`` (a file ``--output`` may replace)."""
+    try:
+        with open(path, "rb") as f:
+            first = f.readline(1 << 16)
+    except OSError:
+        return False
+    if not first.strip():
+        return True
+    try:
+        return isinstance(json.loads(first), dict) and "t_s" in json.loads(first)
+    except ValueError:
+        return False

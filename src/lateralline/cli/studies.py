@@ -11,15 +11,16 @@ import numpy as np
 import typer
 
 from ..errors import ConfigError
-from ..io.files import atomic_write, write_text
-from .app import CONTOUR_HELP, JsonOpt, OutOpt, ScenarioArg, SetOpt, _emit, _friendly, _json_default, _prepare_out, _progress, _save_fig, _study, app
+from ..io.files import output_directory, write_text
+from ..io.netcdf import write_netcdf
+from .app import CONTOUR_HELP, ForceOpt, JsonOpt, OutOpt, ScenarioArg, SetOpt, _check_stdout, _emit, _friendly, _json_default, _progress, _save_fig, _study, app
 from .text import control_lines, cp_lines, estimate_lines, mapping_lines, placement_lines, pod_lines
 
 __all__ = []
 
 
 def _netcdf(path, dataset):
-    atomic_write(path, lambda p: dataset.to_netcdf(p, engine="h5netcdf"))
+    write_netcdf(path, dataset)
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,7 @@ class _BothFormulations:
 
 @app.command()
 @_friendly
-def pod(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False):
+def pod(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False, force: ForceOpt = False):
     """POD of the snapshot library: Ē and energy against the number of modes (Table 3.1, Fig. 3.1)."""
     from ..studies import run_pod_study
 
@@ -51,12 +52,12 @@ def pod(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: J
             _save_fig(viz.plot_modes(st), out / f"pod_modes_{st.formulation}.png")
         _save_fig(viz.plot_pod_convergence([both.study, both.other]), out / "pod_convergence.png")
 
-    _study(scenario, set_, out, as_json, run, write, lambda both: pod_lines(both.study, both.other), wrote=None)
+    _study(scenario, set_, out, as_json, run, write, lambda both: pod_lines(both.study, both.other), wrote=None, kind="pod", force=force)
 
 
 @app.command()
 @_friendly
-def estimate(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False):
+def estimate(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False, force: ForceOpt = False):
     """Chapter-4 study: the robot rotates in a uniform flow; the filter estimates the field (Tables 4.1/4.2)."""
     from ..studies import run_estimation_study
 
@@ -69,12 +70,12 @@ def estimate(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_js
         _save_fig(viz.plot_estimation_timeseries(study), out / "timeseries.png")
         _save_fig(viz.plot_alpha_tracking(study), out / "alpha_tracking.png")
 
-    _study(scenario, set_, out, as_json, lambda sc: run_estimation_study(sc, progress=_progress("filtering")), write, estimate_lines)
+    _study(scenario, set_, out, as_json, lambda sc: run_estimation_study(sc, progress=_progress("filtering")), write, estimate_lines, kind="estimate", force=force)
 
 
 @app.command()
 @_friendly
-def control(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False):
+def control(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False, force: ForceOpt = False):
     """Chapter-5 study: PID regulation of the angle of attack with flow-estimation feedback (Fig. 5.5)."""
     from ..studies import run_control_study
 
@@ -85,7 +86,7 @@ def control(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_jso
         _netcdf(out / "control.nc", control_dataset(study))
         _save_fig(viz.plot_closed_loop(study), out / "closed_loop.png")
 
-    _study(scenario, set_, out, as_json, lambda sc: run_control_study(sc, progress=_progress("closed loop")), write, control_lines)
+    _study(scenario, set_, out, as_json, lambda sc: run_control_study(sc, progress=_progress("closed loop")), write, control_lines, kind="control", force=force)
 
 
 @app.command()
@@ -93,7 +94,7 @@ def control(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_jso
 def mapping(
     scenario: ScenarioArg, set_: SetOpt = [],
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for figures, results and the trained mapping."),
-    as_json: JsonOpt = False,
+    as_json: JsonOpt = False, force: ForceOpt = False,
 ):
     """Section 3.2: coefficient -> (alpha, Q) networks of each size in mapping.compare_hidden vs the interpolation baseline."""
     from ..studies import run_mapping_study
@@ -106,7 +107,7 @@ def mapping(
         save_mapping(comp.mapping, out / "mapping.nc", pod=comp.pod)
 
     _study(scenario, set_, out, as_json, lambda sc: run_mapping_study(sc, progress=_progress("training")), write, mapping_lines,
-           wrote=lambda comp: f"figures, results and mapping.nc ({comp.scenario.mapping.kind})")
+           wrote=lambda comp: f"figures, results and mapping.nc ({comp.scenario.mapping.kind})", kind="mapping", force=force)
 
 
 @app.command()
@@ -116,32 +117,36 @@ def cp(
     alpha: float = typer.Option(0.0, "--alpha", help="Angle of attack [deg], counter-clockwise."),
     panels: int = typer.Option(200, "--panels", help="Number of panels."),
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for cp.png and summary.json."),
-    as_json: JsonOpt = False,
+    as_json: JsonOpt = False, force: ForceOpt = False,
 ):
     """Inviscid surface pressure coefficient and lift of any 2-D contour (panel method)."""
     from ..bodies import load_contour, panel_body
 
     if not np.isfinite(alpha):
         raise ConfigError(f"--alpha must be a finite angle in degrees, got {alpha!r}")
+    if not 8 <= panels <= 20000:
+        raise ConfigError(f"--panels must be between 8 and 20000, got {panels}")
     shape = load_contour(contour).normalized()
-    out = _prepare_out(out)
+    _check_stdout()
     for fix in shape.fixes:
         typer.echo(f"note: {shape.name}: {fix}", err=True)
-    body = panel_body(shape, panels)
-    sol = body.solve(np.radians(alpha))
-    if out is not None:
-        from .. import viz
+    with output_directory(out, "cp", [("the contour file", contour)], force) as tmp:
+        body = panel_body(shape, panels)
+        sol = body.solve(np.radians(alpha))
+        lines = cp_lines(shape.name, body, sol, alpha)
+        if tmp is not None:
+            from .. import viz
 
-        _save_fig(viz.plot_cp(sol, shape.name), out / "cp.png")
-    lines = cp_lines(shape.name, body, sol, alpha)
-    if out is not None:
-        lines.append(f"wrote cp.png and summary.json to {out}")
-    _emit(sol.summary(shape.name, body.kutta, alpha), as_json, out, lines)
+            _save_fig(viz.plot_cp(sol, shape.name), tmp / "cp.png")
+            lines.append(f"wrote cp.png and summary.json to {out}")
+        _emit(sol.summary(shape.name, body.kutta, alpha), as_json, tmp, [])
+    for line in lines if not as_json else []:
+        typer.echo(line)
 
 
 @app.command("place-sensors")
 @_friendly
-def place_sensors(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False):
+def place_sensors(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False, force: ForceOpt = False):
     """Sensor placement by empirical observability (thesis sec. 3.3), checked by Monte Carlo estimation."""
     from ..studies import run_placement_study
     from ..studies.thesis import FIG_3_4_OPTIMA_DEG
@@ -162,7 +167,7 @@ def place_sensors(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, 
             _save_fig(viz.plot_placement_errors(study, ["nominal:I1", "envelope_W:Ic", "nominal:log_trace_inv", "envelope_mean:log_trace_inv"]),
                       out / "placement_monte_carlo.png")
 
-    _study(scenario, set_, out, as_json, lambda sc: run_placement_study(sc, progress=_progress("monte carlo runs")), write, placement_lines)
+    _study(scenario, set_, out, as_json, lambda sc: run_placement_study(sc, progress=_progress("monte carlo runs")), write, placement_lines, kind="place-sensors", force=force)
 
 
 @app.command()
@@ -171,25 +176,27 @@ def reproduce(
     out: Path = typer.Option(..., "--out", help="Directory for report.html, results.json and the netCDF results."),
     quick: bool = typer.Option(False, "--quick", help="Reduced grids and durations (a smoke test, well under a minute)."),
     as_json: bool = typer.Option(False, "--json", help="Print the results as JSON on stdout."),
+    force: ForceOpt = False,
 ):
     """Every study of the thesis end to end: a self-contained HTML report with the thesis' values beside ours."""
     import time
 
     from ..viz.reproduce import run_reproduction
 
-    out = _prepare_out(out)
+    _check_stdout()
     start = time.perf_counter()
 
     def progress(k, n, title):
         if k < n:
             typer.echo(f"[{k + 1}/{n}] {title} (t = {time.perf_counter() - start:.0f} s)", err=True)
 
-    rep = run_reproduction(quick=quick, progress=progress)
-    for name, ds in rep.datasets.items():
-        _netcdf(out / f"{name}.nc", ds)
-    write_text(out / "report.html", rep.report.html())
-    text = json.dumps(rep.results, default=_json_default)
-    write_text(out / "results.json", text + "\n")
+    with output_directory(out, "reproduce", (), force) as tmp:
+        rep = run_reproduction(quick=quick, progress=progress)
+        for name, ds in rep.datasets.items():
+            _netcdf(tmp / f"{name}.nc", ds)
+        write_text(tmp / "report.html", rep.report.html())
+        text = json.dumps(rep.results, default=_json_default)
+        write_text(tmp / "results.json", text + "\n")
     if as_json:
         typer.echo(text)
     else:

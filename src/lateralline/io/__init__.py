@@ -1,13 +1,13 @@
 """Every file format lateralline reads or writes: atomic writes, netCDF snapshot sets and mappings, model files, result datasets, the sample stream."""
 
-from .files import atomic_write, write_text
+from .files import atomic_write, check_not_input, check_output_file, output_directory, write_bytes, write_text
 from .model_file import load_model, save_model
-from .netcdf import load_mapping, load_snapshots, save_mapping, save_snapshots, snapshots_dataset
+from .netcdf import write_netcdf, load_mapping, load_snapshots, save_mapping, save_snapshots, snapshots_dataset
 from .results import control_dataset, estimation_dataset, placement_dataset
 from .stream import parse_sample, read_samples
 
 __all__ = [
-    "atomic_write", "write_text", "load_model", "save_model",
+    "atomic_write", "write_text", "write_bytes", "write_netcdf", "check_not_input", "check_output_file", "output_directory", "load_model", "save_model",
     "load_mapping", "load_snapshots", "save_mapping", "save_snapshots", "snapshots_dataset",
     "control_dataset", "estimation_dataset", "placement_dataset", "parse_sample", "read_samples",
 ]

@@ -24,9 +24,9 @@ from ..errors import ConfigError, LateralLineError, ModelFileError
 from ..estimation import MAPPINGS, OfflineModel
 from ..scenario import Scenario, scenario_from_toml, scenario_to_toml
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
-from .files import atomic_write
+from .netcdf import write_netcdf
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "OFFLINE_SECTIONS", "save_model", "load_model"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "OFFLINE_SECTIONS", "save_model", "load_model", "is_model_file"]
 
 FORMAT_NAME = "lateralline-model"
 FORMAT_VERSION = 1
@@ -128,14 +128,38 @@ def save_model(model: OfflineModel, path):
     attrs["sha256_attrs"] = _attrs_digest(attrs)
     attrs["scenario_toml"] = text
     attrs["sha256_scenario"] = _digest("scenario", text)
-    atomic_write(path, lambda p: xr.Dataset(data, attrs=attrs).to_netcdf(p, engine="h5netcdf"))
+    write_netcdf(path, xr.Dataset(data, attrs=attrs))
 
 
 # ---------------------------------------------------------------- reading
+def is_model_file(path):
+    """True if ``path`` is an HDF5 file with the model format's name (a file ``build`` may replace).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Any path.
+
+    Returns
+    -------
+    bool
+    """
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            fmt = f.attrs.get("format")
+    except Exception:  # not HDF5, unreadable, damaged
+        return False
+    return (fmt.decode() if isinstance(fmt, bytes) else str(fmt)) == FORMAT_NAME
+
+
 def _open(path):
     import xarray as xr
 
     where = repr(str(path))
+    if Path(path).is_dir():
+        raise ModelFileError(f"model file {where} is a directory, not a model file (give the file `lateralline build --out` wrote)")
     if not Path(path).is_file():
         raise ModelFileError(f"model file {where} does not exist")
     try:

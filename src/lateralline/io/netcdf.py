@@ -1,6 +1,8 @@
 """netCDF-4 files of snapshot sets and mappings (through xarray and h5netcdf; nothing is pickled).
 
-Every write goes through :func:`lateralline.io.files.atomic_write`.
+Every write goes through :func:`write_netcdf`: the file is rendered in memory
+and written by :func:`lateralline.io.files.write_bytes`, so HDF5 never meets a
+full disk itself (it crashes the interpreter when it does).
 """
 
 from __future__ import annotations
@@ -10,9 +12,27 @@ import numpy as np
 from ..errors import ModelFileError
 from ..estimation import MAPPINGS, pod_fingerprint
 from ..flow.snapshots import SnapshotSet
-from .files import atomic_write
+from .files import write_bytes
 
-__all__ = ["snapshots_dataset", "save_snapshots", "load_snapshots", "save_mapping", "load_mapping"]
+__all__ = ["write_netcdf", "snapshots_dataset", "save_snapshots", "load_snapshots", "save_mapping", "load_mapping"]
+
+
+def write_netcdf(path, dataset):
+    """Write an :class:`xarray.Dataset` as netCDF-4, atomically, rendered in memory first.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    dataset : xarray.Dataset
+        Plain arrays and number/string attributes.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    return write_bytes(path, dataset.to_netcdf(engine="h5netcdf"))
 
 
 def snapshots_dataset(snapshots: SnapshotSet):
@@ -59,7 +79,7 @@ def save_snapshots(snapshots: SnapshotSet, path):
     path : str or pathlib.Path
         The file (conventionally ``*.nc``).
     """
-    atomic_write(path, lambda p: snapshots_dataset(snapshots).to_netcdf(p, engine="h5netcdf"))
+    write_netcdf(path, snapshots_dataset(snapshots))
 
 
 def load_snapshots(path):
@@ -125,7 +145,7 @@ def save_mapping(mapping, path, pod=None):
         The model the mapping was trained on; its fingerprint is stored so
         that loading with another model fails.
     """
-    atomic_write(path, lambda p: _mapping_dataset(mapping, pod).to_netcdf(p, engine="h5netcdf"))
+    write_netcdf(path, _mapping_dataset(mapping, pod))
 
 
 def load_mapping(path, pod=None):
