@@ -22,7 +22,7 @@ command-line library::
 
 from importlib import import_module
 
-from .errors import ConfigError, GeometryError, LateralLineError, ModelFileError, StreamError
+from .errors import ConfigError, GeometryError, LateralLineError, ModelFileError, NotFittedError, StreamError
 from .version import __version__
 
 #: public name -> module that defines it (imported on first access)
@@ -36,7 +36,7 @@ _API = {
     "FieldGrid": "flow", "SnapshotSet": "flow", "generate_library": "flow",
 }
 
-__all__ = ["ConfigError", "GeometryError", "LateralLineError", "ModelFileError", "StreamError", "__version__", *_API]
+__all__ = ["ConfigError", "GeometryError", "LateralLineError", "ModelFileError", "NotFittedError", "StreamError", "__version__", *_API]
 
 
 def __getattr__(name):

@@ -14,6 +14,8 @@ __all__ = [
     "GeometryError",
     "ModelFileError",
     "StreamError",
+    "NotFittedError",
+    "RequiresFit",
 ]
 
 
@@ -35,3 +37,16 @@ class ModelFileError(LateralLineError, ValueError):
 
 class StreamError(LateralLineError, ValueError):
     """A live pressure stream is malformed (unparsable line, time not increasing...)."""
+
+
+class NotFittedError(LateralLineError, AttributeError):
+    """A model's fitted attribute was asked for before ``fit`` (or loading) set it."""
+
+
+class RequiresFit:
+    """Mixin: asking for a fitted attribute (``name_``) before ``fit`` raises :class:`NotFittedError`, not AttributeError."""
+
+    def __getattr__(self, name):
+        if (name.endswith("_") or hasattr(type(self), name)) and not name.startswith("_"):  # a property that needs a fit
+            raise NotFittedError(f"{type(self).__name__} is not fitted: call fit(...) first ({name} needs it)")
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")

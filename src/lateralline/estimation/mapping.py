@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, RequiresFit
 
 __all__ = ["FittedMapping", "pod_fingerprint", "rmse_report", "ambiguous_pair"]
 
@@ -117,7 +117,7 @@ def pod_fingerprint(pod, n_modes):
     return np.concatenate([pod.singular_values_[:n], probe_sum])
 
 
-class FittedMapping:
+class FittedMapping(RequiresFit):
     """What the mappings share: the checked query of :meth:`predict` (subclasses define ``_predict``).
 
     Attributes

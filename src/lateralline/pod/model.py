@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ..errors import ConfigError, GeometryError
+from ..errors import ConfigError, GeometryError, RequiresFit
 from ..flow.snapshots import SnapshotSet
 from .decompose import METHODS, thin_pod
 
@@ -50,7 +50,7 @@ def percent_error(true_speed, estimated_speed):
     return 100.0 * np.nanmean(rel, axis=-1)
 
 
-class POD:
+class POD(RequiresFit):
     """POD reduced-order model of a snapshot set (scikit-learn style).
 
     Parameters
