@@ -212,4 +212,8 @@ def main():
     """Entry point of the ``lateralline`` command (SIGTERM and SIGHUP end it like Ctrl-C: temporaries removed, one line)."""
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, _on_signal)
-    app()
+    try:
+        app()
+    except Interrupted as exc:  # before or after a command's own handler (argument parsing, exit)
+        print(f"error: interrupted ({exc}); outputs are left as they were before the run", file=sys.stderr)
+        sys.exit(143)
