@@ -57,7 +57,7 @@ def main(argv):
             print("\n".join(res.stderr.splitlines()[-40:]))
         if not grow:
             shutil.rmtree(work, ignore_errors=True)
-    print(f"fuzz: {len(names) - len(failed)} passed, {len(failed)} failed")
+    print(f"fuzz: {len(names) - len(failed)} of {len(names)} targets ran without a crash")
     return 1 if failed else 0
 
 
