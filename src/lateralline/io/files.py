@@ -29,7 +29,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 
-__all__ = ["atomic_write", "write_text", "write_bytes", "check_not_input", "check_output_file", "output_directory", "MARKER"]
+__all__ = ["atomic_write", "write_text", "write_bytes", "write_netcdf", "check_not_input", "check_output_file", "output_directory", "MARKER"]
 
 #: The file that marks a directory as the output of a lateralline command (its kind inside).
 MARKER = ".lateralline-output.json"
@@ -137,6 +137,28 @@ def write_bytes(path, data):
         ``path``.
     """
     return atomic_write(path, lambda p: p.write_bytes(bytes(data)))
+
+
+def write_netcdf(path, dataset):
+    """Write an :class:`xarray.Dataset` as netCDF-4 (h5netcdf), rendered in memory first, atomically.
+
+    HDF5 never meets the disk itself: on a full disk it leaves its objects in
+    a state that crashes the interpreter at exit (a segmentation fault);
+    here the only write is the plain one of :func:`write_bytes`.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    dataset : xarray.Dataset
+        Plain arrays and number/string attributes.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    return write_bytes(path, dataset.to_netcdf(engine="h5netcdf"))
 
 
 def write_text(path, text):

@@ -24,7 +24,7 @@ from ..errors import ConfigError, LateralLineError, ModelFileError
 from ..estimation import MAPPINGS, OfflineModel
 from ..scenario import Scenario, scenario_from_toml, scenario_to_toml
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
-from .netcdf import write_netcdf
+from .files import write_netcdf
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "OFFLINE_SECTIONS", "save_model", "load_model", "is_model_file"]
 
