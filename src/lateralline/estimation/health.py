@@ -153,13 +153,16 @@ class SensorHealth:
         Predicts the outputs of hypotheses and whitens their residuals.
     settings : lateralline.scenario.sections.HealthSection
         ``detect``, ``exclude``, ``window_s``, ``false_alarm``, ``stuck_samples``.
+    n_sensors : int
+        Readings per sample N.
     """
 
     #: hypotheses whose prior is this far (in -2 log) below the best one are left out of the minima
     PRIOR_SPAN = 60.0
 
-    def __init__(self, measurement, settings):
+    def __init__(self, measurement, settings, n_sensors):
         self.measurement = measurement
+        self._n = int(n_sensors)
         self.settings = settings
         self.level_one = float(chdtri(1, settings.false_alarm))
         self._pred = None
@@ -169,11 +172,10 @@ class SensorHealth:
 
     def reset(self):
         """Forget every window, stuck run and exclusion."""
-        n = self.measurement.n_sensors
+        n = self._n
         self._window = deque()  # (t, clipped Delta (N,))
         self._recent = deque(maxlen=int(self.settings.stuck_samples))
         self._excluded = {}  # sensor -> kind
-        self._n = n
         self._i, self._j = np.triu_indices(n, k=1)
 
     def _predictions(self, nodes):
@@ -200,7 +202,8 @@ class SensorHealth:
         if len(self._recent) < self._recent.maxlen:
             return set()
         r = np.stack(self._recent)
-        sigma = np.asarray(self.measurement.noise.sigma, dtype=float)
+        noise = getattr(self.measurement, "noise", None)
+        sigma = np.asarray(getattr(noise, "sigma", 0.0), dtype=float)
         return {int(s) for s in np.flatnonzero(np.all(np.isfinite(r), axis=0) & (np.ptp(r, axis=0) <= 1e-6 * sigma))}
 
     def assess(self, t, readings, nodes, prior):
@@ -212,9 +215,10 @@ class SensorHealth:
             Sample time [s].
         readings : numpy.ndarray, shape (N,)
             Gauge pressures [Pa], NaN where missing.
-        nodes : numpy.ndarray, shape (G, O)
-            The filter's hypotheses (grid nodes).
-        prior : numpy.ndarray, shape (G,) or the grid's shape
+        nodes : numpy.ndarray, shape (G, O) or None
+            The filter's hypotheses (grid nodes); None (a filter without
+            them) leaves only the stuck test.
+        prior : numpy.ndarray, shape (G,) or the grid's shape, or None
             Their prior probabilities for this sample.
 
         Returns
@@ -230,7 +234,7 @@ class SensorHealth:
         delta = np.full(self._n, np.nan)
         usable = have.copy()
         usable[list(stuck)] = False
-        if usable.sum() >= 3:
+        if usable.sum() >= 3 and nodes is not None and prior is not None:
             self._predictions(nodes)
             z = self.measurement.observe(p)
             lp = -2.0 * np.log(np.maximum(np.asarray(prior, dtype=float).ravel(), 1e-300))
@@ -253,8 +257,8 @@ class SensorHealth:
         second = float(total[order[1]]) if self._n > 1 else 0.0
         # a window's fault can be pinned on one sensor only with two redundant differences or more:
         # with one, every subset of N - 1 sensors fits exactly and the prior is biased by the faulty one
-        isolable = int(usable.sum()) - 1 - self.measurement.n_modes >= 2
         if total[best] > level:
+            isolable = int(usable.sum()) - 1 - self.measurement.n_modes >= 2
             if isolable and total[best] - second > self.level_one:
                 faults.setdefault(best, "inconsistent")
             else:

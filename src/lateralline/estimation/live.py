@@ -60,6 +60,7 @@ import numpy as np
 from scipy.special import chdtri
 
 from ..errors import ModelFileError, StreamError
+from ..scenario.sections import HealthSection
 from .health import SensorHealth
 
 __all__ = ["MISFIT_PROBABILITY", "MAX_TIME_S", "Estimate", "Estimator", "LiveModel"]
@@ -228,7 +229,8 @@ class Estimator:
         self.source = source
         self.filter = model.make_filter()
         self.parameters = model.make_parameters(self.filter)
-        self.health = SensorHealth(model.measurement, model.scenario.health)
+        self.settings = getattr(model.scenario, "health", None) or HealthSection()  # stand-in models may have no health section
+        self.health = SensorHealth(model.measurement, self.settings, model.layout.n_sensors)
         self.reset()
 
     @property
@@ -306,14 +308,14 @@ class Estimator:
         self.observe(readings)  # checks the number of readings
         filt = self.filter
         tic_filter = time.perf_counter()
-        gap = self._t_prev is not None and t - self._t_prev > self.model.scenario.health.max_gap_s
+        gap = self._t_prev is not None and t - self._t_prev > self.settings.max_gap_s
         if gap:
             filt.reset()
             self.health.reset()
         elif self._t_prev is not None:
             filt.predict(t - self._t_prev)
         self._t_prev = t
-        verdict = self.health.assess(t, readings, filt.nodes, filt.prior_)
+        verdict = self.health.assess(t, readings, getattr(filt, "nodes", None), getattr(filt, "prior_", None))
         used = readings.copy()
         used[list(verdict.exclude)] = np.nan
         est = filt.update(self.observe(used))
