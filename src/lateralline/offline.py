@@ -18,7 +18,7 @@ import numpy as np
 
 from .bodies import Body, make_body, prism_inertia
 from .errors import ConfigError, ModelFileError
-from .estimation import MAPPINGS, OfflineModel, ambiguous_pair
+from .estimation import MAPPINGS, OfflineModel, check_representable
 from .flow.snapshots import FieldGrid, SnapshotSet, default_field_grid, generate_library, parameter_grid
 from .io.netcdf import load_mapping
 from .io.readers import read_library
@@ -30,7 +30,7 @@ from .version import __version__
 __all__ = [
     "OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout",
     "circulation_of", "build_grid", "build_layout", "build_library", "build_pod", "build_noise", "build_measurement", "filter_grid",
-    "build_mapping", "check_representable", "parameter_bins",
+    "build_mapping", "parameter_bins",
 ]
 
 
@@ -344,7 +344,9 @@ def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, k
         If ``mapping.file`` is unreadable or was trained on another POD model
         or another number of modes.
     """
-    check_representable(sc, pod, snapshots)
+    lib = sc.library  # refuse modes that cannot tell two library flows apart (e.g. one components mode: +alpha = -alpha)
+    check_representable(pod.coefficients_[:, : sc.pod.n_modes], snapshots.alpha, snapshots.speed, np.radians(lib.alpha_step_deg),
+                        lib.speed_step_m_s, f"pod.n_modes = {sc.pod.n_modes} ({pod.formulation} POD)")
     mp = sc.mapping
     if mp.file and hidden is None and kind is None:
         mapping = load_mapping(mp.file, pod=pod)
@@ -353,41 +355,6 @@ def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, k
         return mapping
     mapping = MAPPINGS[kind or mp.kind].from_settings(mp, hidden=hidden)
     return mapping.fit(pod.coefficients_[:, : sc.pod.n_modes], snapshots.alpha, snapshots.speed, progress=progress)
-
-
-def check_representable(sc: Scenario, pod: POD, snapshots: SnapshotSet):
-    """Refuse ``pod.n_modes`` coefficients that take the same values at two different library flows.
-
-    No mapping can invert them: one ``components`` mode of a symmetric body
-    is the same at +alpha and -alpha (alpha estimates off by the whole range).
-
-    Parameters
-    ----------
-    sc : Scenario
-        Uses ``pod.n_modes`` and the library's steps.
-    pod : POD
-        Fitted on ``snapshots``.
-    snapshots : SnapshotSet
-        The library.
-
-    Raises
-    ------
-    ConfigError
-        Naming ``pod.n_modes``, the two flows and which parameter is lost.
-    """
-    o, lib = sc.pod.n_modes, sc.library
-    pair = ambiguous_pair(pod.coefficients_[:, :o], snapshots.alpha, snapshots.speed,
-                          np.radians(lib.alpha_step_deg), lib.speed_step_m_s)
-    if pair is None:
-        return
-    i, j = pair
-    a, q = np.degrees(snapshots.alpha[[i, j]]), snapshots.speed[[i, j]]
-    lost = "alpha" if abs(a[0] - a[1]) >= 2 * lib.alpha_step_deg else "the speed"
-    raise ConfigError(
-        f"pod.n_modes = {o} cannot represent {lost}: the first {o} {pod.formulation} POD coefficients are the same "
-        f"(within 0.1 % of their range) at alpha = {a[0]:g} deg, Q = {q[0]:g} m/s and alpha = {a[1]:g} deg, Q = {q[1]:g} m/s, "
-        f"so no filter or mapping can tell these flows apart; use more modes"
-    )
 
 
 def parameter_bins(sc: Scenario):

@@ -56,7 +56,7 @@ def test_killed_runs_leave_the_old_result_or_nothing(tmp_path):
             continue
         kills += 1
         assert now is None or now == old, f"trial {trial} ({sig.name}): a mix of two runs"
-        if sig == signal.SIGTERM:
+        if sig == signal.SIGTERM and proc.returncode != -signal.SIGTERM:  # -15: killed before main() installed its handler
             assert proc.returncode == 143 and err.strip().splitlines()[-1].startswith("error: interrupted (SIGTERM)"), err
             assert not [p for p in tmp_path.iterdir() if p.name.startswith(".est.")], "SIGTERM left temporaries"
     assert kills >= 2

@@ -124,8 +124,8 @@ def cp(
 
     if not np.isfinite(alpha):
         raise ConfigError(f"--alpha must be a finite angle in degrees, got {alpha!r}")
-    if not 8 <= panels <= 20000:
-        raise ConfigError(f"--panels must be between 8 and 20000, got {panels}")
+    if panels > 20000:
+        raise ConfigError(f"--panels must be at most 20000 (the panel solve grows as its cube), got {panels}")
     shape = load_contour(contour).normalized()
     _check_stdout()
     for fix in shape.fixes:

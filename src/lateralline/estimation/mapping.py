@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import ConfigError, RequiresFit
 
-__all__ = ["FittedMapping", "pod_fingerprint", "rmse_report", "ambiguous_pair"]
+__all__ = ["FittedMapping", "pod_fingerprint", "rmse_report", "ambiguous_pair", "check_representable"]
 
 
 def _check_training(coefficients, alpha, speed):
@@ -95,6 +95,41 @@ def ambiguous_pair(coefficients, alpha, speed, alpha_step, speed_step, tolerance
         return None
     i, j = np.unravel_index(int(np.argmax(bad)), bad.shape)
     return int(min(i, j)), int(max(i, j))
+
+
+def check_representable(coefficients, alpha, speed, alpha_step, speed_step, what):
+    """Refuse coefficients that take the same values at two different library flows (no mapping can invert them).
+
+    One ``components`` mode of a symmetric body, for instance, is the same
+    at +alpha and -alpha: its alpha estimates would be off by the whole
+    range without a word.
+
+    Parameters
+    ----------
+    coefficients : numpy.ndarray, shape (M, O)
+        Library coefficients.
+    alpha, speed : numpy.ndarray, shape (M,)
+        Their flow conditions [rad], [m/s].
+    alpha_step, speed_step : float
+        The library's spacing [rad], [m/s].
+    what : str
+        The setting that chose the coefficients, for the message (``"pod.n_modes = 1 (components POD)"``).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``what``, the two flows and which parameter is lost.
+    """
+    pair = ambiguous_pair(coefficients, alpha, speed, alpha_step, speed_step)
+    if pair is None:
+        return
+    a, q = np.degrees(np.asarray(alpha)[list(pair)]), np.asarray(speed)[list(pair)]
+    lost = "alpha" if abs(a[0] - a[1]) >= 2 * np.degrees(alpha_step) - 1e-9 else "the speed"
+    raise ConfigError(
+        f"{what} cannot represent {lost}: its coefficients are the same (within 0.1 % of their range) at "
+        f"alpha = {a[0]:g} deg, Q = {q[0]:g} m/s and alpha = {a[1]:g} deg, Q = {q[1]:g} m/s, "
+        "so no filter or mapping can tell these flows apart; use more modes"
+    )
 
 
 def pod_fingerprint(pod, n_modes):
