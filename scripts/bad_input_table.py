@@ -65,7 +65,7 @@ def _cases(full_disk):
         ("build", "--out is a file of another kind", ["s.toml", "--out", "r.csv"]),
         ("build", "--out is a directory", ["s.toml", "--out", "mine"]),
         ("build", "--out in a missing directory", ["s.toml", "--out", "nosuch/m.nc"]),
-        ("build", "--out in a read-only directory", ["s.toml", "--out", "ro/m.nc"]),
+        ("build", "--out under a file", ["s.toml", "--out", "r.csv/m.nc"]),
         ("build", "stdout closed", ["s.toml", "--out", "new.nc", ">&-"]),
         ("track", "--output is the --input file", ["m.nc", "--input", "r.csv", "--output", "r.csv"]),
         ("track", "--output is the model file", ["m.nc", "--input", "r.csv", "--output", "m.nc"]),
@@ -124,9 +124,7 @@ def _sandbox(root: Path):
     (root / "back.csv").write_text("0.1,45.1,43.9,40.2,41.0\n0.05,45.0,44.1,40.0,41.2\n")
     (root / "mine").mkdir()
     (root / "mine" / "notes.txt").write_text("my own notes\n")
-    (root / "ro").mkdir()
     (root / "scenario.toml").write_text((root / "s.toml").read_text())
-    os.chmod(root / "ro", 0o555)
 
 
 def _full_disk():
@@ -176,7 +174,7 @@ def main(argv):
         "",
         "Each row runs the command in a sandbox holding a small scenario file `s.toml` (and a copy `scenario.toml`), "
         "its model file `m.nc`, a recording `r.csv`, the outputs of an earlier `cp` (`old-cp/`) and `estimate` "
-        "(`old-est/`), a directory of the user's own files (`mine/`) and a read-only directory (`ro/`). "
+        "(`old-est/`), and a directory of the user's own files (`mine/`). "
         "*Files*: whether every file of the sandbox (and of the full disk) is byte for byte as before. "
         "The rule every row must follow: exit status ≠ 0, one line on stderr, nothing written or overwritten.",
         "",

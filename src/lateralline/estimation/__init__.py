@@ -5,7 +5,7 @@ from .grid import GridBayesFilter
 from .interpolation import InterpolationMapping
 from .live import MISFIT_PROBABILITY, Estimate, Estimator, LiveModel
 from .model import OfflineModel
-from .mapping import FittedMapping, ambiguous_pair, check_representable, pod_fingerprint, rmse_report
+from .mapping import FittedMapping, check_representable, pod_fingerprint, rmse_report
 from .mlp import MLPMapping
 from .parameters import ParameterPosterior, ParameterSummary
 from .transition import RandomWalk, Static
@@ -16,7 +16,7 @@ MAPPINGS = {"mlp": MLPMapping, "interpolation": InterpolationMapping}
 __all__ = [
     "Filter", "FilterEstimate", "Mapping", "TransitionModel",
     "GridBayesFilter", "RandomWalk", "Static",
-    "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "ambiguous_pair", "check_representable", "pod_fingerprint", "rmse_report",
+    "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "check_representable", "pod_fingerprint", "rmse_report",
     "ParameterPosterior", "ParameterSummary",
     "Estimator", "Estimate", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel",
 ]

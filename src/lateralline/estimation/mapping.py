@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import ConfigError, RequiresFit
 
-__all__ = ["FittedMapping", "pod_fingerprint", "rmse_report", "ambiguous_pair", "check_representable"]
+__all__ = ["FittedMapping", "pod_fingerprint", "rmse_report", "check_representable"]
 
 
 def _check_training(coefficients, alpha, speed):
@@ -61,28 +61,8 @@ def rmse_report(alpha_pred, speed_pred, alpha, speed):
     return {"alpha_deg": float(np.sqrt(np.mean(da**2))), "speed_m_s": float(np.sqrt(np.mean(dq**2)))}
 
 
-def ambiguous_pair(coefficients, alpha, speed, alpha_step, speed_step, tolerance=1e-3):
-    """Two library flows that the coefficients cannot tell apart, if any (no mapping can then invert them).
-
-    Parameters
-    ----------
-    coefficients : numpy.ndarray, shape (M, O)
-        Library coefficients.
-    alpha, speed : numpy.ndarray, shape (M,)
-        Their flow conditions [rad], [m/s].
-    alpha_step, speed_step : float
-        The library's spacing [rad], [m/s]: flows at least two steps apart
-        in either parameter count as different.
-    tolerance : float
-        Coefficient distance, as a fraction of each coefficient's range over
-        the library, below which two flows count as the same.
-
-    Returns
-    -------
-    tuple of int or None
-        ``(i, j)``: the most different pair (in library steps) among those
-        with coefficients within ``tolerance``; None if there is none.
-    """
+def _ambiguous_pair(coefficients, alpha, speed, alpha_step, speed_step, tolerance=1e-3):
+    """``(i, j)``: the most different library flows (two steps apart or more) whose coefficients agree within ``tolerance`` of their range, or None."""
     c = np.asarray(coefficients, dtype=float)
     span = np.ptp(c, axis=0)
     c = c / np.where(span > 0, span, 1.0)
@@ -120,7 +100,7 @@ def check_representable(coefficients, alpha, speed, alpha_step, speed_step, what
     ConfigError
         Naming ``what``, the two flows and which parameter is lost.
     """
-    pair = ambiguous_pair(coefficients, alpha, speed, alpha_step, speed_step)
+    pair = _ambiguous_pair(coefficients, alpha, speed, alpha_step, speed_step)
     if pair is None:
         return
     a, q = np.degrees(np.asarray(alpha)[list(pair)]), np.asarray(speed)[list(pair)]
