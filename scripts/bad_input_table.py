@@ -163,6 +163,7 @@ def main(argv):
             message = (lines[-1] if lines else "(nothing on stderr)").replace("|", "\\|").replace(str(root), "<dir>")
             if full:
                 message = message.replace(str(full), "<full disk>")
+                shell = shell.replace(str(full), "<full disk>")
             rows.append(f"| `{cmd}` | {kind} | `{(shell + ' ' + redirect).strip().replace('|', '/')}` | {res.returncode} | {len(lines)} | "
                         f"{'unchanged' if before == after else '**CHANGED**'} | {message} |")
     if full:

@@ -144,9 +144,9 @@ def scenario_inputs(source, sc=None):
     return out
 
 
-def _check_stdout(as_json=True):
+def _check_stdout(hint="redirect it to a file instead of closing it"):
     if sys.stdout is None or getattr(sys.stdout, "closed", False):
-        raise OSError(errno.EBADF, "standard output is closed; give --output FILE or reopen it")
+        raise OSError(errno.EBADF, f"standard output is closed: the results would be lost; {hint}")
 
 
 def _print(summary, as_json: bool, lines):

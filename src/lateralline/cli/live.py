@@ -127,7 +127,7 @@ def track(
     if output is not None:
         check_output_file(output, _is_track_output, "an output of lateralline track (JSON lines)", force, "--output", inputs)
     else:
-        _check_stdout()
+        _check_stdout("give --output FILE or redirect it")
     if input_ != "-" and not Path(input_).is_file():
         raise ConfigError(f"--input {input_!r} is {'a directory' if Path(input_).is_dir() else 'not a file'}")
     latencies = []

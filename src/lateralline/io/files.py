@@ -310,7 +310,11 @@ def output_directory(out, kind, inputs=(), force=False, option="--out"):
     except OSError as exc:
         raise OSError(exc.errno, exc.strerror, str(out)) from None
     try:
-        yield tmp
+        try:
+            yield tmp
+        except OSError as exc:  # name the output directory, not its temporary stand-in
+            name = str(exc.filename).replace(str(tmp), str(out)) if exc.filename else None
+            raise OSError(exc.errno, exc.strerror or str(exc), name) from None
         write_text(tmp / MARKER, json.dumps({"kind": kind}) + "\n")
         if out.exists():
             os.replace(out, old)
