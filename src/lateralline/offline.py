@@ -18,7 +18,7 @@ import numpy as np
 
 from .bodies import Body, make_body, prism_inertia
 from .errors import ConfigError, ModelFileError
-from .estimation import MAPPINGS, OfflineModel
+from .estimation import MAPPINGS, OfflineModel, check_representable
 from .flow.snapshots import FieldGrid, SnapshotSet, default_field_grid, generate_library, parameter_grid
 from .io.netcdf import load_mapping
 from .io.readers import read_library
@@ -188,8 +188,6 @@ def build_library(sc: Scenario, body: Body, layout: SensorLayout) -> SnapshotSet
     speed, alpha = parameter_grid(
         lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg
     )
-    if not lib.probe_step_deg > 0:
-        raise ConfigError(f"library.probe_step_deg must be positive, got {lib.probe_step_deg!r}")
     ring = np.radians(np.arange(0.0, 360.0 - 1e-9, lib.probe_step_deg))
     probes = np.concatenate([layout.theta, ring])
     return generate_library(body, build_grid(sc), speed, alpha, probes, circulation=circulation_of(sc, body))
@@ -304,30 +302,7 @@ def filter_grid(sc: Scenario, pod: POD):
         If a ``filter`` setting is invalid.
     """
     o = sc.pod.n_modes
-    fs = sc.filter
-    if not fs.margin >= 0:
-        raise ConfigError(f"filter.margin must be non-negative, got {fs.margin!r}")
-    if not fs.diffusion:
-        raise ConfigError("filter.diffusion must hold at least one value")
-    checks = [
-        (fs.particles >= 10, f"filter.particles must be at least 10, got {fs.particles!r}"),
-        (fs.roughening >= 0, f"filter.roughening must be non-negative, got {fs.roughening!r}"),
-        (fs.sigma_factor > 0, f"filter.sigma_factor must be positive, got {fs.sigma_factor!r}"),
-        (fs.moving_points == 0 or fs.moving_points >= 3, f"filter.moving_points must be 0 (automatic) or at least 3, got {fs.moving_points!r}"),
-        (fs.seed >= 0, f"filter.seed must be a non-negative integer, got {fs.seed!r}"),
-    ]
-    for ok, message in checks:
-        if not ok:
-            raise ConfigError(message)
-    max_nodes = 2.0e7
-    if fs.kind in ("grid", "moving_grid") and fs.grid_points ** o > max_nodes:
-        fit = int(np.floor(max_nodes ** (1.0 / o)))
-        raise ConfigError(
-            f"filter grid of {fs.grid_points}^{o} = {float(fs.grid_points) ** o:.3g} nodes is too large "
-            f"(limit {max_nodes:.0e}); set filter.grid_points to at most {fit} for {o} modes"
-        )
-    if any(not (isinstance(d, (int, float)) and d >= 0) for d in fs.diffusion):
-        raise ConfigError(f"filter.diffusion values must be non-negative numbers, got {fs.diffusion!r}")
+    fs = sc.filter  # bounds and size checked by the scenario's validation (budget.py)
     c = pod.coefficients_[:, :o]
     lo, hi = c.min(axis=0), c.max(axis=0)
     span = np.maximum(hi - lo, 1e-12 * max(1.0, np.abs(c).max()))
@@ -369,6 +344,9 @@ def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, k
         If ``mapping.file`` is unreadable or was trained on another POD model
         or another number of modes.
     """
+    lib = sc.library  # refuse modes that cannot tell two library flows apart (e.g. one components mode: +alpha = -alpha)
+    check_representable(pod.coefficients_[:, : sc.pod.n_modes], snapshots.alpha, snapshots.speed, np.radians(lib.alpha_step_deg),
+                        lib.speed_step_m_s, f"pod.n_modes = {sc.pod.n_modes} ({pod.formulation} POD)")
     mp = sc.mapping
     if mp.file and hidden is None and kind is None:
         mapping = load_mapping(mp.file, pod=pod)

@@ -253,6 +253,7 @@ class _ScriptedFilter:
 def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
     from types import SimpleNamespace
 
+    from lateralline.scenario.sections import HealthSection
     from lateralline.studies.closed_loop import simulate_closed_loop
     from lateralline.estimation.parameters import ParameterPosterior
     from lateralline.bodies import circle
@@ -271,7 +272,7 @@ def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
     model = SimpleNamespace(
         body=body, layout=layout, noise=_NoNoise(), mapping=_Identity(), circulation=0.0, n_modes=2, alpha_edges=edges,
         measurement=SimpleNamespace(observe=lambda p: np.array([p[i] - p[m] for i in range(4) for m in range(i + 1, 4)])),
-        scenario=SimpleNamespace(name="stand-in", fluid=SimpleNamespace(density_kg_m3=1000.0)),
+        scenario=SimpleNamespace(name="stand-in", fluid=SimpleNamespace(density_kg_m3=1000.0), health=HealthSection(detect=False)),
         make_filter=lambda: filt, make_parameters=lambda f: params,
     )
     run = simulate_closed_loop(

@@ -8,7 +8,8 @@ from typing import List, Optional
 import typer
 
 from ..errors import ConfigError
-from .app import _friendly, _progress, app
+from ..io.files import check_output_file
+from .app import ForceOpt, _friendly, _progress, app
 
 __all__ = []
 
@@ -24,6 +25,7 @@ def import_(
     patch: Optional[str] = typer.Option(None, "--patch", help="OpenFOAM: the wall patch of the surface data (default body)."),
     density: Optional[float] = typer.Option(None, "--density", help="Converts a kinematic pressure to Pa [kg/m^3] (OpenFOAM: default 1000)."),
     float32: bool = typer.Option(False, "--float32", help="Store the fields in single precision."),
+    force: ForceOpt = False,
 ):
     """Convert CFD or PIV snapshots into a lateralline snapshot file, file by file (never all in memory)."""
     from ..io.readers import detect_format, import_snapshots, source_files
@@ -31,7 +33,10 @@ def import_(
     if out.suffix.lower() not in (".nc", ".nc4"):
         raise ConfigError(f"--out {str(out)!r} must be a netCDF file (*.nc)")
     src = source[0] if len(source) == 1 else source
-    fmt, _ = source_files(src, format)
+    fmt, files = source_files(src, format)
+    inputs = [("an input file", f) for f in (files if isinstance(files, (list, tuple)) else [files])]
+    inputs += [("the --parameters file", parameters)] + [("an input", s) for s in source]
+    check_output_file(out, _is_snapshot_file, "a lateralline snapshot file", force, "--out", inputs)
     options = {}
     if patch is not None:
         if fmt != "openfoam":
@@ -44,3 +49,15 @@ def import_(
     n = import_snapshots(src, out, format=fmt, parameters=parameters, pattern=pattern, dtype="float32" if float32 else "float64",
                          progress=_progress("reading", unit="file"), **options)
     typer.echo(f"wrote {n} snapshots ({fmt}) to {out}")
+
+
+def _is_snapshot_file(path):
+    """True for an HDF5 file of our snapshot layout (a file ``import --out`` may replace)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            kind = f.attrs.get("lateralline_kind")
+    except Exception:  # not HDF5, unreadable
+        return False
+    return (kind.decode() if isinstance(kind, bytes) else str(kind)) == "SnapshotSet"

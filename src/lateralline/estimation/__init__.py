@@ -10,7 +10,7 @@ from .registry import FILTERS
 from .interpolation import InterpolationMapping
 from .live import MISFIT_PROBABILITY, Estimate, Estimator, LiveModel
 from .model import OfflineModel
-from .mapping import FittedMapping, pod_fingerprint, rmse_report
+from .mapping import FittedMapping, check_representable, pod_fingerprint, rmse_report
 from .mlp import MLPMapping
 from .parameters import ParameterPosterior, ParameterSummary
 from .transition import LinearStep, RandomWalk, Static
@@ -22,7 +22,7 @@ __all__ = [
     "Filter", "FilterEstimate", "PosteriorPoints", "Mapping", "TransitionModel",
     "GridBayesFilter", "MovingGridFilter", "ParticleFilter", "KalmanFilter", "ExtendedKalmanFilter", "UnscentedKalmanFilter",
     "FILTERS", "LinearStep", "RandomWalk", "Static", "KnownRotation", "LinearDynamics",
-    "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "pod_fingerprint", "rmse_report",
+    "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "check_representable", "pod_fingerprint", "rmse_report",
     "ParameterPosterior", "ParameterSummary",
     "Estimator", "Estimate", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel",
 ]

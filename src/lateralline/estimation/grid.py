@@ -28,6 +28,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
+from .health import GaussianResiduals
 from .lattice import lattice_moments, refine_peak
 from .transition import diffuse_axis, discrete_gaussian_kernel
 
@@ -84,6 +85,11 @@ class GridBayesFilter:
     support : float
         Posterior values below ``support`` times the maximum are set to zero
         (0 keeps the whole grid every step).
+    residuals : object, optional
+        Likelihood of the squared whitened residual norms,
+        ``residuals.loglik(chi2, dof)`` (default
+        :class:`~lateralline.estimation.health.GaussianResiduals`, eq. 2.10;
+        :class:`~lateralline.estimation.health.StudentTResiduals` is robust to outliers).
 
     Attributes
     ----------
@@ -104,7 +110,7 @@ class GridBayesFilter:
         Updates that had to use the whole grid since the last reset.
     """
 
-    def __init__(self, model: MeasurementModel, lower, upper, n_points, transition, support=1e-30):
+    def __init__(self, model: MeasurementModel, lower, upper, n_points, transition, support=1e-30, residuals=None):
         lower, upper = check_bounds(model, lower, upper)
         o = model.n_modes
         n = np.broadcast_to(np.asarray(n_points, dtype=int), (o,))
@@ -115,6 +121,7 @@ class GridBayesFilter:
         self.model = model
         self.transition = transition
         self.support = float(support)
+        self.residuals = GaussianResiduals() if residuals is None else residuals
         self.lower_ = lower
         self.axes_ = [np.linspace(lo, hi, k) for lo, hi, k in zip(lower, upper, n)]
         self.spacing_ = (upper - lower) / (n - 1)
@@ -251,11 +258,12 @@ class GridBayesFilter:
                 d *= d
                 chi2 = d if chi2 is None else np.add(chi2, d, out=chi2)
             logpost = np.log(np.maximum(self.prior_[box], _FLOOR))
-            logpost -= 0.5 * chi2
+            logpost += self.residuals.loglik(chi2, zw.size)
             peak = logpost.max()
             outside = self.size_ - logpost.size
-            # a node outside the box holds the floor prior and a likelihood of at most exp(-misfit/2) (+1: the float32 search)
-            if outside == 0 or np.log(outside) + _LOG_FLOOR - 0.5 * self.misfit_ + 1.0 - peak < np.log(1e-18):
+            # a node outside the box holds the floor prior and at most the likelihood of the misfit (+1: the float32 search)
+            best_loglik = float(self.residuals.loglik(np.array([self.misfit_]), zw.size)[0])
+            if outside == 0 or np.log(outside) + _LOG_FLOOR + best_loglik + 1.0 - peak < np.log(1e-18):
                 break
             box = self._full
             self.full_updates_ += 1

@@ -109,22 +109,23 @@ def lattice_moments(density, axes):
     return mean, cov
 
 
-def reweight(weights, chi2):
-    """Bayes' rule on weighted points in log space: ``w_i exp(-chi2_i / 2)``, normalised.
+def reweight(weights, loglik):
+    """Bayes' rule on weighted points in log space: ``w_i L_i``, normalised.
 
     Parameters
     ----------
     weights : numpy.ndarray, shape (P,)
         Prior probabilities.
-    chi2 : numpy.ndarray, shape (P,)
-        Squared whitened residual of the measurement at each point.
+    loglik : numpy.ndarray, shape (P,)
+        Log-likelihood of the measurement at each point (``-chi2 / 2`` for
+        Gaussian residuals, see :mod:`lateralline.estimation.health`).
 
     Returns
     -------
     numpy.ndarray, shape (P,)
         Posterior probabilities (a prior weight below 1e-300 counts as 1e-300).
     """
-    logw = np.log(np.maximum(weights, 1e-300)) - 0.5 * chi2
+    logw = np.log(np.maximum(weights, 1e-300)) + loglik
     post = np.exp(logw - logw.max())
     return post / post.sum()
 

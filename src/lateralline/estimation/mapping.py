@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, RequiresFit
 
-__all__ = ["FittedMapping", "pod_fingerprint", "rmse_report"]
+__all__ = ["FittedMapping", "pod_fingerprint", "rmse_report", "check_representable"]
 
 
 def _check_training(coefficients, alpha, speed):
@@ -61,6 +61,57 @@ def rmse_report(alpha_pred, speed_pred, alpha, speed):
     return {"alpha_deg": float(np.sqrt(np.mean(da**2))), "speed_m_s": float(np.sqrt(np.mean(dq**2)))}
 
 
+def _ambiguous_pair(coefficients, alpha, speed, alpha_step, speed_step, tolerance=1e-3):
+    """``(i, j)``: the most different library flows (two steps apart or more) whose coefficients agree within ``tolerance`` of their range, or None."""
+    c = np.asarray(coefficients, dtype=float)
+    span = np.ptp(c, axis=0)
+    c = c / np.where(span > 0, span, 1.0)
+    a = np.asarray(alpha, dtype=float) / max(alpha_step, 1e-300)
+    q = np.asarray(speed, dtype=float) / max(speed_step, 1e-300)
+    far = np.maximum(np.abs(a[:, None] - a[None, :]), np.abs(q[:, None] - q[None, :]))
+    near = np.max(np.abs(c[:, None, :] - c[None, :, :]), axis=2) < tolerance
+    bad = np.where(near & (far >= 2.0), far, 0.0)
+    if not bad.any():
+        return None
+    i, j = np.unravel_index(int(np.argmax(bad)), bad.shape)
+    return int(min(i, j)), int(max(i, j))
+
+
+def check_representable(coefficients, alpha, speed, alpha_step, speed_step, what):
+    """Refuse coefficients that take the same values at two different library flows (no mapping can invert them).
+
+    One ``components`` mode of a symmetric body, for instance, is the same
+    at +alpha and -alpha: its alpha estimates would be off by the whole
+    range without a word.
+
+    Parameters
+    ----------
+    coefficients : numpy.ndarray, shape (M, O)
+        Library coefficients.
+    alpha, speed : numpy.ndarray, shape (M,)
+        Their flow conditions [rad], [m/s].
+    alpha_step, speed_step : float
+        The library's spacing [rad], [m/s].
+    what : str
+        The setting that chose the coefficients, for the message (``"pod.n_modes = 1 (components POD)"``).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``what``, the two flows and which parameter is lost.
+    """
+    pair = _ambiguous_pair(coefficients, alpha, speed, alpha_step, speed_step)
+    if pair is None:
+        return
+    a, q = np.degrees(np.asarray(alpha)[list(pair)]), np.asarray(speed)[list(pair)]
+    lost = "alpha" if abs(a[0] - a[1]) >= 2 * np.degrees(alpha_step) - 1e-9 else "the speed"
+    raise ConfigError(
+        f"{what} cannot represent {lost}: its coefficients are the same (within 0.1 % of their range) at "
+        f"alpha = {a[0]:g} deg, Q = {q[0]:g} m/s and alpha = {a[1]:g} deg, Q = {q[1]:g} m/s, "
+        "so no filter or mapping can tell these flows apart; use more modes"
+    )
+
+
 def pod_fingerprint(pod, n_modes):
     """Numbers that identify a fitted POD model's first modes.
 
@@ -81,7 +132,7 @@ def pod_fingerprint(pod, n_modes):
     return np.concatenate([pod.singular_values_[:n], probe_sum])
 
 
-class FittedMapping:
+class FittedMapping(RequiresFit):
     """What the mappings share: the checked query of :meth:`predict` (subclasses define ``_predict``).
 
     Attributes

@@ -18,6 +18,7 @@ from ..scenario import Scenario
 from ..errors import ConfigError
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from .dynamics import KnownRotation
+from .health import residuals_of
 from .parameters import ParameterPosterior
 from .registry import make_filter
 from .transition import RandomWalk
@@ -184,7 +185,7 @@ class OfflineModel:
             stored bounds).
         """
         return make_filter(self.scenario.filter.kind, self.measurement, self.filter_lower, self.filter_upper, self.filter_points,
-                           self.make_transition(), self.scenario.filter, self.branch)
+                           self.make_transition(), self.scenario.filter, self.branch, residuals_of(self.scenario.health))
 
     def make_parameters(self, filt=None):
         """The (alpha, Q) summariser of a filter's posterior points.

@@ -19,6 +19,7 @@ from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .grid import check_bounds
+from .health import GaussianResiduals
 from .lattice import chi_square, reweight, weighted_moments
 
 __all__ = ["ParticleFilter", "systematic_resample"]
@@ -74,6 +75,9 @@ class ParticleFilter:
         The initial uniform cloud has ``init_factor * N`` particles, cut to N
         at the first update (a broad prior and a narrow likelihood would
         otherwise leave a handful of particles in it).
+    residuals : object, optional
+        Likelihood of the whitened residuals (``loglik(chi2, dof)``;
+        Gaussian by default, :mod:`~lateralline.estimation.health`).
 
     Attributes
     ----------
@@ -85,7 +89,7 @@ class ParticleFilter:
     """
 
     def __init__(self, model: MeasurementModel, lower, upper, transition, rng: np.random.Generator, n_particles=2000,
-                 roughening=0.2, resample_below=0.5, init_factor=20):
+                 roughening=0.2, resample_below=0.5, init_factor=20, residuals=None):
         self.model = model
         self.lower_, self.upper_ = check_bounds(model, lower, upper)
         if int(n_particles) < 10:
@@ -93,6 +97,7 @@ class ParticleFilter:
         if not roughening >= 0 or not 0 < resample_below <= 1:
             raise ConfigError(f"roughening must be >= 0 and resample_below in (0, 1], got {roughening!r}, {resample_below!r}")
         self.transition = transition
+        self.residuals = GaussianResiduals() if residuals is None else residuals
         self.rng = rng
         self.n_particles = int(n_particles)
         self.roughening = float(roughening)
@@ -156,7 +161,7 @@ class ParticleFilter:
         if data is not None:
             w, zw = data
             chi2 = chi_square(self.model, self.particles_, w, zw)
-            self.weights_ = reweight(self.weights_, chi2)
+            self.weights_ = reweight(self.weights_, self.residuals.loglik(chi2, int(w.shape[0])))
             self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
             ess = 1.0 / np.sum(self.weights_**2)
             if ess < self.resample_below * self.n_particles or self.weights_.size != self.n_particles:

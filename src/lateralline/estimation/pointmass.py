@@ -33,6 +33,7 @@ from ..errors import ConfigError
 from ..sensors import MeasurementModel
 from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
 from .grid import check_bounds
+from .health import GaussianResiduals
 from .lattice import chi_square, refine_peak, reweight, weighted_moments
 from .transition import diffuse_axis
 
@@ -72,6 +73,9 @@ class MovingGridFilter:
         Nodes per axis of the initial lattice over the bounds.
     sigma_factor : float
         Half-width of the moving lattice in standard deviations.
+    residuals : object, optional
+        Likelihood of the whitened residuals (``loglik(chi2, dof)``;
+        Gaussian by default, :mod:`~lateralline.estimation.health`).
 
     Attributes
     ----------
@@ -83,7 +87,8 @@ class MovingGridFilter:
         ... with ``u`` on the lattice ``dims_`` (one increasing array per axis).
     """
 
-    def __init__(self, model: MeasurementModel, lower, upper, transition, n_points=41, init_points=151, sigma_factor=5.0):
+    def __init__(self, model: MeasurementModel, lower, upper, transition, n_points=41, init_points=151, sigma_factor=5.0,
+                 residuals=None):
         self.model = model
         self.lower_, self.upper_ = check_bounds(model, lower, upper)
         if int(n_points) < 3 or int(init_points) < 3:
@@ -91,6 +96,7 @@ class MovingGridFilter:
         if not sigma_factor > 0:
             raise ConfigError(f"moving-grid sigma factor must be positive, got {sigma_factor!r}")
         self.transition = transition
+        self.residuals = GaussianResiduals() if residuals is None else residuals
         self.n_points = int(n_points)
         self.init_points = int(init_points)
         self.sigma_factor = float(sigma_factor)
@@ -191,7 +197,7 @@ class MovingGridFilter:
         if data is not None:
             w, zw = data
             chi2 = chi_square(self.model, self._nodes, w, zw)
-            self.weights_ = reweight(self.weights_.ravel(), chi2).reshape(self.weights_.shape)
+            self.weights_ = reweight(self.weights_.ravel(), self.residuals.loglik(chi2, int(w.shape[0]))).reshape(self.weights_.shape)
             self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
         return self.estimate()
 

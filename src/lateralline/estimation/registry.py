@@ -17,28 +17,28 @@ from .pointmass import MovingGridFilter, default_moving_points
 __all__ = ["FILTERS", "make_filter"]
 
 
-def _grid(model, lower, upper, n_points, transition, section, branch):
-    return GridBayesFilter(model, lower, upper, n_points, transition)
+def _grid(model, lower, upper, n_points, transition, section, branch, residuals):
+    return GridBayesFilter(model, lower, upper, n_points, transition, residuals=residuals)
 
 
-def _moving(model, lower, upper, n_points, transition, section, branch):
+def _moving(model, lower, upper, n_points, transition, section, branch, residuals):
     n = section.moving_points or default_moving_points(model.n_modes)
     return MovingGridFilter(model, lower, upper, transition, n_points=n, init_points=int(np.max(n_points)),
-                            sigma_factor=section.sigma_factor)
+                            sigma_factor=section.sigma_factor, residuals=residuals)
 
 
-def _particle(model, lower, upper, n_points, transition, section, branch):
+def _particle(model, lower, upper, n_points, transition, section, branch, residuals):
     return ParticleFilter(model, lower, upper, transition, np.random.default_rng(section.seed), n_particles=section.particles,
-                          roughening=section.roughening)
+                          roughening=section.roughening, residuals=residuals)
 
 
 def _gaussian(cls):
-    def build(model, lower, upper, n_points, transition, section, branch):
-        return cls(model, lower, upper, transition, branch=branch)
+    def build(model, lower, upper, n_points, transition, section, branch, residuals):
+        return cls(model, lower, upper, transition, branch=branch)  # Gaussian by construction: residuals unused
     return build
 
 
-#: ``filter.kind`` -> builder ``(model, lower, upper, n_points, transition, section, branch) -> Filter``.
+#: ``filter.kind`` -> builder ``(model, lower, upper, n_points, transition, section, branch, residuals) -> Filter``.
 FILTERS = {
     "grid": _grid,
     "moving_grid": _moving,
@@ -49,7 +49,7 @@ FILTERS = {
 }
 
 
-def make_filter(kind, model, lower, upper, n_points, transition, section, branch=None):
+def make_filter(kind, model, lower, upper, n_points, transition, section, branch=None, residuals=None):
     """The filter of kind ``kind`` over the bounds, with the settings of a ``filter`` section.
 
     Parameters
@@ -68,9 +68,12 @@ def make_filter(kind, model, lower, upper, n_points, transition, section, branch
         Moving-grid and particle settings.
     branch : numpy.ndarray, shape (O,), optional
         The side of ``D(Lambda) = D(-Lambda)`` the library occupies (Gaussian filters).
+    residuals : object, optional
+        The likelihood of the whitened residuals (:mod:`~lateralline.estimation.health`;
+        Gaussian by default; the Kalman filters are Gaussian by construction).
 
     Returns
     -------
     Filter
     """
-    return FILTERS[kind](model, lower, upper, n_points, transition, section, branch)
+    return FILTERS[kind](model, lower, upper, n_points, transition, section, branch, residuals)

@@ -127,6 +127,12 @@ def discrete_gaussian_kernel(sigma):
 def diffuse_axis(density, sigma, axis):
     """Convolve along one axis with :func:`discrete_gaussian_kernel` (zero outside the grid).
 
+    The kernel never reaches beyond the axis: offsets past its length only
+    carry mass off the grid, so a huge variance (a long time gap) costs no
+    more than the grid itself; that kernel is used unnormalised (the mass it
+    carries off the grid is lost, as with any kernel), and far wider than the
+    grid it is the sampled Gaussian (where ``ive`` underflows).
+
     Parameters
     ----------
     density : numpy.ndarray
@@ -143,7 +149,13 @@ def diffuse_axis(density, sigma, axis):
     """
     if sigma <= 0:
         return density
-    return convolve1d(density, discrete_gaussian_kernel(float(sigma)), axis=axis, mode="constant", cval=0.0)
+    longest = density.shape[axis] - 1
+    if 7.0 * sigma + 4.0 <= longest:
+        return convolve1d(density, discrete_gaussian_kernel(float(sigma)), axis=axis, mode="constant", cval=0.0)
+    t = float(sigma) ** 2
+    k = np.arange(-longest, longest + 1)
+    kernel = ive(k, t) if t < 1e8 else np.exp(-0.5 * k * k / t) / np.sqrt(2.0 * np.pi * t)
+    return convolve1d(density, kernel, axis=axis, mode="constant", cval=0.0)
 
 
 def _correlated_diffusion(density, cov_cells):

@@ -290,6 +290,9 @@ class MeasurementModel(Protocol):
     def whitener(self, available=None):
         """Matrix ``W`` (R, K) with ``||W r||^2`` the Mahalanobis norm of a residual of the available outputs."""
 
+    def output_mask(self, readings_ok):
+        """The outputs (K,) that use only the readings marked available in ``readings_ok`` (N,)."""
+
 
 class PressureDifferences:
     """Pairwise differences of Bernoulli pressures predicted from a velocity POD (the thesis' measurement model).
@@ -411,6 +414,21 @@ class PressureDifferences:
         p = np.asarray(readings, dtype=float).ravel()
         p = np.where(np.isfinite(p), p, np.nan)
         return p[self._pairs[:, 0]] - p[self._pairs[:, 1]]
+
+    def output_mask(self, readings_ok):
+        """The pairwise differences whose two sensors both report.
+
+        Parameters
+        ----------
+        readings_ok : numpy.ndarray of bool, shape (N,)
+            Sensors available.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (K,)
+        """
+        ok = np.asarray(readings_ok, bool)
+        return ok[self._pairs[:, 0]] & ok[self._pairs[:, 1]]
 
     def whitener(self, available=None):
         """Matrix ``W`` with ``||W r||^2`` the Mahalanobis norm of a difference residual.
