@@ -1,7 +1,8 @@
-"""Regenerate the README numbers and figures of section 3.2 (mapping) and chapter 5 (tracking, closed loop).
+"""Regenerate the tables of docs/results/control.md: section 3.2 (mapping) and chapter 5 (tracking, closed loop).
 
 Run: python scripts/control_tables.py   (about five minutes on 2 cores)
-Writes docs/img/alpha_tracking_joukowski.png, closed_loop_*.png, mapping_*.png.
+Prints Markdown, writes it between the page's ``generated`` markers (scripts/pages.py)
+and writes docs/img/alpha_tracking_joukowski.png, closed_loop_*.png, mapping_*.png.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 from lateralline import load_scenario
 from lateralline import viz as plotting
 from lateralline.studies import run_control_study, run_estimation_study, run_mapping_study
+from pages import page, record, start
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.grid_points=31", "filter.diffusion=[0.002,0.04,0.04,0.04]"]
@@ -31,6 +33,8 @@ def mapping_tables():
             print(f"| {name} | {ep} | {e['train']['alpha_deg']:.3g} | {e['validation']['alpha_deg']:.3g} | {e['test']['alpha_deg']:.3g} | "
                   f"{e['off_library']['alpha_deg']:.3g} | {e['validation']['speed_m_s']:.3g} | {e['off_library']['speed_m_s']:.3g} |")
         tag = "components" if not extra else "speed4"
+        if not extra:
+            record(mapping_mlp10_alpha=f"{comp.errors['mlp-10']['off_library']['alpha_deg']:.3g}°")
         plotting.plot_mapping_comparison(comp).savefig(IMG / f"mapping_{tag}.png", dpi=100)
 
 
@@ -47,9 +51,10 @@ def tracking():
             plotting.plot_alpha_tracking(st).savefig(IMG / "alpha_tracking_joukowski.png", dpi=100)
     rows = np.array(rows)
     print("\n### tracking (joukowski, t >= 1 s)")
-    print(f"seed 0: alpha RMSE {rows[0, 0]:.3f} deg, 95 % interval coverage {rows[0, 1]:.2f}, mean width {rows[0, 2]:.2f} deg, "
+    record(tracking_alpha_rmse=f"{rows[0, 0]:.3f}°", tracking_coverage=f"{100 * rows[0, 1]:.0f} %")
+    print(f"- seed 0: alpha RMSE {rows[0, 0]:.3f} deg, 95 % interval coverage {rows[0, 1]:.2f}, mean width {rows[0, 2]:.2f} deg, "
           f"speed RMSE {rows[0, 3] * 1e3:.2f} mm/s")
-    print(f"seeds 0-9: alpha RMSE median {np.median(rows[:, 0]):.3f} (range {rows[:, 0].min():.3f}-{rows[:, 0].max():.3f}) deg, "
+    print(f"- seeds 0-9: alpha RMSE median {np.median(rows[:, 0]):.3f} (range {rows[:, 0].min():.3f}-{rows[:, 0].max():.3f}) deg, "
           f"coverage median {np.median(rows[:, 1]):.2f}, speed RMSE median {np.median(rows[:, 3]) * 1e3:.2f} mm/s")
 
 
@@ -68,15 +73,20 @@ def closed_loop():
             if seed == 0:
                 tag = "components" if not extra else "speed4"
                 plotting.plot_closed_loop(st).savefig(IMG / f"closed_loop_{tag}.png", dpi=100)
-                print(f"{label}: J = {st.dynamics.inertia:.4g} kg m^2, pole radius {st.pole_radius:.4f}")
+                print(f"- {label}: J = {st.dynamics.inertia:.4g} kg m^2, pole radius {st.pole_radius:.4f}")
         worst, settle = np.array(worst), np.array(settle)
-        print(f"{label}: seed 0 max|alpha| t>=7 s {worst[0]:.3f} deg, settling (0.5 deg) {settle[0]:.2f} s; "
+        record(**{f"closed_loop_{'components' if not extra else 'speed4'}": f"{worst[0]:.3f}°"})
+        print(f"- {label}: seed 0 max|alpha| t>=7 s {worst[0]:.3f} deg, settling (0.5 deg) {settle[0]:.2f} s; "
               f"seeds {seeds.start}-{seeds.stop - 1}: max|alpha| median {np.median(worst):.3f} (max {worst.max():.3f}) deg, "
               f"settling median {np.nanmedian(settle) if np.isfinite(settle).any() else np.nan:.2f} s "
               f"({np.isfinite(settle).sum()}/{len(settle)} settle), alpha_est RMS {np.median(est_rms):.3f} deg, step {np.median(step):.1f} ms")
 
 
 if __name__ == "__main__":
-    mapping_tables()
-    tracking()
-    closed_loop()
+    with page("results/control.md"):
+        start("mapping")
+        mapping_tables()
+        start("tracking")
+        tracking()
+        start("closed-loop")
+        closed_loop()

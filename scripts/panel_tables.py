@@ -1,7 +1,8 @@
-"""Regenerate the numbers of the README section "Any body shape: panel method" (Markdown on stdout).
+"""Regenerate the tables of docs/results/panel.md, "Any body shape: panel method" (Markdown on stdout too).
 
 Run:  python scripts/panel_tables.py > /tmp/panel.md
-Also writes docs/img/cp_naca0012.png and docs/img/fields_naca0012.png.
+Writes the tables between the page's ``generated`` markers (scripts/pages.py),
+and docs/img/cp_naca0012.png and docs/img/fields_naca0012.png.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from lateralline import viz as plotting
 from lateralline.bodies import from_conformal, joukowski_foil, load_contour, naca4, panel_body
 from lateralline.flow import basis_fields, combine_basis, default_field_grid, surface_complex_velocity
 from lateralline.studies import run_estimation_study
+from pages import page, record, start
 
 ROOT = Path(__file__).resolve().parent.parent
 IMG = ROOT / "docs" / "img"
@@ -56,6 +58,7 @@ def xfoil_table():
     print("### NACA 0012 against XFOIL 6.99 (inviscid, 360 nodes)\n")
     print("| geometry | panels | alpha | cl ours (K-J / pressure) | cl XFOIL | difference | max abs dCp, x < 0.99c | dCp at the TE |")
     print("|---|---|---|---|---|---|---|---|")
+    worst = 0.0
     for tag, closed, label in (("closed", True, "closed TE (-0.1036), same file"), ("xfoil", False, "XFOIL's NACA (-0.1015, TE gap)")):
         for n in (400, 800):
             body = panel_body(naca4("NACA0012", closed_te=closed), n)
@@ -66,8 +69,10 @@ def xfoil_table():
                 cp = 1 - np.abs(combine_basis(body.surface_basis(th), 1.0, np.radians(a))) ** 2
                 err = np.abs(cp - d[:, 2])
                 diff = f"{100 * (sol.cl / cl_x - 1):+.2f} %" if a else "-"
+                worst = max(worst, abs(100 * (sol.cl / cl_x - 1))) if a else worst
                 print(f"| {label} | {n} | {a}° | {sol.cl:.4f} / {sol.cl_pressure:.4f} | {cl_x:.4f} | {diff} | "
                       f"{err[d[:, 0] < 0.99].max():.4f} | {err[np.argmax(d[:, 0])]:.3f} |")
+    record(panel_xfoil_cl=f"{worst:.2f} %")
     print()
 
 
@@ -79,6 +84,8 @@ def estimation_table():
         for label, extra in (("arc fractions 0.485, 0.4925, 0.5075, 0.515 (default)", []),
                              ("angles_deg 160-200 (arc fractions 0.444-0.556)", ["sensors.arc_fractions=[]"])):
             meds = [run_estimation_study(load_scenario(name, extra + [f"run.seed={s}"])).run.median_ebar() for s in range(10)]
+            if not extra:
+                record(**{f"panel_{name}": f"{meds[0]:.2f} %"})
             print(f"| {name} | {label} | {meds[0]:.2f} % | {np.median(meds):.2f} % ({min(meds):.2f}-{max(meds):.2f} %) |")
     st = run_estimation_study(load_scenario("naca0012"))
     IMG.mkdir(parents=True, exist_ok=True)
@@ -93,7 +100,11 @@ def cp_figure():
 
 
 if __name__ == "__main__":
-    joukowski_table()
-    xfoil_table()
-    estimation_table()
+    with page("results/panel.md"):
+        start("joukowski")
+        joukowski_table()
+        start("xfoil")
+        xfoil_table()
+        start("contour-bodies")
+        estimation_table()
     cp_figure()

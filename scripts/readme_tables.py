@@ -1,8 +1,9 @@
-"""Regenerate the numbers quoted in the README (prints Markdown tables).
+"""Regenerate the tables of docs/results/thesis.md and docs/results/placement.md (and the README summary).
 
 Run:  python scripts/readme_tables.py > /tmp/tables.md
       python scripts/readme_tables.py placement   (only the sensor-placement section)
-Also writes the README figures to docs/img/.
+Prints Markdown tables, writes them between the pages' ``generated`` markers
+(scripts/pages.py), and writes the figures to docs/img/.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from lateralline.offline import build_layout, build_library, build_noise, build_
 from lateralline.sensors import PressureDifferences
 from lateralline.studies import run_estimation_study, run_pod_study
 from lateralline.studies.thesis import FIG_3_4_OPTIMA_DEG as THESIS_OPTIMA_DEG, TABLE_3_1, TABLE_4_1, TABLE_4_2
+from pages import page, record, start
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 
@@ -32,6 +34,7 @@ def table_3_1():
     thesis = list(TABLE_3_1.values())
     for k in range(4):
         print(f"| {k + 1} | {thesis[k]:.2f} % | {speed.ebar_mean[k]:.3f} % | {comp.ebar_mean[min(k, comp.ebar_mean.size - 1)]:.2g} % | {speed.energy_fraction[k]:.3g} |")
+    record(pod_speed_2=f"{speed.ebar_mean[1]:.3f} %", pod_components_2=f"{comp.ebar_mean[min(1, comp.ebar_mean.size - 1)]:.2g} %")
     IMG.mkdir(parents=True, exist_ok=True)
     plotting.plot_pod_error_maps(speed).savefig(IMG / "fig3_1_speed.png", dpi=110)
     plotting.plot_pod_convergence([speed, comp]).savefig(IMG / "table3_1.png", dpi=110)
@@ -60,6 +63,8 @@ def estimation_tables():
         print(f"\nMedian Ē over t ≥ 1 s: **{run.median_ebar():.2f} %** (seed 0).")
         meds = [run_estimation_study(load_scenario(kind, [f"run.seed={s}"])).run.median_ebar() for s in range(10)]
         print(f"Over seeds 0-9: median {np.median(meds):.2f} %, range {min(meds):.2f}-{max(meds):.2f} %.")
+        record(**{f"est_{kind}_seed0": f"{run.median_ebar():.2f} %",
+                  f"est_{kind}_seeds": f"{np.median(meds):.2f} % ({min(meds):.2f}–{max(meds):.2f} %)"})
         plotting.plot_estimated_fields(st).savefig(IMG / f"fields_{kind}.png", dpi=90)
         plotting.plot_estimation_timeseries(st).savefig(IMG / f"timeseries_{kind}.png", dpi=90)
 
@@ -111,6 +116,7 @@ def placement_tables():
     st = run_placement_study(sc)
     sweeps = st.sweeps
     p = sc.placement
+    start("placement-best")
     print(f"\n### Sensor placement: best symmetric placements (gamma_1 / gamma_2, mirrored), {p.angle_step_deg:g}° grid, "
           f"γ ∈ [{p.gamma_min_deg:g}°, {p.gamma_max_deg:g}°], separation ≥ {p.min_separation_deg:g}°\n")
     print("| index | " + " | ".join(sweeps) + " | thesis |")
@@ -130,6 +136,8 @@ def placement_tables():
     print(f"Nominal I1 optimum on the foil: ({z[0].real * 100:.3f}, ±{z[0].imag * 100:.3f}) cm and "
           f"({z[1].real * 100:.3f}, ±{z[1].imag * 100:.3f}) cm; surface arc per degree at 160°: "
           f"{abs(body.surface_tangent(np.radians(160.0))) * np.pi / 180 * 1000:.2f} mm")
+    record(**{f"placement_{k}_I1": f"{b[0]:g}° / {b[1]:g}°" for k, sw in sweeps.items() if (b := sw.best["I1"])})
+    start("placement-thesis-optima")
     print("\nThe thesis' optima scored by our indices (percentile: share of feasible placements scoring better):\n")
     print("| thesis optimum | scoring | I1 | I2 | I3 | log tr W⁻¹ |")
     print("|---|---|---|---|---|---|")
@@ -143,6 +151,7 @@ def placement_tables():
                 cells.append(f"{x:.2f} ({100 * np.mean(m < x):.0f} %)" if np.isfinite(x) else "+∞")
             print(f"| {k}: {a[0]:g}° / {a[1]:g}° | {name} | " + " | ".join(cells) + " |")
 
+    start("placement-epsilon")
     print("\nPerturbation ε (fraction of each coefficient's library range) against the optimum:\n")
     print("| ε fraction | nominal I1 | nominal log tr W⁻¹ | envelope_W I2 |")
     print("|---|---|---|---|")
@@ -157,6 +166,7 @@ def placement_tables():
         print(f"| {frac:g} | {cell(nom.best['I1'])} | {cell(nom.best['log_trace_inv'])} | {cell(env.best['I2'])} |")
 
     sp = run_placement_study(load_scenario("joukowski", ["pod.formulation=speed", "pod.n_modes=4", "placement.mc_seeds=0"]))
+    start("placement-speed")
     print("\n`speed` formulation, 4 modes (the thesis' reading), best placements:\n")
     print("| index | " + " | ".join(sp.sweeps) + " |")
     print("|---|" + "---|" * len(sp.sweeps))
@@ -164,6 +174,7 @@ def placement_tables():
         print(f"| {key} | " + " | ".join(f"{b[0]:g}° / {b[1]:g}°" if (b := sw.best[key]) else "+∞ everywhere" for sw in sp.sweeps.values()) + " |")
 
     mc = st.monte_carlo
+    start("placement-monte-carlo")
     print(f"\n### Monte Carlo: chapter-4 rotation (±5° at 0.2 Hz, 0.3 m/s, 10 % noise, 10 s), seeds {mc.seeds[0]}-{mc.seeds[-1]}\n")
     print("| sensors [deg] | why | median Ē [%]: mean ± sd (min-max) | RMS α error [deg]: mean ± sd |")
     print("|---|---|---|---|")
@@ -172,6 +183,7 @@ def placement_tables():
         e, a = mc.ebar[i], mc.alpha_rmse_deg[i]
         print(f"| {', '.join(f'{x:g}' for x in st.candidates[i].angles_deg)} | {mc.labels[i]} | {e.mean():.2f} ± {e.std(ddof=1):.2f} "
               f"({e.min():.2f}-{e.max():.2f}) | {a.mean():.2f} ± {a.std(ddof=1):.2f} |")
+    start("placement-correlation")
     print(f"\nSpearman rank correlation between index and mean error over the {len(st.candidates)} candidates "
           "(positive: better-scored placements estimate better):\n")
     print("| index | candidates with a finite index | ρ (Ē) | p | ρ (α error) | p |")
@@ -192,11 +204,15 @@ def placement_tables():
 if __name__ == "__main__":
     import sys
 
-    if sys.argv[1:] == ["placement"]:  # only the sensor-placement section (a few minutes)
-        placement_tables()
-    else:
-        table_3_1()
-        estimation_tables()
-        information_bound()
-        sweeps()
+    if sys.argv[1:] != ["placement"]:  # "placement": only the sensor-placement section (a few minutes)
+        with page("results/thesis.md"):
+            start("table-3-1")
+            table_3_1()
+            start("tables-4-1-4-2")
+            estimation_tables()
+            start("cramer-rao")
+            information_bound()
+            start("settings")
+            sweeps()
+    with page("results/placement.md"):
         placement_tables()

@@ -5,7 +5,7 @@ pressure plus Gaussian noise; the measurement vector holds all N(N-1)/2
 differences ``p_i - p_j`` (i < j, sensors in counter-clockwise order).
 
 Model prediction (eq. 2.9, 2.11): the velocity at a sensor is affine in the
-POD coefficients ``Lambda``, so with ``L = [1, Lambda]``
+POD coefficients ``Lambda``, so with ``L = [1, Lambda]``::
 
     p_i - p_j = rho/2 (|w_j|^2 - |w_i|^2) = L^T A_ij L,
 

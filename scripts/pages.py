@@ -1,0 +1,127 @@
+"""Write generated Markdown into the documentation pages, between marker comments.
+
+A page holds hand-written prose around blocks such as::
+
+    <!-- generated: table-3-1 (python scripts/readme_tables.py) -->
+    ...tables written by the script...
+    <!-- end generated: table-3-1 -->
+
+Inside ``with page("results/thesis.md"):`` what a script prints goes to stdout
+as before (so ``python scripts/readme_tables.py > tables.md`` still works), and
+what it prints after ``start("table-3-1")`` replaces that block of the page; the
+prose around the blocks is left alone. A block that is not in the page is an error (the
+page names what it shows). Running a script twice leaves the pages unchanged
+except for the timings it prints.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import re
+import sys
+from pathlib import Path
+
+from lateralline.io.files import write_text
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs"
+SUMMARY = DOCS / "results" / "summary.json"
+
+
+def _pattern(name):
+    return re.compile(rf"(<!-- generated: {re.escape(name)} [^>]*-->\n)(.*?)(<!-- end generated: {re.escape(name)} -->)", re.S)
+
+
+def replace_block(path, name, text):
+    """Replace the generated block ``name`` of the Markdown file ``path`` with ``text``."""
+    path = Path(path)
+    old = path.read_text(encoding="utf-8")
+    pattern = _pattern(name)
+    if not pattern.search(old):
+        raise SystemExit(f"{path}: no block '<!-- generated: {name} ... -->' ... '<!-- end generated: {name} -->'")
+    new = pattern.sub(lambda m: m[1] + "\n" + text.strip("\n") + "\n\n" + m[3], old, count=1)
+    if new != old:
+        write_text(path, new)
+
+
+class _Tee(io.TextIOBase):
+    def __init__(self, stream):
+        self.stream, self.parts = stream, []
+
+    def write(self, s):
+        self.parts.append(s)
+        return self.stream.write(s)
+
+    def flush(self):
+        self.stream.flush()
+
+
+_ACTIVE = []
+
+
+@contextlib.contextmanager
+def page(name):
+    """Print as usual; what is printed after each :func:`start` goes into that block of ``docs/<name>``.
+
+    The page is rewritten when the ``with`` block ends without an error (nothing is written otherwise).
+    """
+    tee = _Tee(sys.stdout)
+    state = {"page": DOCS / name, "blocks": [], "tee": tee}
+    _ACTIVE.append(state)
+    try:
+        with contextlib.redirect_stdout(tee):
+            yield
+    finally:
+        _ACTIVE.pop()
+    starts = state["blocks"] + [(None, len(tee.parts))]
+    for (block, i), (_, j) in zip(starts[:-1], starts[1:]):
+        replace_block(state["page"], block, "".join(tee.parts[i:j]))
+
+
+def start(block):
+    """Begin block ``block`` of the innermost :func:`page` (output before the first call goes nowhere)."""
+    if _ACTIVE:
+        state = _ACTIVE[-1]
+        state["blocks"].append((block, len(state["tee"].parts)))
+
+
+def record(**values):
+    """Store headline numbers for the README's summary table (docs/results/summary.json) and rewrite it."""
+    data = json.loads(SUMMARY.read_text(encoding="utf-8")) if SUMMARY.is_file() else {}
+    data.update(values)
+    write_text(SUMMARY, json.dumps(dict(sorted(data.items())), indent=1, ensure_ascii=False) + "\n")
+    readme = ROOT / "README.md"
+    replace_block(readme, "summary", summary_table(data))
+    replace_block(DOCS / "results" / "index.md", "summary", summary_table(data, base=""))
+
+
+def _cell(data, key):
+    return data.get(key, "(run the script)")
+
+
+def summary_table(data, base="docs/results/"):
+    """The one table of headline results against the thesis (README and docs/results/index.md)."""
+    ext = ".md"
+    rows = [
+        ("POD error Ē, 2 modes (Table 3.1)", "0.18 %", f"`speed`: {_cell(data, 'pod_speed_2')}; `components`: {_cell(data, 'pod_components_2')} (exact)",
+         f"{base}thesis{ext}"),
+        ("estimation Ē, circle (Table 4.1)", "≈ 1 %", f"{_cell(data, 'est_circle_seed0')} (seed 0), median {_cell(data, 'est_circle_seeds')} over seeds 0–9",
+         f"{base}thesis{ext}"),
+        ("estimation Ē, Joukowski foil (Table 4.2)", "≈ 1 %", f"{_cell(data, 'est_joukowski_seed0')} (seed 0), median {_cell(data, 'est_joukowski_seeds')} over seeds 0–9",
+         f"{base}thesis{ext}"),
+        ("coefficients → α, 10 tanh units (§3.2)", "not given", f"off-library RMS α error {_cell(data, 'mapping_mlp10_alpha')}",
+         f"{base}control{ext}"),
+        ("α tracking, foil (Fig. 5.4)", "figure only", f"RMS α error {_cell(data, 'tracking_alpha_rmse')} (seed 0), 95 % interval holds the truth in {_cell(data, 'tracking_coverage')} of samples",
+         f"{base}control{ext}"),
+        ("closed loop from 5° (Fig. 5.5)", "near 0° within 7 s", f"max \\|α\\| after 7 s: {_cell(data, 'closed_loop_components')} (`components`); {_cell(data, 'closed_loop_speed4')} with the thesis' 4 `speed` modes",
+         f"{base}control{ext}"),
+        ("best symmetric sensors, I₁ (Fig. 3.4)", "160.21° / 159.39°", f"{_cell(data, 'placement_nominal_I1')} at α = 0; {_cell(data, 'placement_envelope_W_I1')} over the envelope",
+         f"{base}placement{ext}"),
+        ("other bodies: NACA 0012 / fish (panel method)", "–", f"Ē {_cell(data, 'panel_naca0012')} / {_cell(data, 'panel_fish')} (seed 0); lift within {_cell(data, 'panel_xfoil_cl')} of XFOIL",
+         f"{base}panel{ext}"),
+    ]
+    out = ["| result | thesis | lateralline | details |", "|---|---|---|---|"]
+    out += [f"| {a} | {b} | {c} | [{Path(link.split('#')[0]).stem}]({link}) |" for a, b, c, link in rows]
+    return "\n".join(out)
