@@ -73,6 +73,7 @@ html_title = f"lateralline {release}"
 html_static_path = []
 html_theme_options = {
     "navbar_align": "left",
+    "header_links_before_dropdown": 7,
     "show_toc_level": 2,
     "navigation_with_keys": False,
     "footer_start": ["copyright"],

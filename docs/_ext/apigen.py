@@ -84,7 +84,7 @@ def stage_page(name):
     own = [n for n in public if documented_as(modname, n) == f"{modname}.{n}"]
     lines = _title(f"``{modname}``") + [f".. automodule:: {modname}", "   :no-members:", "", f".. currentmodule:: {modname}", ""]
     if own:
-        lines += [".. autosummary::", ""] + [f"   {n}" for n in own] + [""]
+        lines += [".. autosummary::", "   :nosignatures:", ""] + [f"   {n}" for n in own] + [""]
     moved = [n for n in public if n not in own]
     if moved:
         lines += ["Also exported here: " + ", ".join(f":py:obj:`~{documented_as(modname, n)}`" for n in moved) + ".", ""]
