@@ -24,6 +24,7 @@ import sys
 from pathlib import Path
 
 from lateralline.io.files import write_text
+from lateralline.studies.thesis import FIG_3_4_OPTIMA_DEG, TABLE_3_1
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
@@ -97,31 +98,28 @@ def record(**values):
     replace_block(DOCS / "results" / "index.md", "summary", summary_table(data, base=""))
 
 
-def _cell(data, key):
-    return data.get(key, "(run the script)")
+class _Missing(dict):
+    def __missing__(self, key):
+        return "(run the script)"
+
+
+#: the summary table: result, thesis value, what lateralline gets (from summary.json), the page with the details
+_I1 = FIG_3_4_OPTIMA_DEG["I1"]
+SUMMARY_ROWS = [
+    ("POD error Ē, 2 modes (Table 3.1)", f"{TABLE_3_1[2]:g} %", "`speed`: {pod_speed_2}; `components`: {pod_components_2} (exact)", "thesis"),
+    ("estimation Ē, circle (Table 4.1)", "≈ 1 %", "{est_circle_seed0} (seed 0), median {est_circle_seeds} over seeds 0–9", "thesis"),
+    ("estimation Ē, Joukowski foil (Table 4.2)", "≈ 1 %", "{est_joukowski_seed0} (seed 0), median {est_joukowski_seeds} over seeds 0–9", "thesis"),
+    ("coefficients → α, 10 tanh units (§3.2)", "not given", "off-library RMS α error {mapping_mlp10_alpha}", "control"),
+    ("α tracking, foil (Fig. 5.4)", "figure only", "RMS α error {tracking_alpha_rmse} (seed 0); the 95 % interval holds the truth in {tracking_coverage} of samples", "control"),
+    ("closed loop from 5° (Fig. 5.5)", "near 0° within 7 s", "max \\|α\\| after 7 s: {closed_loop_components} (`components`); {closed_loop_speed4} with the thesis' 4 `speed` modes", "control"),
+    ("best symmetric sensors, I₁ (Fig. 3.4)", f"{_I1[0]:g}° / {_I1[1]:g}°", "{placement_nominal_I1} at α = 0; {placement_envelope_W_I1} over the envelope", "placement"),
+    ("other bodies: NACA 0012 / fish (panel method)", "–", "Ē {panel_naca0012} / {panel_fish} (seed 0); lift within {panel_xfoil_cl} of XFOIL", "panel"),
+]
 
 
 def summary_table(data, base="docs/results/"):
     """The one table of headline results against the thesis (README and docs/results/index.md)."""
-    ext = ".md"
-    rows = [
-        ("POD error Ē, 2 modes (Table 3.1)", "0.18 %", f"`speed`: {_cell(data, 'pod_speed_2')}; `components`: {_cell(data, 'pod_components_2')} (exact)",
-         f"{base}thesis{ext}"),
-        ("estimation Ē, circle (Table 4.1)", "≈ 1 %", f"{_cell(data, 'est_circle_seed0')} (seed 0), median {_cell(data, 'est_circle_seeds')} over seeds 0–9",
-         f"{base}thesis{ext}"),
-        ("estimation Ē, Joukowski foil (Table 4.2)", "≈ 1 %", f"{_cell(data, 'est_joukowski_seed0')} (seed 0), median {_cell(data, 'est_joukowski_seeds')} over seeds 0–9",
-         f"{base}thesis{ext}"),
-        ("coefficients → α, 10 tanh units (§3.2)", "not given", f"off-library RMS α error {_cell(data, 'mapping_mlp10_alpha')}",
-         f"{base}control{ext}"),
-        ("α tracking, foil (Fig. 5.4)", "figure only", f"RMS α error {_cell(data, 'tracking_alpha_rmse')} (seed 0), 95 % interval holds the truth in {_cell(data, 'tracking_coverage')} of samples",
-         f"{base}control{ext}"),
-        ("closed loop from 5° (Fig. 5.5)", "near 0° within 7 s", f"max \\|α\\| after 7 s: {_cell(data, 'closed_loop_components')} (`components`); {_cell(data, 'closed_loop_speed4')} with the thesis' 4 `speed` modes",
-         f"{base}control{ext}"),
-        ("best symmetric sensors, I₁ (Fig. 3.4)", "160.21° / 159.39°", f"{_cell(data, 'placement_nominal_I1')} at α = 0; {_cell(data, 'placement_envelope_W_I1')} over the envelope",
-         f"{base}placement{ext}"),
-        ("other bodies: NACA 0012 / fish (panel method)", "–", f"Ē {_cell(data, 'panel_naca0012')} / {_cell(data, 'panel_fish')} (seed 0); lift within {_cell(data, 'panel_xfoil_cl')} of XFOIL",
-         f"{base}panel{ext}"),
-    ]
     out = ["| result | thesis | lateralline | details |", "|---|---|---|---|"]
-    out += [f"| {a} | {b} | {c} | [{Path(link.split('#')[0]).stem}]({link}) |" for a, b, c, link in rows]
+    values = _Missing(data)
+    out += [f"| {a} | {b} | {c.format_map(values)} | [{page}]({base}{page}.md) |" for a, b, c, page in SUMMARY_ROWS]
     return "\n".join(out)
