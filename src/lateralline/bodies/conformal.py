@@ -16,7 +16,7 @@ Complex potential of the thesis' eq. 4.1 in the circle plane,
 
     w_zeta = Q [e^{-i alpha} - R^2 e^{i alpha} / (zeta - zeta_c)^2] + i Gamma / (2 pi (zeta - zeta_c))
 
-(eq. 4.2 with its sign typo corrected, see ``docs/physics.md``), and
+(eq. 4.2 with its sign typo corrected, see ``docs/guide/conventions.md``), and
 the physical complex velocity ``w = u - i v = w_zeta / (dz/dzeta)``.
 
 Because the Kutta circulation ``Gamma = 4 pi Q R sin(alpha - theta_TE)`` is
@@ -25,7 +25,7 @@ combination ``Q cos(alpha) w_x + Q sin(alpha) w_y + Gamma_0 w_Gamma`` of three
 *basis fields* (:meth:`ConformalBody.field_basis`, combined by
 :mod:`lateralline.flow.potential`).
 
-Conventions (see ``docs/physics.md``): body-fixed frame with ``x``
+Conventions (see ``docs/guide/conventions.md``): body-fixed frame with ``x``
 pointing from the head (leading edge, polar angle 180 deg) to the tail
 (trailing edge, polar angle 0), lengths in metres.
 """

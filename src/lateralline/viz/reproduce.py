@@ -92,7 +92,7 @@ def _pod_section(extra, results, report):
         Table(("modes", "thesis Ē [%]", "ours, speed |u| Ē [%]", "ours, components (u, v) Ē [%]"), tuple(rows),
               "Table 3.1: POD modelling error, mean over the 231 library snapshots"),
         "The thesis' values are consistent with a POD of the speed |u|; (u, v) snapshots of potential flow span exactly "
-        "two dimensions. Ē depends strongly on the grid extent (README: on a ±5 chord grid the one-mode speed error is 2.3 %).",
+        "two dimensions. Ē depends strongly on the grid extent (docs/results/thesis.md: on a ±5 chord grid the one-mode speed error is 2.3 %).",
         Figure(figure_png(plotting.plot_pod_error_maps(speed)), "Fig. 3.1 equivalent: speed reconstruction error maps (speed POD)"),
         Figure(figure_png(plotting.plot_pod_convergence([speed, comp])), "Ē and energy fraction against the number of modes"),
         Figure(figure_png(plotting.plot_modes(speed, 4)), "Fig. 5.2 equivalent: the four leading speed modes"),
@@ -165,7 +165,7 @@ def _placement_items(extra, results):
     marks = {k: THESIS["fig_3_4"][k] for k in ("I1", "I2", "I3")}
     return (
         Table(("index", "thesis γ₁ / γ₂ [deg]", "ours, Q = 0.3 m/s, α = 0", "ours, Gramian averaged over the library"), tuple(rows),
-              "Fig. 3.4: optimal symmetric sensor angles (our reasons for the differences: README, 'Sensor placement')"),
+              "Fig. 3.4: optimal symmetric sensor angles (our reasons for the differences: docs/results/placement.md)"),
         "At α = 0 the flow is mirror-symmetric, so the thesis' Δp_sum is even in the second coefficient and I₂ is infinite for "
         "every symmetric layout. The Monte Carlo check of the indices against the filter's error is in `lateralline place-sensors`.",
         Figure(figure_png(plotting.plot_placement_maps({"nominal": nominal}, ["I1", "I2", "I3"], marks)),
