@@ -13,11 +13,11 @@ import io
 import matplotlib.pyplot as plt
 import numpy as np
 
-from lateralline import Estimator, build_model, load_scenario, run_estimation_study
+from lateralline import Estimator, load_scenario, run_estimation_study
 from lateralline.io import read_samples
 
-scenario = load_scenario("joukowski", ["motion.duration_s=8"])
-truth = run_estimation_study(scenario).run          # a simulated recording, with the true alpha
+study = run_estimation_study(load_scenario("joukowski", ["motion.duration_s=8"]))
+truth = study.run          # a simulated recording, with the true alpha
 
 # %%
 # The recording as the CSV text a robot would send; sensor 2 reads nothing from 3 s to 5 s.
@@ -30,8 +30,9 @@ for t, p in zip(truth.times, truth.pressures):
 stream = io.StringIO("\n".join(lines) + "\n")
 
 # %%
-# The offline stage once, then one filter step per sample.
-est = Estimator(build_model(scenario))
+# The offline stage once (here the study's own model; on the robot ``load_model("model.nc")``, the file
+# ``lateralline build`` writes), then one filter step per sample.
+est = Estimator(study.model)
 rows = [est.update(t, p) for _, t, p in read_samples(stream, est.n_sensors)]
 alpha = np.degrees([e.alpha for e in rows])
 lo, hi = np.degrees(np.array([e.alpha_interval for e in rows])).T
