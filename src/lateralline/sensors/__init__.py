@@ -9,7 +9,7 @@ in :mod:`lateralline.sensors.linear`: velocity probes and pressure taps of a
 joint (u, v, p) POD.
 
 Model prediction (eq. 2.9, 2.11): the velocity at a sensor is affine in the
-POD coefficients ``Lambda``, so with ``L = [1, Lambda]``
+POD coefficients ``Lambda``, so with ``L = [1, Lambda]``::
 
     p_i - p_j = rho/2 (|w_j|^2 - |w_i|^2) = L^T A_ij L,
 
