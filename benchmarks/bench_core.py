@@ -100,7 +100,7 @@ def test_alpha_q_marginals(compare, setup):
     model = setup["model"]
     filt = model.make_filter()
     params = model.make_parameters(filt)
-    compare(lambda: params.summarise(filt.posterior_), rounds=20, label=f"[{setup['label']}] alpha/Q marginals + intervals, one sample")
+    compare(lambda: params.summarise(filt.posterior_points()), rounds=20, label=f"[{setup['label']}] alpha/Q marginals + intervals, one sample")
 
 
 def test_control_step(compare):

@@ -232,8 +232,13 @@ class _ScriptedFilter:
     def reset(self):
         self.k, self.dts, self.z = 0, [], []
 
-    def predict(self, dt):
+    def predict(self, dt, control=None):
         self.dts.append(dt)
+
+    def posterior_points(self):
+        from lateralline.estimation import PosteriorPoints
+
+        return PosteriorPoints(self.nodes, self.posterior_)
 
     def update(self, z):
         self.z.append(np.array(z, dtype=float))
@@ -248,6 +253,7 @@ class _ScriptedFilter:
 def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
     from types import SimpleNamespace
 
+    from lateralline.scenario.sections import HealthSection
     from lateralline.studies.closed_loop import simulate_closed_loop
     from lateralline.estimation.parameters import ParameterPosterior
     from lateralline.bodies import circle
@@ -259,14 +265,14 @@ def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
     kp, ki, kd, alpha_des = 0.8, 0.3, 0.01, 0.01
     script = 0.03 * np.cos(np.arange(n))  # the "estimates" [rad], unrelated to the true angle
     filt = _ScriptedFilter(script)
-    nodes = np.array([[0.3, -0.1], [0.3, 0.0], [0.3, 0.1], [0.3, 0.2]])
+    filt.nodes = np.array([[0.3, -0.1], [0.3, 0.0], [0.3, 0.1], [0.3, 0.2]])
     edges = np.linspace(-0.3, 0.3, 13)
-    params = ParameterPosterior(nodes, _Identity(), edges, np.linspace(0.2, 0.4, 5))
+    params = ParameterPosterior(_Identity(), edges, np.linspace(0.2, 0.4, 5))
     # an offline model made of stand-ins: the loop may use only what the Estimator and the truth need
     model = SimpleNamespace(
         body=body, layout=layout, noise=_NoNoise(), mapping=_Identity(), circulation=0.0, n_modes=2, alpha_edges=edges,
         measurement=SimpleNamespace(observe=lambda p: np.array([p[i] - p[m] for i in range(4) for m in range(i + 1, 4)])),
-        scenario=SimpleNamespace(name="stand-in", fluid=SimpleNamespace(density_kg_m3=1000.0)),
+        scenario=SimpleNamespace(name="stand-in", fluid=SimpleNamespace(density_kg_m3=1000.0), health=HealthSection(detect=False)),
         make_filter=lambda: filt, make_parameters=lambda f: params,
     )
     run = simulate_closed_loop(

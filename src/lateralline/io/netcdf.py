@@ -1,6 +1,6 @@
 """netCDF-4 files of mappings, and (from :mod:`~lateralline.io.snapshot_file`) of snapshot sets (through xarray and h5netcdf; nothing is pickled).
 
-Every write goes through :func:`lateralline.io.files.atomic_write`.
+Every write goes through :func:`lateralline.io.files.write_netcdf` (rendered in memory, then one plain atomic write).
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import ModelFileError
 from ..estimation import MAPPINGS, pod_fingerprint
-from .files import atomic_write
+from .files import write_netcdf
 from .snapshot_file import load_snapshots, save_snapshots, snapshots_dataset
 
 __all__ = ["snapshots_dataset", "save_snapshots", "load_snapshots", "save_mapping", "load_mapping"]
@@ -43,7 +43,7 @@ def save_mapping(mapping, path, pod=None):
         The model the mapping was trained on; its fingerprint is stored so
         that loading with another model fails.
     """
-    atomic_write(path, lambda p: _mapping_dataset(mapping, pod).to_netcdf(p, engine="h5netcdf"))
+    write_netcdf(path, _mapping_dataset(mapping, pod))
 
 
 def load_mapping(path, pod=None):

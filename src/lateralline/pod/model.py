@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ..errors import ConfigError, GeometryError
+from ..errors import ConfigError, GeometryError, RequiresFit
 from ..flow.scattered import interpolate_scattered
 from ..flow.snapshots import SnapshotSet
 from .decompose import METHODS, decompose
@@ -75,7 +75,7 @@ def percent_error(true_speed, estimated_speed, weights=None):
     return 100.0 * np.nansum(rel * w, axis=-1) / np.sum(w, axis=-1)
 
 
-class POD:
+class POD(RequiresFit):
     """POD reduced-order model of a snapshot set (scikit-learn style).
 
     Parameters

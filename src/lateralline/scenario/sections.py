@@ -85,12 +85,19 @@ class SensorsSection:
 
 @dataclass(frozen=True)
 class FilterSection:
-    """The grid Bayesian filter."""
+    """The recursive Bayesian filter over the POD coefficients."""
 
-    grid_points: int = 151  #: nodes per coefficient (4 modes: use ~31)
+    kind: str = "grid"  #: "grid" (dense, the thesis'), "moving_grid" (point mass following the posterior), "particle", "ukf", "ekf" or "kalman" (linear models)
+    grid_points: int = 151  #: nodes per coefficient of the dense grid, and of the first update of the moving grid (4 modes: use ~31)
     margin: float = 0.10  #: grid extends this fraction of the library range beyond it
     diffusion: list = dc_field(default_factory=lambda: [0.002, 0.04])  #: random-walk std per sqrt(s), as a fraction of each coefficient's range; the last value repeats
     likelihood: str = "correlated"  #: "correlated" (exact) or "independent" (eq. 2.11)
+    motion: str = "random_walk"  #: "random_walk", "rotation" (the robot's known turn rate rotates the coefficients; components POD) or "linear" (dynamics fitted from time-resolved coefficients)
+    moving_points: int = 0  #: moving grid: nodes per coefficient; 0: 41, 25, 11, 7, 5 for 2, 3, 4, 5, 6+ modes
+    sigma_factor: float = 5.0  #: moving grid: half-width in posterior standard deviations
+    particles: int = 2000  #: particle filter: number of particles
+    roughening: float = 0.2  #: particle filter: jitter after resampling, K in sd = K E N^(-1/O) (E: particle spread per coefficient)
+    seed: int = 0  #: seeds the particle filter
 
 
 @dataclass(frozen=True)
@@ -148,6 +155,8 @@ class RunSection:
     """Reproducibility."""
 
     seed: int = 0  #: seeds the simulated sensor noise
+    memory_limit_gb: float = 4.0  #: refuse settings whose predicted peak memory exceeds this [GB] (raise it for larger grids)
+    time_limit_s: float = 3600.0  #: refuse settings whose predicted run time of one part exceeds this [s]
 
 
 @dataclass(frozen=True)
@@ -171,6 +180,20 @@ class PlacementSection:
     mc_random: int = 3  #: random symmetric placements added to the candidates
 
 
+@dataclass(frozen=True)
+class HealthSection:
+    """Sensor fault detection, the robust likelihood and time gaps of the live estimator (docs/reliability.md)."""
+
+    detect: bool = True  #: test every sensor each sample (leave-one-sensor-out, stuck readings) and flag faults in the health
+    exclude: bool = True  #: leave a sensor found faulty out of the updates until its readings are consistent again
+    window_s: float = 1.0  #: window of the per-sensor innovation statistics [s]
+    false_alarm: float = 1e-6  #: probability that a healthy sensor is flagged in one window
+    stuck_samples: int = 8  #: that many identical readings of a sensor mark it stuck
+    residuals: str = "gaussian"  #: likelihood of the whitened residuals: "gaussian" or "student-t" (robust to outliers)
+    student_dof: float = 4.0  #: degrees of freedom of the Student-t likelihood
+    max_gap_s: float = 10.0  #: a gap between two samples longer than this resets the filter to its prior [s]
+
+
 SECTIONS = {
     "body": BodySection,
     "fluid": FluidSection,
@@ -184,6 +207,7 @@ SECTIONS = {
     "control": ControlSection,
     "run": RunSection,
     "placement": PlacementSection,
+    "health": HealthSection,
 }
 
 
@@ -217,9 +241,10 @@ class Scenario:
         coordinates [m]) and noise
         (fraction of the free-stream dynamic pressure, or absolute [Pa]).
     filter : FilterSection
-        The grid Bayesian filter: nodes per coefficient, grid margin,
-        random-walk diffusion (fraction of each coefficient's range per
-        sqrt(s)) and likelihood.
+        The recursive filter: its kind, grid nodes per coefficient, grid
+        margin, random-walk diffusion (fraction of each coefficient's range
+        per sqrt(s)), likelihood, motion model, and the moving-grid and
+        particle settings.
     motion : MotionSection
         The simulated rotation: free-stream speed [m/s], amplitude and offset
         [deg], frequency [Hz], duration [s] and sample rate [Hz].
@@ -235,6 +260,9 @@ class Scenario:
     placement : PlacementSection
         Sensor placement: operating point, perturbation, sensor size [deg],
         angle grids [deg], index weights, optimiser and Monte Carlo settings.
+    health : HealthSection
+        Live fault detection: tests, window [s], false-alarm probability,
+        exclusion, robust likelihood and the longest time gap [s].
     """
 
     name: str = "joukowski"
@@ -250,6 +278,7 @@ class Scenario:
     control: ControlSection = dc_field(default_factory=ControlSection)
     run: RunSection = dc_field(default_factory=RunSection)
     placement: PlacementSection = dc_field(default_factory=PlacementSection)
+    health: HealthSection = dc_field(default_factory=HealthSection)
 
     def to_dict(self):
         """Nested plain dict (TOML-ready)."""
@@ -283,6 +312,9 @@ CHOICES = {
     ("pod", "formulation"): ("components", "speed", "joint"),
     ("pod", "method"): ("auto", "svd", "snapshots", "randomized", "incremental", "dask"),
     ("filter", "likelihood"): ("correlated", "independent"),
+    ("filter", "kind"): ("grid", "moving_grid", "particle", "ukf", "ekf", "kalman"),
+    ("filter", "motion"): ("random_walk", "rotation", "linear"),
     ("mapping", "kind"): ("mlp", "interpolation"),
     ("placement", "criterion"): ("trace_inv", "min_eig", "cond"),
+    ("health", "residuals"): ("gaussian", "student-t"),
 }

@@ -9,7 +9,7 @@ in :mod:`lateralline.sensors.linear`: velocity probes and pressure taps of a
 joint (u, v, p) POD.
 
 Model prediction (eq. 2.9, 2.11): the velocity at a sensor is affine in the
-POD coefficients ``Lambda``, so with ``L = [1, Lambda]``
+POD coefficients ``Lambda``, so with ``L = [1, Lambda]``::
 
     p_i - p_j = rho/2 (|w_j|^2 - |w_i|^2) = L^T A_ij L,
 
@@ -290,6 +290,9 @@ class MeasurementModel(Protocol):
     def whitener(self, available=None):
         """Matrix ``W`` (R, K) with ``||W r||^2`` the Mahalanobis norm of a residual of the available outputs."""
 
+    def output_mask(self, readings_ok):
+        """The outputs (K,) that use only the readings marked available in ``readings_ok`` (N,)."""
+
 
 class PressureDifferences:
     """Pairwise differences of Bernoulli pressures predicted from a velocity POD (the thesis' measurement model).
@@ -412,6 +415,21 @@ class PressureDifferences:
         p = np.where(np.isfinite(p), p, np.nan)
         return p[self._pairs[:, 0]] - p[self._pairs[:, 1]]
 
+    def output_mask(self, readings_ok):
+        """The pairwise differences whose two sensors both report.
+
+        Parameters
+        ----------
+        readings_ok : numpy.ndarray of bool, shape (N,)
+            Sensors available.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (K,)
+        """
+        ok = np.asarray(readings_ok, bool)
+        return ok[self._pairs[:, 0]] & ok[self._pairs[:, 1]]
+
     def whitener(self, available=None):
         """Matrix ``W`` with ``||W r||^2`` the Mahalanobis norm of a difference residual.
 
@@ -447,7 +465,9 @@ class PressureDifferences:
     def predict(self, coefficients):
         """Predicted differences ``D_s``, shape (..., O) -> (..., K) [Pa]."""
         lam = self._augment(coefficients)
-        return np.einsum("...a,kab,...b->...k", lam, self.forms_, lam, optimize=True)
+        k, t = self.forms_.shape[:2]
+        half = (lam.reshape(-1, t) @ self.forms_.reshape(k * t, t).T).reshape(-1, k, t)  # A_k L, one matrix product
+        return np.einsum("gka,ga->gk", half, lam.reshape(-1, t)).reshape(lam.shape[:-1] + (k,))
 
     def sensor_speed_squared(self, coefficients):
         """``|w_i|^2`` at the sensors, shape (..., O) -> (..., N) [m^2/s^2]."""

@@ -131,6 +131,24 @@ class LinearSensors:
         """``dz / dc``, shape (O,) -> (K, O): constant, the model is linear."""
         return self.affine()[0]
 
+    def output_mask(self, readings_ok):
+        """The outputs that use only available readings: the readings themselves, or the pairs of two available ones.
+
+        Parameters
+        ----------
+        readings_ok : numpy.ndarray of bool, shape (N,)
+            Readings available.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (K,)
+        """
+        ok = np.asarray(readings_ok, bool)
+        if not self.differences:
+            return ok.copy()
+        i, j = np.triu_indices(self.n_sensors, k=1)
+        return ok[i] & ok[j]
+
     def whitener(self, available=None):
         """Matrix ``W`` with ``||W r||^2`` the Mahalanobis norm of a residual of the available outputs.
 
