@@ -62,7 +62,7 @@ def targets(data):
         return []
     method = best["label"].rsplit(", ", 1)[-1]
     verdict = "met" if best["cpu_min_s"] < 0.5 else "not met"
-    return ["### Target", "",
+    return ["## Target", "",
             f"Issue 14: the 10 leading modes of the 231 x 10^6 matrix in under 0.5 s on one core. Fastest here: `{method}`, "
             f"{_s(best['cpu_min_s'])} of CPU ({_s(best['optimised_s'])} wall on the shared machine), {best['cpu_speedup']:.0f} times "
             f"faster than numpy's SVD in the same run, exact to {best['max_angle_rad']:.0e} rad: target **{verdict}**. "
@@ -80,7 +80,7 @@ def leading_table(data):
     if not rows:
         return []
     shape = rows[0]["label"].split(" of ", 1)[1].split(",")[0]
-    lines = [f"### The 10 leading modes of the {shape} speed matrix (one core)", "",
+    lines = [f"## The 10 leading modes of the {shape} speed matrix (one core)", "",
              f"numpy's thin SVD of the same matrix, timed once in the same run: **{_s(rows[0]['reference_s'])}** wall, "
              f"{_s(rows[0]['reference_cpu_s'])} CPU; "
              f"one read of the data (`np.vdot`, {read[0]['gigabytes']:.2f} GB): {_s(read[0]['optimised_s'])}." if read else "", "",
@@ -118,7 +118,7 @@ def growth(data):
 
 def growth_table(fits):
     methods = sorted({m for m, _ in fits}, key=list(THEORY).index)
-    lines = ["### Cost growth: time against points and snapshots", "",
+    lines = ["## Cost growth: time against points and snapshots", "",
              "CPU time of each method (the least of 5 rounds: on a shared machine the wall time mostly measures the other "
              "users) against the number of points D (M = 231 snapshots, the thesis' library) and against the "
              "number of snapshots M (D = 20 000 points; beyond 231 the library repeated, each copy of a snapshot scaled by a "
@@ -173,10 +173,10 @@ def growth_figure(fits):
 def dask_table(data):
     rows = _rows(data, "test_dask_larger_than_worker_memory")
     if not rows:
-        return ["### Out of core on a dask cluster", "", "(not run: full mode only)", ""]
+        return ["## Out of core on a dask cluster", "", "(not run: full mode only)", ""]
     r = rows[0]
     return [
-        "### Out of core on a dask cluster", "",
+        "## Out of core on a dask cluster", "",
         f"A netCDF store of the library on {r['points']:,} fluid points ({r['snapshots']} snapshots of u and v: "
         f"{r['store_gb']:.2f} GB on disk; the speed matrix alone {r['speed_matrix_gb']:.2f} GB), written band by band "
         f"(`save_snapshot_bands`{', ' + _s(r['store_write_s']) if r['store_write_s'] > 1 else ', cached from an earlier run'}), opened lazily (`open_snapshots_lazy`, 2^14 points per chunk) "
