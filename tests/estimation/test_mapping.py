@@ -187,6 +187,29 @@ def test_point_masses_and_cell_spreading():
     assert point.alpha_median == pytest.approx(0.0, abs=1e-9)
 
 
+def test_box_mixture_with_mostly_zero_weights_against_its_closed_form():
+    # a grid posterior is exact zeros outside a small box: the CDF then sums the weighted span only; it must be the
+    # mixture of uniform densities, sum_i w_i clip((x - lo_i) / (hi_i - lo_i), 0, 1), and bit-identical to the sum
+    # over every event (the same additions in the same order)
+    from lateralline.estimation.parameters import _BoxMixture
+
+    rng = np.random.default_rng(3)
+    n = 4000
+    centre, half = rng.normal(0.0, 1.0, n), rng.uniform(0.01, 0.3, n)
+    mix = _BoxMixture(centre, half)
+    lo, hi = mix.x[mix._first], mix.x[mix._last]  # the box ends as the mixture sorted them
+    cases = {"sparse": np.where(rng.random(n) < 0.02, rng.random(n), 0.0), "one point": np.eye(n)[17], "dense": rng.random(n)}
+    cases["first and last events"] = np.zeros(n)
+    cases["first and last events"][[int(np.argmin(centre - half)), int(np.argmax(centre + half))]] = 1.0
+    for name, w in cases.items():
+        cdf = mix.cdf(w)
+        expected = np.clip((mix.x[:, None] - lo) / (hi - lo), 0.0, 1.0) @ w / w.sum()
+        np.testing.assert_allclose(cdf, expected, atol=1e-12, err_msg=name)
+        assert np.array_equal(cdf.view(np.int64), mix._full(w).view(np.int64)), name
+    sparse = cases["sparse"]
+    assert mix._span(sparse, np.flatnonzero(sparse)) is not None and mix._span(-sparse, np.flatnonzero(sparse)) is None  # negative: full sums
+
+
 def test_posterior_size_checked():
     pp = ParameterPosterior(_Identity(), [0, 1], [0, 1])
     with pytest.raises(ConfigError, match="10"):

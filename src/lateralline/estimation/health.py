@@ -197,6 +197,24 @@ class SensorHealth:
         r = pred_w[keep] - w @ np.nan_to_num(z)
         return np.einsum("gr,gr->g", r, r)
 
+    def _likely(self, prior):
+        """Hypotheses within PRIOR_SPAN of the most probable one (ascending indices) and their -2 log prior.
+
+        A grid's prior is mostly exact zeros (far below the span whenever the
+        prior has a value above ~1e-287): the logarithm is then taken of the
+        non-zero values only, with the same result.
+        """
+        floor = float(-2.0 * np.log(np.maximum(np.zeros(1), 1e-300))[0])  # what the zeros give below
+        hit = np.flatnonzero(prior != 0)
+        if 0 < hit.size < prior.size and not np.isnan(prior).any():
+            lp = -2.0 * np.log(np.maximum(prior[hit], 1e-300))
+            if floor > lp.min() + self.PRIOR_SPAN:
+                sel = lp <= lp.min() + self.PRIOR_SPAN
+                return hit[sel], lp[sel]
+        lp = -2.0 * np.log(np.maximum(prior, 1e-300))
+        keep = np.flatnonzero(lp <= lp.min() + self.PRIOR_SPAN)
+        return keep, lp[keep]
+
     def _stuck(self, readings):
         self._recent.append(np.array(readings, dtype=float))
         if len(self._recent) < self._recent.maxlen:
@@ -237,9 +255,7 @@ class SensorHealth:
         if usable.sum() >= 3 and nodes is not None and prior is not None:
             self._predictions(nodes)
             z = self.measurement.observe(p)
-            lp = -2.0 * np.log(np.maximum(np.asarray(prior, dtype=float).ravel(), 1e-300))
-            keep = np.flatnonzero(lp <= lp.min() + self.PRIOR_SPAN)
-            lp = lp[keep]
+            keep, lp = self._likely(np.asarray(prior, dtype=float).ravel())
             base = float(np.min(self._chi2(z, usable, keep) + lp))
             for s in np.flatnonzero(usable):
                 without = usable.copy()

@@ -51,7 +51,13 @@ class _BoxMixture:
 
     Each grid cell of the filter maps to an interval of the parameter (its
     image under the mapping, to first order); the events (interval ends) are
-    sorted once, so each call is one cumulative sum over them.
+    sorted once, so each call is one cumulative sum over them.  Events of
+    points with zero weight add exact zeros to both sums, so only the span
+    from the first to the last event of a weighted point is summed; before it
+    the sums are the (signed) zeros of an empty mixture, after it the slope is
+    constant: the same floating-point operations in the same order as the
+    sums over every event, at the cost of the weighted span (the dense
+    grid's posterior is zero outside a small box).
     """
 
     def __init__(self, centre, half_width):
@@ -66,11 +72,48 @@ class _BoxMixture:
         self.node = node
         self.gain = sign / (2.0 * half[node])  # slope change per unit weight
         self.dx = np.diff(self.x)
+        rank = np.empty(2 * n, dtype=np.intp)
+        rank[self.order] = np.arange(2 * n)
+        self._first, self._last = rank[:n], rank[n:]  # sorted positions of each point's two events
+        # the two sums of an empty mixture (all weights +0) are signed zeros: the head of every call's sums
+        zero_slope = np.cumsum(self.gain * 0.0)
+        self._zero_slope = np.signbit(zero_slope)
+        self._zero_cdf = np.flatnonzero(np.signbit(np.concatenate([[0.0], np.cumsum(zero_slope[:-1] * self.dx)])))
+        self._exact_zeros = bool(np.all(np.isfinite(self.gain)) and np.all(self.dx >= 0))
 
-    def cdf(self, weights):
+    def _full(self, weights):
         slope = np.cumsum(self.gain * weights[self.node])
         cdf = np.concatenate([[0.0], np.cumsum(slope[:-1] * self.dx)])
         return cdf / cdf[-1]
+
+    def _span(self, weights, hit):
+        """The normalised CDF, summing over the weighted points' span of events only; None where that would not be exact."""
+        if not self._exact_zeros or hit.size == 0 or np.signbit(weights).any():
+            return None
+        pos = np.sort(np.concatenate([self._first[hit], self._last[hit]]))  # the weighted events, in sorted order
+        terms = self.gain[pos] * weights[self.node[pos]]
+        i0, m = int(pos[0]), self.x.size
+        if i0 > 0:  # continue the empty mixture's sum: the same additions in the same order
+            terms = np.concatenate([[-0.0 if self._zero_slope[i0 - 1] else 0.0], terms])
+        level = np.cumsum(terms)[1 if i0 > 0 else 0:]  # the slope after each weighted event
+        if not np.all(level != 0):  # a zero's sign would depend on the unweighted events after it
+            return None
+        cdf = np.empty(m)
+        cdf[:i0 + 1] = 0.0
+        cdf[self._zero_cdf[self._zero_cdf <= i0]] = -0.0
+        # zero weights add exact zeros: from i0 to event m - 2 the slope is the level of the last weighted event
+        steps = cdf[i0 + 1:]
+        np.multiply(np.repeat(level, np.diff(np.append(pos, m - 1))), self.dx[i0:], out=steps)
+        if i0 > 0 and steps[0] == 0:  # the sum would start from the signed zero cdf[i0]
+            return None
+        np.cumsum(steps, out=steps)
+        cdf /= cdf[-1]
+        return cdf
+
+    def cdf(self, weights, hit=None):
+        """The mixture's CDF at the sorted events ``x`` for ``weights`` (P,); ``hit``: ``np.flatnonzero(weights)``."""
+        cdf = self._span(weights, np.flatnonzero(weights != 0) if hit is None else hit)
+        return self._full(weights) if cdf is None else cdf
 
 
 class ParameterPosterior:
@@ -141,8 +184,8 @@ class ParameterPosterior:
             raise ConfigError(f"{name} must be at least two increasing values, got shape {e.shape}")
         return e
 
-    def _marginal(self, mix, weights, edges, probs):
-        cdf = mix.cdf(weights)
+    def _marginal(self, mix, weights, hit, edges, probs):
+        cdf = mix.cdf(weights, hit)
         density = np.diff(np.interp(edges, mix.x, cdf)) / np.diff(edges)
         # the CDF is non-decreasing; a probability strictly between two levels falls in one rising segment
         quant = np.interp(probs, cdf, mix.x)
@@ -170,8 +213,9 @@ class ParameterPosterior:
             raise ConfigError(f"posterior has {w.size} weights for {self.node_alpha_.size} points")
         tail = 0.5 * (1.0 - self.credibility)
         probs = np.array([tail, 0.5, 1.0 - tail])
-        da, qa = self._marginal(self._alpha, w, self.alpha_edges, probs)
-        dq, qq = self._marginal(self._speed, w, self.speed_edges, probs)
+        hit = np.flatnonzero(w != 0)
+        da, qa = self._marginal(self._alpha, w, hit, self.alpha_edges, probs)
+        dq, qq = self._marginal(self._speed, w, hit, self.speed_edges, probs)
         return ParameterSummary(
             alpha_density=da, speed_density=dq, alpha_interval=qa[[0, 2]], speed_interval=qq[[0, 2]],
             alpha_median=float(qa[1]), speed_median=float(qq[1]),
