@@ -15,6 +15,7 @@ __all__ = [
     "ModelFileError",
     "StreamError",
     "NotFittedError",
+    "WorkerError",
     "RequiresFit",
 ]
 
@@ -41,6 +42,10 @@ class StreamError(LateralLineError, ValueError):
 
 class NotFittedError(LateralLineError, AttributeError):
     """A model's fitted attribute was asked for before ``fit`` (or loading) set it."""
+
+
+class WorkerError(LateralLineError, RuntimeError):
+    """A worker process (e.g. of ``lateralline reproduce``) ended without returning its results."""
 
 
 class RequiresFit:

@@ -99,3 +99,41 @@ def _same_numbers(a, b):
     if isinstance(a, float) and isinstance(b, float):
         return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-300) or (math.isnan(a) and math.isnan(b))
     return a == b
+
+
+def test_a_worker_that_dies_is_one_clear_line(monkeypatch, tmp_path):
+    """A worker killed (a signal, the kernel's OOM killer) breaks the pool: the CLI says which studies, in one line, exit 2."""
+    import concurrent.futures
+    from concurrent.futures.process import BrokenProcessPool
+
+    class DeadPool:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def submit(self, fn, *args):
+            fut = concurrent.futures.Future()
+            fut.set_exception(BrokenProcessPool("A process in the process pool was terminated abruptly"))
+            return fut
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", DeadPool)
+    res = CliRunner().invoke(app, ["reproduce", "--quick", "--workers", "2", "--out", str(tmp_path / "rep")])
+    assert res.exit_code == 2
+    lines = [line for line in res.output.splitlines() if line.startswith("error")]
+    assert len(lines) == 1 and "worker process" in lines[0] and "--workers 1" in lines[0], res.output
+    assert not (tmp_path / "rep").exists()
+
+
+def test_workers_must_be_a_whole_number():
+    from lateralline.errors import ConfigError
+    from lateralline.viz.reproduce import run_reproduction
+
+    for bad in (0, 1.5, True):
+        with pytest.raises(ConfigError, match="workers"):
+            run_reproduction(quick=True, workers=bad)
+    assert CliRunner().invoke(app, ["reproduce", "--quick", "--workers", "0", "--out", "x"]).exit_code != 0

@@ -177,6 +177,7 @@ def reproduce(
     quick: bool = typer.Option(False, "--quick", help="Reduced grids and durations (a smoke test, well under a minute)."),
     as_json: bool = typer.Option(False, "--json", help="Print the results as JSON on stdout."),
     force: ForceOpt = False,
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Processes for the independent study groups (default: the cores this process may use; 1: all in this process)."),
 ):
     """Every study of the thesis end to end: a self-contained HTML report with the thesis' values beside ours."""
     import time
@@ -191,7 +192,7 @@ def reproduce(
             typer.echo(f"[{k + 1}/{n}] {title} (t = {time.perf_counter() - start:.0f} s)", err=True)
 
     with output_directory(out, "reproduce", (), force) as tmp:
-        rep = run_reproduction(quick=quick, progress=progress)
+        rep = run_reproduction(quick=quick, progress=progress, workers=workers)
         for name, ds in rep.datasets.items():
             _netcdf(tmp / f"{name}.nc", ds)
         write_text(tmp / "report.html", rep.report.html())

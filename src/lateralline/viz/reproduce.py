@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import viz as plotting
 from ..io.results import control_dataset, estimation_dataset
+from ..errors import ConfigError, WorkerError
 from ..offline import build_model, load_scenario
 from ..scenario import scenario_to_toml
 from ..studies import run_control_study, run_estimation_study, run_mapping_study, run_placement_study, run_pod_study
@@ -285,6 +286,7 @@ def _run_groups(groups, quick, workers, progress, order):
         return outputs
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
 
     # fresh interpreters (no state inherited from this process) with one BLAS thread each unless the user set the
     # count: the groups share the cores; a serial run with the same BLAS thread count gives the same numbers
@@ -294,7 +296,13 @@ def _run_groups(groups, quick, workers, progress, order):
         with ProcessPoolExecutor(max_workers=min(workers, len(groups)), mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = {pool.submit(_run_group, g, quick): g for g in groups}
             for fut in as_completed(futures):
-                outputs[futures[fut]] = fut.result()
+                try:
+                    outputs[futures[fut]] = fut.result()  # a worker's own error (a LateralLineError...) is raised here as it was
+                except BrokenProcessPool:
+                    raise WorkerError(
+                        f"the worker process running the {futures[fut]!r} studies ended abruptly (killed, out of memory, or "
+                        "started from a script without an `if __name__ == '__main__':` guard); run in one process: --workers 1"
+                    ) from None
                 report_done()
     finally:
         for k, v in saved.items():
@@ -328,6 +336,14 @@ def run_reproduction(quick=False, progress=None, workers=None):
     Returns
     -------
     Reproduction
+
+    Raises
+    ------
+    ConfigError
+        If ``workers`` is not a whole number >= 1.
+    WorkerError
+        If a worker process ended without returning its results (an error
+        raised inside a worker is raised here as it was).
     """
     extra = list(QUICK) if quick else []
     report = Report(
@@ -341,6 +357,8 @@ def run_reproduction(quick=False, progress=None, workers=None):
     order = [i for i, (_, g) in enumerate(STUDIES) if not (quick and g == "speed4")]
     # the longest group first: with two workers the four-mode closed loop runs beside all the rest
     groups = sorted({STUDIES[i][1] for i in order}, key=("speed4", "joukowski", "circle").index)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1):
+        raise ConfigError(f"workers must be a whole number of processes >= 1, got {workers!r}")
     outputs = _run_groups(groups, quick, default_workers() if workers is None else int(workers), progress, order)
     results, datasets, control_rows, sections = {"quick": bool(quick)}, {}, [], {}
     for o in outputs.values():
