@@ -16,6 +16,10 @@ band by band, cached under $TMPDIR/lateralline-bench).  Cases:
   in a fresh process (LAPACK's and BLAS's work space included);
 - ``test_cost_growth``: time against D (M = 231) and against M (D = 2*10^4)
   for each method (scripts/scale_tables.py fits the exponents);
+- ``test_dask_equals_in_memory``: the dask POD (TSQR) of the speed matrix on
+  a two-worker local cluster against numpy's thin SVD of the same matrix in
+  memory, timed side by side: largest principal angle of the 10 modes and
+  relative error of every singular value;
 - ``test_dask_larger_than_worker_memory`` (full only): POD of a netCDF store
   several times the memory limit of a two-worker local cluster.
 """
@@ -197,6 +201,22 @@ def test_cost_growth(compare, label, growth_case):
     x = growth_matrix(d, m)
     out = compare(lambda: decompose(x, **METHODS[label]), rounds=5, label=f"growth {axis}: {d} x {m}, {label}")
     out["info"].update(method=label, axis=axis, points=d, snapshots=m)
+
+
+def test_dask_equals_in_memory(compare, smoke):
+    """Dask POD on a local cluster (two worker processes, one thread each) against the in-memory SVD of the same matrix."""
+    distributed = pytest.importorskip("distributed")
+    d = 10_000 if smoke else 200_000
+    x = np.ascontiguousarray(speed_matrix(d).T)  # (D, M)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        out = compare(lambda: decompose(x, "dask", chunk=d // 8, scheduler=client), reference=lambda: decompose(x, "svd"),
+                      rounds=3, label=f"dask POD (TSQR, 8 chunks) of {d} x {x.shape[1]} against the in-memory SVD")
+    dec, ref = out["result"], out["reference_result"]
+    angle, _ = accuracy(dec, ref)
+    s_all = float(np.max(np.abs(dec.singular_values[:21] / ref.singular_values[:21] - 1.0)))  # the library's rank: 21
+    out["info"].update(points=d, snapshots=int(x.shape[1]), max_angle_rad=angle, max_rel_sv_error=s_all, reference="numpy thin SVD")
+    assert angle < 1e-8 and s_all < 1e-10
 
 
 def test_dask_larger_than_worker_memory(compare, smoke, tmp_path_factory):

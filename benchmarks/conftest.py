@@ -59,6 +59,14 @@ def machine():
             f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
 
 
+_LOAD_AT_START = os.getloadavg()  # the machine is shared: the load the run started under goes into the JSON output
+
+
+def pytest_benchmark_update_machine_info(config, machine_info):
+    machine_info["loadavg_at_start"] = list(_LOAD_AT_START)
+    machine_info["loadavg_at_end"] = list(os.getloadavg())
+
+
 def pytest_report_header(config):
     return [f"lateralline benchmarks ({'smoke' if _smoke(config) else 'full'}): {machine()}"]
 

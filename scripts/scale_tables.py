@@ -2,7 +2,8 @@
 
 Run:  python scripts/scale_tables.py            (full: about 15 minutes on the 2-core development machine)
       python scripts/scale_tables.py --quick    (the benchmark's smoke sizes: checks the script, numbers meaningless)
-      python scripts/scale_tables.py --from FILE.json   (format an earlier `pytest benchmarks/bench_pod.py --benchmark-json FILE`)
+      python scripts/scale_tables.py --from FILE.json [MORE.json ...]   (format earlier `pytest benchmarks/bench_pod.py
+                                       --benchmark-json FILE` runs; a benchmark in a later file replaces the earlier one)
 
 Writes docs/scale.md and docs/img/pod_cost_growth.png (time against points and against snapshots for each
 method, log-log, with the fitted exponents beside the theoretical ones).  Every number comes from one run
@@ -171,12 +172,22 @@ def growth_figure(fits):
 
 
 def dask_table(data):
+    lines = ["## Dask against the in-memory POD, and out of core", ""]
+    for r in _rows(data, "test_dask_equals_in_memory"):
+        lines += [
+            f"The dask POD (`decompose(x, 'dask')`: TSQR over 8 chunks of points) of the {r['points']:,} x {r['snapshots']} "
+            "speed matrix on a local cluster of two worker processes (one thread each) against numpy's thin SVD of the "
+            f"same matrix in memory, in the same run: largest principal angle of the 10 leading modes "
+            f"**{r['max_angle_rad']:.1e} rad**, largest relative error of the 21 non-zero singular values (the library's rank) "
+            f"**{r['max_rel_sv_error']:.1e}**; {_s(r['optimised_s'])} against {_s(r['reference_s'])} for the in-memory SVD "
+            "(medians of 3; the cluster's scheduling and transfers included). tests/pod/test_cluster.py checks the same on "
+            "a two-worker cluster: modes up to sign and singular values against numpy's SVD and matrices of known SVD.", "",
+        ]
     rows = _rows(data, "test_dask_larger_than_worker_memory")
     if not rows:
-        return ["## Out of core on a dask cluster", "", "(not run: full mode only)", ""]
+        return lines + ["(The store larger than the workers' memory: not run, full mode only.)", ""]
     r = rows[0]
-    return [
-        "## Out of core on a dask cluster", "",
+    return lines + [
         f"A netCDF store of the library on {r['points']:,} fluid points ({r['snapshots']} snapshots of u and v: "
         f"{r['store_gb']:.2f} GB on disk; the speed matrix alone {r['speed_matrix_gb']:.2f} GB), written band by band "
         f"(`save_snapshot_bands`{', ' + _s(r['store_write_s']) if r['store_write_s'] > 1 else ', cached from an earlier run'}), opened lazily (`open_snapshots_lazy`, 2^14 points per chunk) "
@@ -189,11 +200,19 @@ def dask_table(data):
 
 def main():
     args = sys.argv[1:]
-    if "--from" in args:
-        data = json.loads(Path(args[args.index("--from") + 1]).read_text())
+    if "--from" in args:  # one or more JSON files; a benchmark in a later file replaces the one of that name before
+        files = [a for a in args[args.index("--from") + 1:] if not a.startswith("--")]
+        merged, runs = {}, []
+        for f in files:
+            runs.append(json.loads(Path(f).read_text()))
+            merged.update({b["fullname"]: b for b in runs[-1]["benchmarks"]})
+        data = {**runs[-1], "benchmarks": list(merged.values())}
     else:
         data = run_benchmark("--quick" in args)
-    load = os.getloadavg()
+        runs = [data]
+    loads = [f"{d['machine_info']['loadavg_at_start'][0]:.1f}" if "loadavg_at_start" in d.get("machine_info", {}) else "not recorded"
+             for d in runs]
+    load = "load average at the start of the benchmark run" + ("s: " if len(runs) > 1 else ": ") + ", ".join(loads)
     fits = growth(data)
     lines = [
         "# POD at scale", "",
@@ -215,7 +234,7 @@ def main():
         "Tests: every method against matrices whose SVD is known by construction and against numpy's SVD "
         "(tests/pod/test_decompose.py), the dask path on a two-worker local cluster equal to the in-memory POD "
         "(tests/pod/test_cluster.py).", "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores (shared: load average {load[0]:.1f} when this was written), "
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores (shared: {load}), "
         f"Python {platform.python_version()}, numpy {np.__version__}, one BLAS thread. Data: the thesis' library (Joukowski foil, "
         "231 flow conditions) of the local speed |u| on a field grid refined to the number of points shown.", "",
         "The speed library has rank 21 exactly (21 angles of attack; the speed scales with Q), so a randomized sketch of "
