@@ -13,7 +13,7 @@ SRC = Path(lateralline.__file__).parent
 
 #: The stages in the order the data flows; a module may import its own stage and earlier ones only.
 LAYERS = [
-    ("errors", "version"),
+    ("errors", "version", "_docstrings"),
     ("constants", "checks"),
     ("scenario",),
     ("bodies",),

@@ -1,6 +1,6 @@
 """Pressures to coefficients to (alpha, Q): recursive Bayesian filters, transition models, mappings, live estimation."""
 
-from .base import Filter, FilterEstimate, Mapping, PosteriorPoints, TransitionModel
+from .base import Filter, FilterEstimate, Mapping, PosteriorPoints, RecursiveFilter, TransitionModel
 from .dynamics import KnownRotation, LinearDynamics
 from .grid import GridBayesFilter
 from .kalman import ExtendedKalmanFilter, KalmanFilter, UnscentedKalmanFilter
@@ -19,7 +19,7 @@ from .transition import LinearStep, RandomWalk, Static
 MAPPINGS = {"mlp": MLPMapping, "interpolation": InterpolationMapping}
 
 __all__ = [
-    "Filter", "FilterEstimate", "PosteriorPoints", "Mapping", "TransitionModel",
+    "Filter", "FilterEstimate", "PosteriorPoints", "Mapping", "TransitionModel", "RecursiveFilter",
     "GridBayesFilter", "MovingGridFilter", "ParticleFilter", "KalmanFilter", "ExtendedKalmanFilter", "UnscentedKalmanFilter",
     "FILTERS", "LinearStep", "RandomWalk", "Static", "KnownRotation", "LinearDynamics",
     "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "check_representable", "pod_fingerprint", "rmse_report",

@@ -8,7 +8,8 @@ Gaussian's fixed quadrature points); a transition model
 Gaussian form ``Lambda' = F Lambda + b + w`` (:class:`LinearStep`); a mapping
 (:class:`Mapping`) turns POD coefficients into the flow parameters (alpha, Q).  Implementations satisfy
 the protocols by their methods; nothing inherits from them, and no stage
-branches on the type of the object it is given.
+branches on the type of the object it is given.  The built-in filters share
+one implementation of the per-sample steps, :class:`RecursiveFilter`.
 """
 
 from __future__ import annotations
@@ -18,9 +19,11 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .._docstrings import fill
 from ..errors import ConfigError
 
-__all__ = ["FilterEstimate", "PosteriorPoints", "Filter", "TransitionModel", "Mapping", "whitened_measurement", "check_step"]
+__all__ = ["FilterEstimate", "PosteriorPoints", "Filter", "RecursiveFilter", "TransitionModel", "Mapping", "whitened_measurement",
+           "check_step"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,6 +128,33 @@ def whitened_measurement(model, z, cache=None):
     return (w, w @ np.where(ok, z, 0.0)) if w.shape[0] else None
 
 
+#: The parameters of every filter's ``predict`` and every transition model's ``step``.
+STEP_PARAMETERS = """
+dt : float
+    Time step [s], non-negative.
+control : object, optional
+    The known input over the step (e.g. the robot's turn rate [rad/s] for
+    :class:`~lateralline.estimation.KnownRotation`); transition models
+    without an input ignore it.
+"""
+
+#: The sections of every filter's ``update``.
+UPDATE_SECTIONS = """
+Parameters
+----------
+z : numpy.ndarray, shape (K,) or None
+    The measurement model's outputs (``model.observe`` of one sample's
+    readings, e.g. the pairwise pressure differences [Pa]); NaN entries are
+    missing.  None (or all missing) skips the update, leaving the posterior
+    equal to the prior.
+
+Returns
+-------
+FilterEstimate
+    The posterior's summary after the update (:meth:`estimate`).
+"""
+
+
 @runtime_checkable
 class Filter(Protocol):
     """A recursive Bayesian filter over O POD coefficients."""
@@ -132,25 +162,112 @@ class Filter(Protocol):
     def reset(self, prior=None):
         """Start again from ``prior`` (the filter's own default if None)."""
 
+    @fill(parameters=STEP_PARAMETERS)
     def predict(self, dt, control=None):
-        """Propagate the posterior over one step.
+        """Propagate the posterior over one step through the transition model (eq. 2.12).
 
         Parameters
         ----------
-        dt : float
-            Time step [s], non-negative.
-        control : object, optional
-            The transition model's known input over the step (e.g. a turn rate [rad/s]).
+        {parameters}
         """
 
+    @fill(sections=UPDATE_SECTIONS)
     def update(self, z) -> FilterEstimate:
-        """Assimilate pairwise differences ``z`` [Pa] (shape (K,), NaN missing; None skips the update)."""
+        """Assimilate one measurement vector: multiply the prior by its likelihood (eq. 2.10-2.11).
+
+        {sections}
+        """
 
     def estimate(self) -> FilterEstimate:
         """The current posterior's summary."""
 
     def posterior_points(self) -> PosteriorPoints:
         """The current posterior as weighted points."""
+
+
+class RecursiveFilter:
+    """What the built-in filters share: :meth:`predict`, :meth:`update` and :meth:`estimate`, written once.
+
+    A subclass sets ``model`` (its :class:`~lateralline.sensors.MeasurementModel`)
+    and ``transition`` (its :class:`TransitionModel`) by calling
+    ``RecursiveFilter.__init__`` and implements, besides ``reset`` and
+    ``posterior_points`` of the :class:`Filter` protocol:
+
+    * ``_propagate(step)``: the prediction through one
+      :class:`~lateralline.estimation.transition.LinearStep`;
+    * ``_assimilate(w, zw, available)``: the update by the whitener ``w``
+      (R, K) of the outputs that reported (``available``, shape (K,)) and the
+      whitened measurement ``zw`` (R,); it returns the misfit, the smallest
+      chi-square of the whitened residual over the filter's hypotheses;
+    * ``_summary()``: ``(map, map_node, mean, cov, on_boundary)`` of the
+      current posterior (:class:`FilterEstimate`).
+
+    New filters need not inherit from it: :class:`Filter` is the contract.
+
+    Parameters
+    ----------
+    model : MeasurementModel
+        Predicts the outputs of coefficients and whitens their residuals.
+    transition : TransitionModel
+        Prior over one step.
+
+    Attributes
+    ----------
+    misfit_ : float
+        The misfit of the last update (NaN if it had no data).
+    dof_ : int
+        Independent outputs of the last update (rows of the model's whitener; 0 without data).
+    """
+
+    def __init__(self, model, transition):
+        self.model = model
+        self.transition = transition
+        self._whiteners = {}
+
+    @fill(parameters=STEP_PARAMETERS)
+    def predict(self, dt, control=None):
+        """Propagate the posterior over the transition model's step over ``dt`` (:meth:`Filter.predict`).
+
+        Parameters
+        ----------
+        {parameters}
+
+        Returns
+        -------
+        numpy.ndarray or None
+            What the filter's propagation returns: the dense grid's prior
+            density (:class:`~lateralline.estimation.GridBayesFilter`), None
+            for the others.
+        """
+        check_step(dt)
+        return self._propagate(self.transition.step(dt, control))
+
+    @fill(sections=UPDATE_SECTIONS)
+    def update(self, z):
+        """Whiten ``z`` (:func:`whitened_measurement`), assimilate it and record its misfit and dof (:meth:`Filter.update`).
+
+        {sections}
+        """
+        self.misfit_, self.dof_ = float("nan"), 0
+        data = whitened_measurement(self.model, z, self._whiteners)
+        if data is not None:
+            w, zw = data
+            self.misfit_ = self._assimilate(w, zw, np.isfinite(z))
+            self.dof_ = int(w.shape[0])
+        return self.estimate()
+
+    def estimate(self):
+        """MAP, mean, covariance and the last update's misfit of the current posterior.
+
+        Returns
+        -------
+        FilterEstimate
+            ``on_boundary`` is True when the MAP lies on the edge of the
+            filter's domain: the edge of a fixed grid, outside the library's
+            bounds for the others.
+        """
+        map_, node, mean, cov, edge = self._summary()
+        return FilterEstimate(map=map_, map_node=node, mean=mean, cov=cov, misfit=self.misfit_, dof=self.dof_, on_boundary=edge)
 
 
 @runtime_checkable
@@ -164,17 +281,13 @@ class TransitionModel(Protocol):
     particle filters use ``F``, ``b`` and ``C`` directly.
     """
 
+    @fill(parameters=STEP_PARAMETERS)
     def step(self, dt, control=None):
         """The step over ``dt`` seconds.
 
         Parameters
         ----------
-        dt : float
-            Time step [s], non-negative.
-        control : float or numpy.ndarray, optional
-            The known input over the step (e.g. the robot's turn rate
-            [rad/s] for :class:`~lateralline.estimation.KnownRotation`);
-            models without an input ignore it.
+        {parameters}
 
         Returns
         -------

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
+from .base import PosteriorPoints, RecursiveFilter
 from .health import GaussianResiduals
 from .lattice import lattice_moments, refine_peak
 from .transition import diffuse_axis, discrete_gaussian_kernel
@@ -67,7 +67,7 @@ def check_bounds(model, lower, upper):
     return lower, upper
 
 
-class GridBayesFilter:
+class GridBayesFilter(RecursiveFilter):
     """Point-mass Bayesian filter on a regular coefficient grid.
 
     Parameters
@@ -118,8 +118,7 @@ class GridBayesFilter:
             raise ConfigError(f"filter grid needs at least 3 nodes per coefficient, got {n.tolist()}")
         if not 0 <= support < 1e-20:
             raise ConfigError(f"grid support threshold must be in [0, 1e-20), got {support!r}")
-        self.model = model
-        self.transition = transition
+        super().__init__(model, transition)
         self.support = float(support)
         self.residuals = GaussianResiduals() if residuals is None else residuals
         self.lower_ = lower
@@ -133,7 +132,6 @@ class GridBayesFilter:
         self._cell = np.diag(0.5 * self.spacing_)
         self._full = tuple(slice(0, k) for k in self.shape_)
         self._cache = {}
-        self._whiteners = {}
         self._reach = (None, None, None)
         self.reset()
 
@@ -172,23 +170,8 @@ class GridBayesFilter:
         self.misfit_, self.dof_ = float("nan"), 0
         self.full_updates_ = 0
 
-    def predict(self, dt, control=None):
-        """Propagate the posterior over ``dt`` seconds into the prior.
-
-        Parameters
-        ----------
-        dt : float
-            Time step [s], non-negative.
-        control : object, optional
-            The transition model's known input (see its ``step``).
-
-        Returns
-        -------
-        numpy.ndarray, shape (n_1, ..., n_O)
-            The prior (normalised).
-        """
-        check_step(dt)
-        step = self.transition.step(dt, control)
+    def _propagate(self, step):
+        """Propagate the posterior through ``step`` into the prior (normalised, returned), on the box (plus the kernel's reach) for a pure diffusion."""
         o = len(self.shape_)
         if step.matrix.shape != (o, o):
             raise ConfigError(f"the transition model has {step.matrix.shape[0]} coefficients, the filter {o}")
@@ -223,33 +206,13 @@ class GridBayesFilter:
             self._cache[key] = (pw.reshape((w.shape[0],) + self.shape_), pw.astype(np.float32), half.astype(np.float32))
         return self._cache[key]
 
-    def update(self, z):
-        """Assimilate one measurement vector.
-
-        Parameters
-        ----------
-        z : numpy.ndarray, shape (K,) or None
-            The model's outputs (``model.observe`` of the readings, e.g.
-            pressure differences [Pa]); NaN entries are missing.  ``None`` (or
-            all missing) skips the update, leaving the posterior equal to the prior.
-
-        Returns
-        -------
-        FilterEstimate
-        """
-        self.misfit_, self.dof_ = float("nan"), 0
-        data = whitened_measurement(self.model, z, self._whiteners)
-        if data is not None:
-            w, zw = data
-            self._assimilate(zw, *self._whitened(np.isfinite(z), w))
-            self.dof_ = int(w.shape[0])
-        return self.estimate()
-
-    def _assimilate(self, zw, pw, pw32, half32):
+    def _assimilate(self, w, zw, available):
+        """Multiply the prior by the likelihood on its box (the whole grid when the box could miss the peak); returns the misfit."""
+        pw, pw32, half32 = self._whitened(available, w)
         # the best node over the whole grid: max of zw.pw - |pw|^2/2 in float32, its chi-square in float64
         best = int(np.argmax(zw.astype(np.float32) @ pw32 - half32))
         r = pw.reshape(zw.size, -1)[:, best] - zw
-        self.misfit_ = float(r @ r)
+        misfit = float(r @ r)
         box = self._prior_box
         for attempt in range(2):
             chi2 = None
@@ -262,7 +225,7 @@ class GridBayesFilter:
             peak = logpost.max()
             outside = self.size_ - logpost.size
             # a node outside the box holds the floor prior and at most the likelihood of the misfit (+1: the float32 search)
-            best_loglik = float(self.residuals.loglik(np.array([self.misfit_]), zw.size)[0])
+            best_loglik = float(self.residuals.loglik(np.array([misfit]), zw.size)[0])
             if outside == 0 or np.log(outside) + _LOG_FLOOR + best_loglik + 1.0 - peak < np.log(1e-18):
                 break
             box = self._full
@@ -275,15 +238,10 @@ class GridBayesFilter:
         if self.box_ != box:  # drop what lies below the support in the margin of the box
             keep = self.posterior_[self.box_].copy()
             self._write(self.posterior_, box, self.box_, keep)
+        return misfit
 
-    def estimate(self):
-        """MAP, mean, covariance and misfit of the current posterior.
-
-        Returns
-        -------
-        FilterEstimate
-            ``on_boundary`` is True when the best node lies on the edge of the grid.
-        """
+    def _summary(self):
+        """The best node refined by a quadratic, the best node, the moments over the box; on the boundary: the best node on the grid's edge."""
         box = self.box_
         sub = self.posterior_[box]
         local = np.unravel_index(int(np.argmax(sub)), sub.shape)
@@ -292,7 +250,7 @@ class GridBayesFilter:
         node = np.array([ax[i] for ax, i in zip(self.axes_, idx)])
         refined = node + refine_peak(self.posterior_, idx) * self.spacing_
         edge = any(i in (0, n - 1) for i, n in zip(idx, self.shape_))
-        return FilterEstimate(map=refined, map_node=node, mean=mean, cov=cov, misfit=self.misfit_, dof=self.dof_, on_boundary=edge)
+        return refined, node, mean, cov, edge
 
     def posterior_points(self):
         """The grid nodes (the same array every call), their probabilities and the cell half-widths.

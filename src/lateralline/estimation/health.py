@@ -52,42 +52,11 @@ from ..errors import ConfigError
 __all__ = ["GaussianResiduals", "StudentTResiduals", "residuals_of", "Assessment", "SensorHealth"]
 
 
-@dataclass(frozen=True)
-class GaussianResiduals:
-    """Gaussian likelihood of whitened residuals: ``log L = -chi2 / 2`` (eq. 2.10)."""
+class _Residuals:
+    """A likelihood of whitened residuals by their squared norms (what a filter's update weighs its hypotheses with).
 
-    def loglik(self, chi2, dof):
-        """Log-likelihood per hypothesis.
-
-        Parameters
-        ----------
-        chi2 : numpy.ndarray, shape (G,)
-            Squared norm of the whitened residual per hypothesis.
-        dof : int
-            Its number of components R.
-
-        Returns
-        -------
-        numpy.ndarray, shape (G,)
-        """
-        return -0.5 * chi2
-
-
-@dataclass(frozen=True)
-class StudentTResiduals:
-    """Multivariate Student-t likelihood of whitened residuals: ``log L = -(nu + R)/2 log(1 + chi2 / nu)``.
-
-    Parameters
-    ----------
-    dof : float
-        Degrees of freedom ``nu`` (small: heavy tails; large: Gaussian).
+    A subclass implements ``_loglik(chi2, dof)``.
     """
-
-    dof: float = 4.0
-
-    def __post_init__(self):
-        if not (np.isfinite(self.dof) and self.dof > 0):
-            raise ConfigError(f"health.student_dof must be a positive number, got {self.dof!r}")
 
     def loglik(self, chi2, dof):
         """Log-likelihood per hypothesis (up to a constant).
@@ -103,6 +72,34 @@ class StudentTResiduals:
         -------
         numpy.ndarray, shape (G,)
         """
+        return self._loglik(chi2, dof)
+
+
+@dataclass(frozen=True)
+class GaussianResiduals(_Residuals):
+    """Gaussian likelihood of whitened residuals: ``log L = -chi2 / 2`` (eq. 2.10)."""
+
+    def _loglik(self, chi2, dof):
+        return -0.5 * chi2
+
+
+@dataclass(frozen=True)
+class StudentTResiduals(_Residuals):
+    """Multivariate Student-t likelihood of whitened residuals: ``log L = -(nu + R)/2 log(1 + chi2 / nu)``.
+
+    Parameters
+    ----------
+    dof : float
+        Degrees of freedom ``nu`` (small: heavy tails; large: Gaussian).
+    """
+
+    dof: float = 4.0
+
+    def __post_init__(self):
+        if not (np.isfinite(self.dof) and self.dof > 0):
+            raise ConfigError(f"health.student_dof must be a positive number, got {self.dof!r}")
+
+    def _loglik(self, chi2, dof):
         return -0.5 * (self.dof + dof) * np.log1p(chi2 / self.dof)
 
 

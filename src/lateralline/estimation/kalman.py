@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
+from .base import PosteriorPoints, RecursiveFilter
 from .grid import check_bounds
 
 __all__ = ["KalmanFilter", "ExtendedKalmanFilter", "UnscentedKalmanFilter", "standard_points"]
@@ -68,15 +68,16 @@ def _sqrt_psd(p):
         return vec * np.sqrt(np.maximum(lam, 0.0))
 
 
-class _Gaussian:
-    """Mean, covariance, prediction, branch, estimate and posterior points shared by the Gaussian filters."""
+class _Gaussian(RecursiveFilter):
+    """Mean, covariance, prediction, branch, estimate and posterior points shared by the Gaussian filters.
+
+    Each filter implements ``_gaussian_update(w, yw)``: the mean and covariance after the whitened measurement ``yw = W z``.
+    """
 
     def __init__(self, model: MeasurementModel, lower, upper, transition, branch=None):
-        self.model = model
+        super().__init__(model, transition)
         self.lower_, self.upper_ = check_bounds(model, lower, upper)
-        self.transition = transition
         self.branch = None if branch is None else np.asarray(branch, dtype=float) / np.linalg.norm(branch)
-        self._whiteners = {}
         self.reset()
 
     def reset(self, prior=None):
@@ -99,48 +100,22 @@ class _Gaussian:
         self.misfit_, self.dof_ = float("nan"), 0
         self._points = None
 
-    def predict(self, dt, control=None):
-        """``m = F m + b``, ``P = F P F^T + C`` over ``dt`` seconds.
-
-        Parameters
-        ----------
-        dt : float
-            Time step [s], non-negative.
-        control : object, optional
-            The transition model's known input.
-        """
-        check_step(dt)
-        step = self.transition.step(dt, control)
+    def _propagate(self, step):
+        """``m = F m + b``, ``P = F P F^T + C`` through ``step``."""
         f = step.matrix
         self.mean_ = f @ self.mean_ + step.offset
         p = f @ self.cov_ @ f.T + step.cov
         self.cov_ = 0.5 * (p + p.T)
         self._points = None
 
-    def update(self, z):
-        """Assimilate one measurement vector.
-
-        Parameters
-        ----------
-        z : numpy.ndarray, shape (K,) or None
-            The model's outputs; NaN entries are missing; None (or all
-            missing) skips the update.
-
-        Returns
-        -------
-        FilterEstimate
-        """
-        self.misfit_, self.dof_ = float("nan"), 0
-        data = whitened_measurement(self.model, z, self._whiteners)
-        if data is not None:
-            w, yw = data
-            self._assimilate(w, yw)
-            if self.branch is not None and self.branch @ self.mean_ < 0:
-                self.mean_ = -self.mean_
-            r = w @ self.model.predict(self.mean_) - yw
-            self.misfit_, self.dof_ = float(r @ r), int(w.shape[0])
-            self._points = None
-        return self.estimate()
+    def _assimilate(self, w, yw, available):
+        """The filter's Gaussian update, the mean reflected onto ``branch``; returns the misfit at the mean."""
+        self._gaussian_update(w, yw)
+        if self.branch is not None and self.branch @ self.mean_ < 0:
+            self.mean_ = -self.mean_
+        r = w @ self.model.predict(self.mean_) - yw
+        self._points = None
+        return float(r @ r)
 
     @staticmethod
     def _gain_update(mean, cov, hw, innovation):
@@ -151,18 +126,11 @@ class _Gaussian:
         p = ikh @ cov @ ikh.T + gain @ gain.T
         return mean + gain @ innovation, 0.5 * (p + p.T)
 
-    def estimate(self):
-        """Mean (also the MAP of a Gaussian), covariance and misfit at the mean.
-
-        Returns
-        -------
-        FilterEstimate
-            ``on_boundary`` is True when the mean lies outside the bounds.
-        """
+    def _summary(self):
+        """The mean (also the MAP of a Gaussian) and the covariance; on the boundary: the mean outside the bounds."""
         m = self.mean_.copy()
         out = bool(np.any(m < self.lower_) or np.any(m > self.upper_))
-        return FilterEstimate(map=m, map_node=m.copy(), mean=m.copy(), cov=self.cov_.copy(), misfit=self.misfit_, dof=self.dof_,
-                              on_boundary=out)
+        return m, m.copy(), m.copy(), self.cov_.copy(), out
 
     def posterior_points(self):
         """512 fixed standard-normal points scaled by the covariance, equal weights, point masses.
@@ -215,7 +183,7 @@ class KalmanFilter(_Gaussian):
                 raise ConfigError("filter.kind = 'kalman' needs a measurement model linear in the coefficients; "
                                   "the pressure differences are quadratic: use 'ekf', 'ukf', 'particle' or a grid")
 
-    def _assimilate(self, w, yw):
+    def _gaussian_update(self, w, yw):
         hw = w @ self.model.jacobian(self.mean_)
         innovation = yw - w @ self.model.predict(self.mean_)
         self.mean_, self.cov_ = self._gain_update(self.mean_, self.cov_, hw, innovation)
@@ -249,7 +217,7 @@ class ExtendedKalmanFilter(_Gaussian):
         self.iterations = int(iterations)
         super().__init__(model, lower, upper, transition, branch)
 
-    def _assimilate(self, w, yw):
+    def _gaussian_update(self, w, yw):
         m0, p0 = self.mean_, self.cov_
         x = m0.copy()
         tol = 1e-9 * np.sqrt(np.diag(p0)).max()
@@ -311,7 +279,7 @@ class UnscentedKalmanFilter(_Gaussian):
         root = _sqrt_psd(self.scale * cov).T  # rows: scaled square-root columns
         return np.concatenate([mean[None, :], mean + root, mean - root])
 
-    def _assimilate(self, w, yw):
+    def _gaussian_update(self, w, yw):
         x = self.sigma_points(self.mean_, self.cov_)
         y = self.model.predict(x) @ w.T  # (2O+1, R)
         ybar = self.wm @ y

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
+from .base import PosteriorPoints, RecursiveFilter
 from .grid import check_bounds
 from .health import GaussianResiduals
 from .lattice import chi_square, reweight, weighted_moments
@@ -50,7 +50,7 @@ def systematic_resample(weights, rng: np.random.Generator, n=None):
     return np.minimum(np.searchsorted(cum, positions, side="right"), m - 1)
 
 
-class ParticleFilter:
+class ParticleFilter(RecursiveFilter):
     """Bootstrap particle filter with systematic resampling and roughening.
 
     Parameters
@@ -90,20 +90,18 @@ class ParticleFilter:
 
     def __init__(self, model: MeasurementModel, lower, upper, transition, rng: np.random.Generator, n_particles=2000,
                  roughening=0.2, resample_below=0.5, init_factor=20, residuals=None):
-        self.model = model
+        super().__init__(model, transition)
         self.lower_, self.upper_ = check_bounds(model, lower, upper)
         if int(n_particles) < 10:
             raise ConfigError(f"the particle filter needs at least 10 particles, got {n_particles!r}")
         if not roughening >= 0 or not 0 < resample_below <= 1:
             raise ConfigError(f"roughening must be >= 0 and resample_below in (0, 1], got {roughening!r}, {resample_below!r}")
-        self.transition = transition
         self.residuals = GaussianResiduals() if residuals is None else residuals
         self.rng = rng
         self.n_particles = int(n_particles)
         self.roughening = float(roughening)
         self.resample_below = float(resample_below)
         self.init_factor = max(int(init_factor), 1)
-        self._whiteners = {}
         self.reset()
 
     def reset(self, prior=None):
@@ -124,18 +122,8 @@ class ParticleFilter:
         self.weights_ = np.full(prior.shape[0], 1.0 / prior.shape[0])
         self.misfit_, self.dof_, self.resampled_ = float("nan"), 0, 0
 
-    def predict(self, dt, control=None):
-        """Move each particle through the transition, with its own noise draw.
-
-        Parameters
-        ----------
-        dt : float
-            Time step [s], non-negative.
-        control : object, optional
-            The transition model's known input.
-        """
-        check_step(dt)
-        step = self.transition.step(dt, control)
+    def _propagate(self, step):
+        """Move each particle through ``step``, with its own noise draw."""
         x = self.particles_ @ step.matrix.T + step.offset
         if np.any(step.cov):
             lam, vec = np.linalg.eigh(step.cov)
@@ -143,30 +131,14 @@ class ParticleFilter:
             x += self.rng.standard_normal(x.shape) @ root.T
         self.particles_ = x
 
-    def update(self, z):
-        """Weigh the particles by the likelihood of ``z``; resample and roughen when the weights degenerate.
-
-        Parameters
-        ----------
-        z : numpy.ndarray, shape (K,) or None
-            The model's outputs; NaN entries are missing; None (or all
-            missing) skips the update.
-
-        Returns
-        -------
-        FilterEstimate
-        """
-        self.misfit_, self.dof_ = float("nan"), 0
-        data = whitened_measurement(self.model, z, self._whiteners)
-        if data is not None:
-            w, zw = data
-            chi2 = chi_square(self.model, self.particles_, w, zw)
-            self.weights_ = reweight(self.weights_, self.residuals.loglik(chi2, int(w.shape[0])))
-            self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
-            ess = 1.0 / np.sum(self.weights_**2)
-            if ess < self.resample_below * self.n_particles or self.weights_.size != self.n_particles:
-                self._resample()
-        return self.estimate()
+    def _assimilate(self, w, zw, available):
+        """Weigh the particles by the likelihood; resample and roughen when the weights degenerate; returns the misfit."""
+        chi2 = chi_square(self.model, self.particles_, w, zw)
+        self.weights_ = reweight(self.weights_, self.residuals.loglik(chi2, int(w.shape[0])))
+        ess = 1.0 / np.sum(self.weights_**2)
+        if ess < self.resample_below * self.n_particles or self.weights_.size != self.n_particles:
+            self._resample()
+        return float(chi2.min())
 
     def _resample(self):
         idx = systematic_resample(self.weights_, self.rng, self.n_particles)
@@ -179,18 +151,11 @@ class ParticleFilter:
         self.weights_ = np.full(x.shape[0], 1.0 / x.shape[0])
         self.resampled_ += 1
 
-    def estimate(self):
-        """Weighted mean and covariance; a particle cloud has no density to maximise, so the MAP reported is the mean.
-
-        Returns
-        -------
-        FilterEstimate
-            ``on_boundary`` is True when the mean lies outside the bounds.
-        """
+    def _summary(self):
+        """Weighted mean and covariance; a particle cloud has no density to maximise, so the MAP reported is the mean."""
         mean, cov = weighted_moments(self.particles_, self.weights_)
         out = bool(np.any(mean < self.lower_) or np.any(mean > self.upper_))
-        return FilterEstimate(map=mean, map_node=mean.copy(), mean=mean.copy(), cov=cov, misfit=self.misfit_, dof=self.dof_,
-                              on_boundary=out)
+        return mean, mean.copy(), mean.copy(), cov, out
 
     def posterior_points(self):
         """The particles and their weights (point masses).

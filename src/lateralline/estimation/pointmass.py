@@ -31,7 +31,7 @@ from scipy.ndimage import map_coordinates
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import FilterEstimate, PosteriorPoints, check_step, whitened_measurement
+from .base import PosteriorPoints, RecursiveFilter
 from .grid import check_bounds
 from .health import GaussianResiduals
 from .lattice import chi_square, refine_peak, reweight, weighted_moments
@@ -55,7 +55,7 @@ def default_moving_points(n_modes):
     return {1: 201, 2: 41, 3: 25, 4: 11, 5: 7}.get(int(n_modes), 5)
 
 
-class MovingGridFilter:
+class MovingGridFilter(RecursiveFilter):
     """Point-mass filter on a small lattice that follows the posterior.
 
     Parameters
@@ -89,18 +89,16 @@ class MovingGridFilter:
 
     def __init__(self, model: MeasurementModel, lower, upper, transition, n_points=41, init_points=151, sigma_factor=5.0,
                  residuals=None):
-        self.model = model
+        super().__init__(model, transition)
         self.lower_, self.upper_ = check_bounds(model, lower, upper)
         if int(n_points) < 3 or int(init_points) < 3:
             raise ConfigError(f"the moving grid needs at least 3 nodes per axis, got {n_points!r} and {init_points!r}")
         if not sigma_factor > 0:
             raise ConfigError(f"moving-grid sigma factor must be positive, got {sigma_factor!r}")
-        self.transition = transition
         self.residuals = GaussianResiduals() if residuals is None else residuals
         self.n_points = int(n_points)
         self.init_points = int(init_points)
         self.sigma_factor = float(sigma_factor)
-        self._whiteners = {}
         self.reset()
 
     # ------------------------------------------------------------ lattice
@@ -137,18 +135,8 @@ class MovingGridFilter:
         self.weights_ = prior / prior.sum()
         self.misfit_, self.dof_ = float("nan"), 0
 
-    def predict(self, dt, control=None):
-        """Re-place the lattice for the prediction and spread the transition noise over it.
-
-        Parameters
-        ----------
-        dt : float
-            Time step [s], non-negative.
-        control : object, optional
-            The transition model's known input.
-        """
-        check_step(dt)
-        step = self.transition.step(dt, control)
+    def _propagate(self, step):
+        """Re-place the lattice for the prediction through ``step`` and spread the transition noise over it."""
         f, c = step.matrix, step.cov
         o = f.shape[0]
         mean, cov = weighted_moments(self._nodes, self.weights_.ravel())
@@ -179,36 +167,14 @@ class MovingGridFilter:
         total = dens.sum()
         self.weights_ = dens / total if total > 0 else np.full(shape, 1.0 / dens.size)
 
-    def update(self, z):
-        """Multiply by the likelihood at the nodes and normalise.
+    def _assimilate(self, w, zw, available):
+        """Multiply by the likelihood at the nodes and normalise; returns the misfit."""
+        chi2 = chi_square(self.model, self._nodes, w, zw)
+        self.weights_ = reweight(self.weights_.ravel(), self.residuals.loglik(chi2, int(w.shape[0]))).reshape(self.weights_.shape)
+        return float(chi2.min())
 
-        Parameters
-        ----------
-        z : numpy.ndarray, shape (K,) or None
-            The model's outputs; NaN entries are missing; None (or all
-            missing) skips the update.
-
-        Returns
-        -------
-        FilterEstimate
-        """
-        self.misfit_, self.dof_ = float("nan"), 0
-        data = whitened_measurement(self.model, z, self._whiteners)
-        if data is not None:
-            w, zw = data
-            chi2 = chi_square(self.model, self._nodes, w, zw)
-            self.weights_ = reweight(self.weights_.ravel(), self.residuals.loglik(chi2, int(w.shape[0]))).reshape(self.weights_.shape)
-            self.misfit_, self.dof_ = float(chi2.min()), int(w.shape[0])
-        return self.estimate()
-
-    def estimate(self):
-        """MAP (best node refined by a quadratic in lattice coordinates), mean, covariance, misfit.
-
-        Returns
-        -------
-        FilterEstimate
-            ``on_boundary`` is True when the MAP lies outside the bounds.
-        """
+    def _summary(self):
+        """The best node refined by a quadratic in lattice coordinates, the best node, the moments; on the boundary: outside the bounds."""
         flat = self.weights_.ravel()
         mean, cov = weighted_moments(self._nodes, flat)
         k = int(np.argmax(flat))
@@ -216,7 +182,7 @@ class MovingGridFilter:
         node = self._nodes[k].copy()
         refined = node + self.frame_ @ (refine_peak(self.weights_, idx) * self.delta_)
         out = bool(np.any(refined < self.lower_) or np.any(refined > self.upper_))
-        return FilterEstimate(map=refined, map_node=node, mean=mean, cov=cov, misfit=self.misfit_, dof=self.dof_, on_boundary=out)
+        return refined, node, mean, cov, out
 
     def posterior_points(self):
         """The lattice's nodes (a new array after each prediction), their probabilities and cells.

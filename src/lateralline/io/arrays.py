@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelFileError
-from .checked import snapshot_set
+from .checked import reads_file, snapshot_set
 
 __all__ = ["ARRAY_NAMES", "read_array_file", "read_mat", "read_npz"]
 
@@ -30,6 +30,7 @@ ARRAY_NAMES = ("u", "v", "p", "x", "y", "mask", "point_x", "point_y", "points", 
 _PER_SNAPSHOT = ("u", "v", "p", "probe_u", "probe_v", "probe_p")
 
 
+@reads_file("If the file is truncated or not a MATLAB file.", returns="dict of str to numpy.ndarray")
 def read_mat(path):
     """Every numeric variable of a MATLAB file, v5 or v7.3, as numpy arrays in MATLAB's own shapes.
 
@@ -37,15 +38,6 @@ def read_mat(path):
     ----------
     path : str or pathlib.Path
         A ``.mat`` file.
-
-    Returns
-    -------
-    dict of str to numpy.ndarray
-
-    Raises
-    ------
-    ModelFileError
-        If the file is truncated or not a MATLAB file.
     """
     import h5py
     import scipy.io
@@ -67,21 +59,14 @@ def read_mat(path):
         raise ModelFileError(f"{str(path)!r}: not a readable MATLAB v7.3 file ({exc})") from None
 
 
+@reads_file("If the file is truncated, not an archive, or holds objects (which would need pickle).", returns="dict of str to numpy.ndarray")
 def read_npz(path):
     """Every array of a ``.npz`` file, read with allow_pickle=False.
 
     Parameters
     ----------
     path : str or pathlib.Path
-
-    Returns
-    -------
-    dict of str to numpy.ndarray
-
-    Raises
-    ------
-    ModelFileError
-        If the file is truncated, not an archive, or holds objects (which would need pickle).
+        A ``.npz`` file.
     """
     try:
         with np.load(path, allow_pickle=False) as z:
@@ -103,6 +88,10 @@ def _vector(where, name, value, length=None):
     return a
 
 
+@reads_file("""
+    If ``u`` or ``v`` or the points are missing (the message lists the
+    variables found), or an array has the wrong shape or non-finite values.
+""")
 def read_array_file(path, names=None, attrs=()):
     """A snapshot set from a ``.mat`` or ``.npz`` file of named arrays.
 
@@ -114,16 +103,6 @@ def read_array_file(path, names=None, attrs=()):
         Our name -> the file's name, for variables named otherwise.
     attrs : sequence of str
         Variables (scalars or strings) to copy into the set's ``attrs``.
-
-    Returns
-    -------
-    SnapshotSet
-
-    Raises
-    ------
-    ModelFileError
-        If ``u`` or ``v`` or the points are missing (the message lists the
-        variables found), or an array has the wrong shape or non-finite values.
     """
     path = Path(path)
     where = str(path)

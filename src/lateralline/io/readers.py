@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import ConfigError, ModelFileError
 from ..flow.snapshots import SnapshotSet
-from .checked import snapshot_set
+from .checked import reads_file, snapshot_set
 from .snapshot_file import load_snapshots, write_snapshot_stream
 
 __all__ = ["FORMATS", "detect_format", "source_files", "iter_snapshots", "read_snapshots", "import_snapshots", "FileParameters",
@@ -321,6 +321,7 @@ def concatenate(sets, where="input"):
                         probe_arc=first.probe_arc, attrs=dict(first.attrs))
 
 
+@reads_file("If a file is missing, malformed or inconsistent with the others (one line naming it).")
 def read_snapshots(path_or_paths, format=None, parameters=None, pattern=None, **options):
     """Read snapshots from any supported format into one :class:`SnapshotSet`.
 
@@ -335,15 +336,6 @@ def read_snapshots(path_or_paths, format=None, parameters=None, pattern=None, **
         Flow parameters of one-snapshot files (:class:`FileParameters`).
     **options
         Passed to the format's reader.
-
-    Returns
-    -------
-    SnapshotSet
-
-    Raises
-    ------
-    ModelFileError
-        If a file is missing, malformed or inconsistent with the others (one line naming it).
     """
     _, items = iter_snapshots(path_or_paths, format, parameters, pattern, **options)
     sets = []
@@ -392,6 +384,11 @@ def import_snapshots(source, out, format=None, parameters=None, pattern=None, dt
     return write_snapshot_stream(out, tracked(), dtype)
 
 
+@reads_file("""
+    If the file is unreadable, or its snapshots have no flow parameters
+    (speed, alpha: the mapping is trained on them) or no field grid (a
+    model file stores the field on a grid).
+""")
 def read_library(path) -> SnapshotSet:
     """A snapshot library read from a file (``library.file``) through :func:`read_snapshots`.
 
@@ -399,17 +396,6 @@ def read_library(path) -> SnapshotSet:
     ----------
     path : str or pathlib.Path
         Our netCDF layout or any format ``lateralline import`` reads.
-
-    Returns
-    -------
-    SnapshotSet
-
-    Raises
-    ------
-    ModelFileError
-        If the file is unreadable, or its snapshots have no flow parameters
-        (speed, alpha: the mapping is trained on them) or no field grid (a
-        model file stores the field on a grid).
     """
     snaps = read_snapshots(path)
     if snaps.speed is None:

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelFileError
-from .checked import snapshot_set
+from .checked import reads_file, snapshot_set
 
 __all__ = ["read_vtk", "polygon_area_centroid"]
 
@@ -65,6 +65,10 @@ def _velocity(where, data, names):
     return None
 
 
+@reads_file("""
+    If the file cannot be read, has no velocity field (the message lists
+    the fields found) or mixes cell blocks without areas.
+""")
 def read_vtk(path, extra=None, names=None, density=None):
     """One snapshot from a VTK file.
 
@@ -78,16 +82,6 @@ def read_vtk(path, extra=None, names=None, density=None):
         ``{"U": ..., "u": ..., "v": ..., "p": ...}``: the file's field names if not these.
     density : float, optional
         Multiplies ``p`` (a kinematic pressure) into Pa [kg/m^3].
-
-    Returns
-    -------
-    SnapshotSet
-
-    Raises
-    ------
-    ModelFileError
-        If the file cannot be read, has no velocity field (the message lists
-        the fields found) or mixes cell blocks without areas.
     """
     import meshio
 
