@@ -59,9 +59,19 @@ def _one_line_error(res, pattern):
 
 
 # ------------------------------------------------------------ equivalence
-def test_track_reproduces_the_batch_study_sample_for_sample(study, model_path, tmp_path):
+def test_track_reproduces_the_batch_study_sample_for_sample(study, model_path, tmp_path, monkeypatch):
     run = study.run
+    # constant work per sample (what keeps it up with the 20 Hz rate; its speed is measured by benchmarks/bench_track.py):
+    # one filter prediction between samples and one update per sample, nothing replayed of the past
+    calls = {"predict": 0, "update": 0}
+    cls = type(study.model.make_filter())
+    for name in calls:
+        def counted(self, *args, _real=getattr(cls, name), _name=name, **kwargs):
+            calls[_name] += 1
+            return _real(self, *args, **kwargs)
+        monkeypatch.setattr(cls, name, counted)
     res = runner.invoke(app, ["track", str(model_path)], input=_csv(run.times, run.pressures))
+    monkeypatch.undo()
     assert res.exit_code == 0, res.output
     rows = [json.loads(line) for line in res.stdout.splitlines()]
     assert len(rows) == run.times.size == 61
@@ -77,8 +87,8 @@ def test_track_reproduces_the_batch_study_sample_for_sample(study, model_path, t
     lo, hi = np.array([r["alpha_interval_deg"] for r in rows]).T
     a = np.degrees(run.alpha_true)
     assert np.mean((a >= lo) & (a <= hi)) > 0.7
-    m = re.search(r"61 samples; per-sample latency .* median ([\d.]+) ms, 95th percentile [\d.]+ ms, max [\d.]+ ms", res.stderr)
-    assert m and float(m[1]) < 50.0  # keeps up with the 20 Hz sample rate (README: about 4 ms)
+    assert calls == {"predict": 60, "update": 61}
+    assert re.search(r"61 samples; per-sample latency .* median [\d.]+ ms, 95th percentile [\d.]+ ms, max [\d.]+ ms", res.stderr)
     # --input FILE and --output FILE give the same lines
     src, dst = tmp_path / "p.csv", tmp_path / "e.jsonl"
     src.write_text(_csv(run.times, run.pressures))

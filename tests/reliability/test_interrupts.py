@@ -1,14 +1,12 @@
-"""Outputs are units: a run killed at a random point (SIGTERM, SIGKILL) leaves the old result or nothing, never a mix."""
+"""Outputs are units: a run killed (SIGTERM, SIGKILL) at any point of its output's life leaves the old result, nothing or the whole new one, never a mix."""
 
 import json
 import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from lateralline.io.files import MARKER, atomic_write, output_directory
@@ -29,9 +27,54 @@ def _snapshot(directory: Path):
     return {p.name: p.read_bytes() for p in sorted(directory.iterdir())}
 
 
+#: Runs the command (``lateralline.cli.app.main``, what the ``lateralline`` script calls) and signals itself at one
+#: point of the output's life: "write" before the second file is written into the temporary directory, "swap" between
+#: the two renames (the old result moved aside, the new one not yet in place), "after" once the new result is in
+#: place.  ``signal.raise_signal`` runs the Python handler before it returns, so the point is exact, however loaded
+#: the machine (a kill after a random sleep lands in a different place on a busy machine; that made the test flaky).
+KILL_AT = """
+import os, signal, sys
+from lateralline.cli.app import main
+from lateralline.io import files
+
+point, sig = sys.argv[1], getattr(signal, sys.argv[2])
+sys.argv = ["lateralline", *sys.argv[3:]]
+real_write, real_replace, writes = files.atomic_write, os.replace, []
+
+
+def atomic_write(path, writer):
+    writes.append(path)
+    if point == "write" and len(writes) == 2:
+        signal.raise_signal(sig)
+    return real_write(path, writer)
+
+
+def replace(src, dst):
+    real_replace(src, dst)
+    if (point == "swap" and str(dst).endswith(".old")) or (point == "after" and str(src).endswith(".tmp")):
+        signal.raise_signal(sig)
+
+
+files.atomic_write, os.replace = atomic_write, replace
+main()
+"""
+
+
+def _args(out, seed):
+    return ["estimate", "joukowski", *SMALL, "--set", f"run.seed={seed}", "--out", str(out)]
+
+
 def _run(out, seed):
-    return subprocess.run([str(BIN), "estimate", "joukowski", *SMALL, "--set", f"run.seed={seed}", "--out", str(out)],
-                          env=_env(), capture_output=True, text=True, timeout=120)
+    return subprocess.run([str(BIN), *_args(out, seed)], env=_env(), capture_output=True, text=True, timeout=600)
+
+
+def _seed(result):
+    return json.loads(result["summary.json"])["seed"]
+
+
+#: (point, signal, what the output directory holds afterwards), in the order the test runs them on one directory
+KILLS = [("write", "SIGTERM", "old"), ("swap", "SIGTERM", "old"), ("write", "SIGKILL", "old"),
+         ("swap", "SIGKILL", "nothing"), ("after", "SIGTERM", "new"), ("after", "SIGKILL", "new")]
 
 
 def test_killed_runs_leave_the_old_result_or_nothing(tmp_path):
@@ -39,33 +82,33 @@ def test_killed_runs_leave_the_old_result_or_nothing(tmp_path):
     first = _run(out, 0)
     assert first.returncode == 0, first.stderr
     old = _snapshot(out)
-    assert {"estimate.nc", "summary.json", "scenario.toml", MARKER} <= set(old)
-    rng = np.random.default_rng(7)
-    kills = 0
-    for trial in range(4):
-        sig = (signal.SIGTERM, signal.SIGKILL)[trial % 2]
-        proc = subprocess.Popen([str(BIN), "estimate", "joukowski", *SMALL, "--set", f"run.seed={trial + 1}", "--out", str(out)],
-                                env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        time.sleep(rng.uniform(0.3, 3.0))  # the run takes 2-7 s: from start-up to the final renames
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=60)
+    assert {"estimate.nc", "summary.json", "scenario.toml", MARKER} <= set(old) and _seed(old) == 0
+    for seed, (point, sig, holds) in enumerate(KILLS, start=1):
+        killed = subprocess.run([sys.executable, "-c", KILL_AT, point, sig, *_args(out, seed)], env=_env(), capture_output=True,
+                                text=True, timeout=600)
         now = _snapshot(out)
-        if proc.returncode == 0:  # it finished before the signal: a whole new result
-            assert now is not None and set(now) == set(old) and now["summary.json"] != old["summary.json"]
+        where = f"killed at {point!r} by {sig}"
+        if holds == "old":
+            assert now == old, f"{where}: not the previous result"
+        elif holds == "new":  # the new result was in place before the signal: all of it, none of the previous one
+            assert set(now) == set(old) and _seed(now) == seed, where
+            assert all(now[name] != old[name] for name in ("estimate.nc", "scenario.toml")), f"{where}: a mix of two runs"
             old = now
-            continue
-        kills += 1
-        assert now is None or now == old, f"trial {trial} ({sig.name}): a mix of two runs"
-        if sig == signal.SIGTERM and proc.returncode != -signal.SIGTERM:  # -15: killed before main() installed its handler
-            assert proc.returncode == 143 and err.strip().splitlines()[-1].startswith("error: interrupted (SIGTERM)"), err
-            assert not [p for p in tmp_path.iterdir() if p.name.startswith(".est.")], "SIGTERM left temporaries"
-    assert kills >= 2
-    # a rerun works, removes the debris of the killed runs and replaces the old result whole
+        else:
+            assert now is None, where  # between the renames; the next run puts the previous result back first
+        debris = [p.name for p in tmp_path.iterdir() if p.name.startswith(".est.")]
+        if sig == "SIGTERM":
+            assert killed.returncode == 143, killed.stderr
+            assert killed.stderr.strip().splitlines()[-1].startswith("error: interrupted (SIGTERM)"), killed.stderr
+            assert not debris, f"{where}: temporaries left {debris}"
+        else:
+            assert killed.returncode == -signal.SIGKILL and debris, (where, killed.returncode, killed.stderr)
+    # a rerun works, removes the debris of the killed runs and replaces the last result whole
     again = _run(out, 99)
     assert again.returncode == 0, again.stderr
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".est.")]
     final = _snapshot(out)
-    assert set(final) == set(old) and json.loads(final["summary.json"])["seed"] == 99
+    assert set(final) == set(old) and _seed(final) == 99
 
 
 def test_a_failing_run_keeps_the_previous_directory(tmp_path):

@@ -325,5 +325,5 @@ def output_directory(out, kind, inputs=(), force=False, option="--out"):
             shutil.rmtree(tmp, ignore_errors=True)
         if old.exists() and not out.exists():
             os.replace(old, out)  # the swap failed half-way: the previous result comes back
-    if old.exists():
-        shutil.rmtree(old, ignore_errors=True)
+        elif old.exists():  # the new result is in place (also when interrupted right after the swap)
+            shutil.rmtree(old, ignore_errors=True)
