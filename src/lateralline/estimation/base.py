@@ -155,6 +155,19 @@ FilterEstimate
 """
 
 
+#: The parameters of every mapping's ``fit`` but ``progress``: the library it is trained on.
+LIBRARY_PARAMETERS = """
+Parameters
+----------
+coefficients : numpy.ndarray, shape (M, O)
+    POD coefficients of the library snapshots.
+alpha : numpy.ndarray, shape (M,)
+    Their angles of attack [rad].
+speed : numpy.ndarray, shape (M,)
+    Their flow speeds [m/s].
+"""
+
+
 @runtime_checkable
 class Filter(Protocol):
     """A recursive Bayesian filter over O POD coefficients."""
@@ -325,17 +338,11 @@ class Mapping(Protocol):
         Mapping
         """
 
+    @fill(library=LIBRARY_PARAMETERS)
     def fit(self, coefficients, alpha, speed, progress=None):
         """Train on a library; returns ``self``.
 
-        Parameters
-        ----------
-        coefficients : numpy.ndarray, shape (M, O)
-            POD coefficients of the library snapshots.
-        alpha : numpy.ndarray, shape (M,)
-            Their angles of attack [rad].
-        speed : numpy.ndarray, shape (M,)
-            Their flow speeds [m/s].
+        {library}
         progress : callable, optional
             ``progress(k, n)`` during training.
 

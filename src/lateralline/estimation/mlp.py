@@ -12,7 +12,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._docstrings import fill
 from ..errors import ConfigError, ModelFileError
+from .base import LIBRARY_PARAMETERS
 from .mapping import FittedMapping, _check_training, rmse_report
 
 __all__ = ["MLPMapping"]
@@ -189,17 +191,11 @@ class MLPMapping(FittedMapping):
             pass
         return st["best"], st["val"], st["best_epoch"]
 
+    @fill(library=LIBRARY_PARAMETERS)
     def fit(self, coefficients, alpha, speed, progress=None):
         """Train on library coefficients and their flow parameters.
 
-        Parameters
-        ----------
-        coefficients : numpy.ndarray, shape (M, O)
-            POD coefficients of the training snapshots.
-        alpha : numpy.ndarray, shape (M,)
-            Their angles of attack [rad].
-        speed : numpy.ndarray, shape (M,)
-            Their flow speeds [m/s].
+        {library}
         progress : callable, optional
             Called as ``progress(r, restarts)`` after each restart.
 

@@ -21,9 +21,18 @@ from scipy.ndimage import affine_transform, convolve1d
 from scipy.signal import fftconvolve
 from scipy.special import ive
 
+from .._docstrings import fill
 from ..errors import ConfigError
 
 __all__ = ["LinearStep", "RandomWalk", "Static", "discrete_gaussian_kernel"]
+
+#: The parameters of a density on a regular grid (every ``propagate``).
+GRID_DENSITY = """
+density : numpy.ndarray, shape (n_1, ..., n_O)
+    Posterior on the grid (axes in the order of the coefficients).
+spacing : numpy.ndarray, shape (O,)
+    Grid spacing along each axis, in coefficient units.
+"""
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,15 +67,13 @@ class LinearStep:
         """Standard deviation of the noise per axis in grid cells (diagonal noise), shape (O,)."""
         return np.sqrt(np.maximum(np.diag(self.cov), 0.0)) / np.asarray(spacing, dtype=float)
 
+    @fill(grid=GRID_DENSITY)
     def propagate(self, density, spacing, origin=None):
         """Chapman-Kolmogorov prediction of a density on a regular grid.
 
         Parameters
         ----------
-        density : numpy.ndarray, shape (n_1, ..., n_O)
-            Posterior on the grid (axes in the order of the coefficients).
-        spacing : numpy.ndarray, shape (O,)
-            Grid spacing along each axis, in coefficient units.
+        {grid}
         origin : numpy.ndarray, shape (O,), optional
             Coordinates of node (0, ..., 0); needed only when ``F != I`` or
             ``b != 0`` (the density is then moved by the affine map, with
@@ -216,15 +223,13 @@ class RandomWalk:
             cache[dt] = LinearStep(np.eye(s.size), np.zeros(s.size), np.diag(s * s * dt))
         return cache[dt]
 
+    @fill(grid=GRID_DENSITY)
     def propagate(self, density, spacing, dt):
         """Chapman-Kolmogorov prediction by Gaussian convolution (``step(dt).propagate``).
 
         Parameters
         ----------
-        density : numpy.ndarray, shape (n_1, ..., n_O)
-            Posterior on the grid (axes in the order of the coefficients).
-        spacing : numpy.ndarray, shape (O,)
-            Grid spacing along each axis, in coefficient units.
+        {grid}
         dt : float
             Time step [s]; the increment's standard deviation is ``std * sqrt(dt)``.
 

@@ -11,12 +11,25 @@ angle of attack of 500 deg, sensors 1e-7 deg apart), not unusual choices.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 
+from .._docstrings import append
 from ..errors import ConfigError
 
 __all__ = ["Bound", "BOUNDS", "MIN_SENSOR_SEPARATION_DEG", "check_bounds", "check_relations"]
+
+#: The parameter of every check of a scenario's settings.
+SCENARIO_PARAMETER = """
+scenario : Scenario
+    Read but not necessarily resolved.
+"""
+
+
+def _checks_scenario(raises):
+    """The docstring's sections of a check of a scenario (its one parameter, and when it raises ConfigError)."""
+    return append(f"Parameters\n----------\n{inspect.cleandoc(SCENARIO_PARAMETER)}\n\nRaises\n------\nConfigError\n    {raises}")
 
 #: Smallest polar-angle distance between two sensors [deg]; closer sensors read the same pressure.
 MIN_SENSOR_SEPARATION_DEG = 0.05
@@ -155,19 +168,9 @@ def _fail(sec, key, bound, value):
     raise ConfigError(f"{sec}.{key} must be {need}, got {value!r}{why}")
 
 
+@_checks_scenario("Naming the key, its allowed range and unit, the value and why.")
 def check_bounds(scenario):
-    """Refuse the first numeric setting that is non-finite or outside :data:`BOUNDS`.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Read but not necessarily resolved.
-
-    Raises
-    ------
-    ConfigError
-        Naming the key, its allowed range and unit, the value and why.
-    """
+    """Refuse the first numeric setting that is non-finite or outside :data:`BOUNDS`."""
     import dataclasses
 
     for sec_field in dataclasses.fields(scenario):
@@ -193,19 +196,9 @@ def _circular_gap(a, b):
     return abs((a - b + 180.0) % 360.0 - 180.0)
 
 
+@_checks_scenario("Naming both keys and why they conflict.")
 def check_relations(scenario):
-    """Refuse settings that are each in bounds but contradict one another.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Read but not necessarily resolved.
-
-    Raises
-    ------
-    ConfigError
-        Naming both keys and why they conflict.
-    """
+    """Refuse settings that are each in bounds but contradict one another."""
     b, lib, s, f, mp = scenario.body, scenario.library, scenario.sensors, scenario.field, scenario.mapping
     if scenario.filter.moving_points in (1, 2):
         raise ConfigError(f"filter.moving_points must be 0 (chosen by the mode count) or at least 3, got {scenario.filter.moving_points}")

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+from .._docstrings import fill
 from ..errors import ConfigError
-from .bounds import check_bounds, check_relations
+from .bounds import SCENARIO_PARAMETER, check_bounds, check_relations
 from .budget import check_budget
 from .sections import CHOICES, PlacementSection, Scenario
 
 __all__ = ["validate", "check_within_library"]
 
 
+@fill(scenario=SCENARIO_PARAMETER)
 def validate(scenario: Scenario, parts=("library", "probes", "panels", "filter", "run")):
     """Check every setting that needs neither the body nor the POD: the one validation layer.
 
@@ -26,8 +28,7 @@ def validate(scenario: Scenario, parts=("library", "probes", "panels", "filter",
 
     Parameters
     ----------
-    scenario : Scenario
-        Read but not necessarily resolved.
+    {scenario}
     parts : sequence of str
         The parts whose cost is checked (:func:`~lateralline.scenario.budget.estimate_cost`).
 

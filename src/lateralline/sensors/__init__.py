@@ -26,6 +26,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ..bodies import Body
+from .._docstrings import fill
 from ..constants import WATER_DENSITY
 from ..errors import ConfigError
 from ..pod import POD
@@ -168,6 +169,16 @@ def _check_count(values):
         raise ConfigError(f"sensor positions must be finite numbers, got {values.tolist()}")
 
 
+#: The ``correlated`` flag of the whiteners of pressure differences.
+CORRELATED = """
+correlated : bool
+    True: the exact covariance ``B Sigma B^T`` of the differences (they
+    share sensors, so only N-1 of them are independent; pseudo-inverse).
+    False: the thesis' eq. 2.11, every pair independent with variance
+    ``sigma_i^2 + sigma_j^2`` (over-counts the information).
+"""
+
+
 @dataclass(frozen=True, eq=False)
 class NoiseModel:
     """Independent Gaussian noise on each sensor's pressure.
@@ -216,6 +227,7 @@ class NoiseModel:
         """
         return pressures + rng.normal(size=np.shape(pressures)) * self.sigma
 
+    @fill(correlated=CORRELATED)
     def whitener(self, available=None, correlated=True):
         """Matrix ``W`` with ``||W r||^2`` the Mahalanobis norm of a residual of the pairwise differences.
 
@@ -223,11 +235,7 @@ class NoiseModel:
         ----------
         available : numpy.ndarray of bool, shape (N,), optional
             Sensors that delivered a reading; pairs touching a missing one are dropped.
-        correlated : bool
-            True: the exact covariance ``B Sigma B^T`` of the differences (they
-            share sensors, so only N-1 of them are independent; pseudo-inverse).
-            False: the thesis' eq. 2.11, every pair independent with variance
-            ``sigma_i^2 + sigma_j^2`` (over-counts the information).
+        {correlated}
 
         Returns
         -------
@@ -294,6 +302,7 @@ class MeasurementModel(Protocol):
         """The outputs (K,) that use only the readings marked available in ``readings_ok`` (N,)."""
 
 
+@fill(correlated=CORRELATED)
 class PressureDifferences:
     """Pairwise differences of Bernoulli pressures predicted from a velocity POD (the thesis' measurement model).
 
@@ -309,11 +318,7 @@ class PressureDifferences:
         Noise on each sensor's pressure [Pa].
     density : float
         Fluid density [kg/m^3].
-    correlated : bool
-        True: the exact covariance ``B Sigma B^T`` of the differences (they
-        share sensors, so only N-1 of them are independent; pseudo-inverse).
-        False: the thesis' eq. 2.11, every pair independent with variance
-        ``sigma_i^2 + sigma_j^2`` (over-counts the information).
+    {correlated}
 
     Attributes
     ----------

@@ -21,6 +21,7 @@ from ..estimation import Estimator, OfflineModel
 from ..flow import TrueFlow
 from ..offline import build_model
 from ..scenario import Scenario, check_within_library
+from .estimation import check_run
 
 __all__ = ["ClosedLoopRun", "simulate_closed_loop", "ControlStudy", "build_control", "run_control_study"]
 
@@ -129,10 +130,7 @@ def simulate_closed_loop(model: OfflineModel, dynamics: RotationDynamics, contro
     ConfigError
         If the speed or duration is invalid or the gains destabilise the loop.
     """
-    if not speed > 0:
-        raise ConfigError(f"flow speed must be positive, got {speed!r} m/s")
-    if not duration >= 0:
-        raise ConfigError(f"duration must be non-negative, got {duration!r} s")
+    check_run(speed, duration)
     check_stability(dynamics, controller, speed)
     dt = controller.dt
     density = model.scenario.fluid.density_kg_m3

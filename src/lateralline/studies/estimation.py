@@ -21,7 +21,7 @@ from ..offline import build_model
 from ..pod import percent_error
 from ..scenario import Scenario, check_within_library
 
-__all__ = ["FIELD_TIMES_S", "EstimationRun", "simulate_estimation", "EstimationStudy", "rotation_of", "run_estimation_study"]
+__all__ = ["FIELD_TIMES_S", "EstimationRun", "check_run", "simulate_estimation", "EstimationStudy", "rotation_of", "run_estimation_study"]
 
 #: Instants at which the whole field is kept for the figures: the thesis' Table 4.1 times [s].
 FIELD_TIMES_S = (0.0, 1.25, 2.5, 3.75, 5.0)
@@ -105,6 +105,31 @@ class EstimationRun:
         return float(np.median(sel)) if sel.size else None
 
 
+def check_run(speed, duration, sample_rate=None):
+    """Refuse the settings of a simulated run that no run can have (every ``simulate_*`` checks them first).
+
+    Parameters
+    ----------
+    speed : float
+        Flow speed [m/s]; must be positive.
+    duration : float
+        Length of the run [s]; must be non-negative.
+    sample_rate : float, optional
+        Sample rate [Hz]; must be positive (not checked if None).
+
+    Raises
+    ------
+    ConfigError
+        Naming the first invalid value (speed, sample rate, duration).
+    """
+    if not speed > 0:
+        raise ConfigError(f"flow speed must be positive, got {speed!r} m/s")
+    if sample_rate is not None and not sample_rate > 0:
+        raise ConfigError(f"sample rate must be positive, got {sample_rate!r} Hz")
+    if not duration >= 0:
+        raise ConfigError(f"duration must be non-negative, got {duration!r} s")
+
+
 def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, speed, duration, sample_rate,
                         rng: np.random.Generator, progress=None, field_times=FIELD_TIMES_S):
     """Run the chapter-4 estimation study on an offline model.
@@ -141,12 +166,7 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
     ConfigError
         If the speed or sample rate is not positive or the duration negative.
     """
-    if not speed > 0:
-        raise ConfigError(f"flow speed must be positive, got {speed!r} m/s")
-    if not sample_rate > 0:
-        raise ConfigError(f"sample rate must be positive, got {sample_rate!r} Hz")
-    if not duration >= 0:
-        raise ConfigError(f"duration must be non-negative, got {duration!r} s")
+    check_run(speed, duration, sample_rate)
     pod, layout = model.pod, model.layout
     n_modes = model.n_modes
     density = model.scenario.fluid.density_kg_m3
