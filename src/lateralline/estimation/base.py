@@ -130,12 +130,23 @@ def whitened_measurement(model, z, cache=None):
 
 #: The parameters of every filter's ``predict`` and every transition model's ``step``.
 STEP_PARAMETERS = """
+Parameters
+----------
 dt : float
     Time step [s], non-negative.
 control : object, optional
     The known input over the step (e.g. the robot's turn rate [rad/s] for
     :class:`~lateralline.estimation.KnownRotation`); transition models
     without an input ignore it.
+"""
+
+#: The sections of every transition model's ``step``.
+STEP_SECTIONS = STEP_PARAMETERS + """
+Returns
+-------
+LinearStep
+    ``F``, ``b`` and ``C`` over the step
+    (:class:`~lateralline.estimation.transition.LinearStep`).
 """
 
 #: The sections of every filter's ``update``.
@@ -179,8 +190,6 @@ class Filter(Protocol):
     def predict(self, dt, control=None):
         """Propagate the posterior over one step through the transition model (eq. 2.12).
 
-        Parameters
-        ----------
         {parameters}
         """
 
@@ -241,8 +250,6 @@ class RecursiveFilter:
     def predict(self, dt, control=None):
         """Propagate the posterior over the transition model's step over ``dt`` (:meth:`Filter.predict`).
 
-        Parameters
-        ----------
         {parameters}
 
         Returns
@@ -294,17 +301,11 @@ class TransitionModel(Protocol):
     particle filters use ``F``, ``b`` and ``C`` directly.
     """
 
-    @fill(parameters=STEP_PARAMETERS)
+    @fill(step=STEP_SECTIONS)
     def step(self, dt, control=None):
         """The step over ``dt`` seconds.
 
-        Parameters
-        ----------
-        {parameters}
-
-        Returns
-        -------
-        lateralline.estimation.transition.LinearStep
+        {step}
         """
 
 

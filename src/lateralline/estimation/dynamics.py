@@ -21,7 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._docstrings import fill
 from ..errors import ConfigError
+from .base import STEP_SECTIONS
 from .transition import LinearStep, _check_std
 
 __all__ = ["KnownRotation", "LinearDynamics"]
@@ -109,19 +111,11 @@ class KnownRotation:
         rot = np.array([[c, -s], [s, c]])
         return np.eye(m.shape[0]) + m @ (rot - np.eye(2)) @ self._pinv
 
+    @fill(step=STEP_SECTIONS)
     def step(self, dt, control=None):
-        """Rotate by ``control * dt`` (the turn rate [rad/s] held over the step; None: no turn), then diffuse.
+        """Rotate by ``control * dt`` (``control``: the mean rate of change of the angle of attack over the step [rad/s]; None: no turn), then diffuse.
 
-        Parameters
-        ----------
-        dt : float
-            Time step [s].
-        control : float, optional
-            Mean rate of change of the angle of attack over the step [rad/s].
-
-        Returns
-        -------
-        LinearStep
+        {step}
         """
         f = self.matrix(0.0 if control is None else float(control) * dt)
         s = np.asarray(self.std_per_sqrt_s, dtype=float)
@@ -194,6 +188,7 @@ class LinearDynamics:
         cov = resid.T @ resid / max(resid.shape[0] - x0.shape[1], 1)
         return cls(matrix=sol[:-1].T.copy(), offset=sol[-1].copy(), cov=0.5 * (cov + cov.T), dt=float(dt))
 
+    @fill(step=STEP_SECTIONS)
     def step(self, dt, control=None):
         """The step over ``dt``: ``n = dt / self.dt`` applications of the model.
 
@@ -201,16 +196,9 @@ class LinearDynamics:
         offset and noise); otherwise ``A^n`` comes from the eigenvalues and
         the noise is ``C n`` (first order).
 
-        Parameters
-        ----------
-        dt : float
-            Time step [s].
-        control : object, optional
-            Ignored.
+        ``control`` is ignored.
 
-        Returns
-        -------
-        LinearStep
+        {step}
         """
         n = dt / self.dt
         a, b, c = (np.asarray(v, dtype=float) for v in (self.matrix, self.offset, self.cov))

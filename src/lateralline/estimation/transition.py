@@ -23,6 +23,7 @@ from scipy.special import ive
 
 from .._docstrings import fill
 from ..errors import ConfigError
+from .base import STEP_SECTIONS
 
 __all__ = ["LinearStep", "RandomWalk", "Static", "discrete_gaussian_kernel"]
 
@@ -201,19 +202,11 @@ class RandomWalk:
     def __post_init__(self):
         _check_std(self.std_per_sqrt_s, "diffusion standard deviations")
 
+    @fill(step=STEP_SECTIONS)
     def step(self, dt, control=None):
-        """``F = I``, ``b = 0``, ``C = diag(std^2 dt)``.
+        """``F = I``, ``b = 0``, ``C = diag(std^2 dt)`` (a random walk has no input).
 
-        Parameters
-        ----------
-        dt : float
-            Time step [s].
-        control : object, optional
-            Ignored (a random walk has no input).
-
-        Returns
-        -------
-        LinearStep
+        {step}
         """
         cache = self.__dict__.setdefault("_steps", {})
         if dt not in cache:
@@ -254,19 +247,11 @@ class Static:
 
     n_modes: int = 0
 
+    @fill(step=STEP_SECTIONS)
     def step(self, dt, control=None):
-        """``F = I``, ``b = 0``, ``C = 0``.
+        """``F = I``, ``b = 0``, ``C = 0`` whatever ``dt`` (no input).
 
-        Parameters
-        ----------
-        dt : float
-            Unused.
-        control : object, optional
-            Unused.
-
-        Returns
-        -------
-        LinearStep
+        {step}
         """
         o = int(self.n_modes)
         return LinearStep(np.eye(o), np.zeros(o), np.zeros((o, o)))
