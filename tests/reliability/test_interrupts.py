@@ -43,9 +43,10 @@ real_write, real_replace, writes = files.atomic_write, os.replace, []
 
 
 def atomic_write(path, writer):
-    writes.append(path)
-    if point == "write" and len(writes) == 2:
-        signal.raise_signal(sig)
+    if os.path.basename(os.path.dirname(path)).endswith(".tmp"):  # a file of the output, in its temporary directory
+        writes.append(path)
+        if point == "write" and len(writes) == 2:
+            signal.raise_signal(sig)
     return real_write(path, writer)
 
 
