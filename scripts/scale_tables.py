@@ -70,7 +70,26 @@ def targets(data):
             "Its cost is one product of the data with a 231 x 22 test matrix (2 D M l = 10^10 flops), the "
             "orthonormalisation of the 22 x 10^6 sketch, and one read for the energy; the second product pass of the "
             "textbook algorithm is replaced by a least-squares solve on ~170 leverage-sampled rows, valid because the "
-            "sketch is rank-deficient (the range is exact) and checked by the energy.", ""]
+            "sketch is rank-deficient (the range is exact) and checked by the energy.", ""] + _target_table(data, best, verdict)
+
+
+def _target_table(data, best, verdict):
+    """Issue 14's three POD targets, each with the figure measured and its reference from the same run."""
+    rows = [("10 leading modes of a 231 x 10^6 snapshot matrix < 0.5 s (one core)",
+             f"{_s(best['cpu_min_s'])} CPU, {_s(best['optimised_s'])} wall (`{best['label'].rsplit(', ', 1)[-1]}`)",
+             f"numpy's thin SVD: {_s(best['reference_s'])} wall", verdict)]
+    for r in _rows(data, "test_dask_equals_in_memory"):
+        rows.append(("dask POD equal to the in-memory one on a local cluster",
+                     f"{r['points']:,} x {r['snapshots']}: principal angle {r['max_angle_rad']:.1e} rad, singular values {r['max_rel_sv_error']:.1e}",
+                     f"numpy's thin SVD in memory, {_s(r['reference_s'])} (dask: {_s(r['optimised_s'])})",
+                     "met" if r["max_angle_rad"] < 1e-8 and r["max_rel_sv_error"] < 1e-10 else "not met"))
+    for r in _rows(data, "test_dask_larger_than_worker_memory"):
+        rows.append(("shown on a snapshot set larger than the workers' memory",
+                     f"{r['store_gb']:.2f} GB store ({r['speed_matrix_gb']:.2f} GB speed matrix) on {r['worker_limit']} workers: "
+                     f"{_s(r['optimised_s'])}, peak {r['worker_peak_mib']:.0f} MiB per worker", "–",
+                     "met" if r["worker_peak_mib"] < 600 else "not met"))
+    return ["| target | measured | reference, same run | reached |", "|---|---|---|---|",
+            *[f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows], ""]
 
 
 def leading_table(data):
