@@ -36,7 +36,8 @@ from ..io.arrays import read_npz
 from ..pod import POD, percent_error
 from ..sensors import LinearSensors, VelocityProbes
 
-__all__ = ["NEK5000_FILE", "find_nek5000", "load_nek5000", "wake_snapshots", "probe_ring", "WakeRun", "WakeStudy", "run_wake_study"]
+__all__ = ["NEK5000_FILE", "find_nek5000", "load_nek5000", "wake_snapshots", "probe_ring", "leading_phase_deg", "relative_rms_error",
+           "track", "WakeRun", "WakeStudy", "run_wake_study"]
 
 NEK5000_FILE = "cylinder-re100-nek5000/cyl_re100_nek_pod.npz"
 
@@ -169,8 +170,7 @@ class WakeRun:
 
     def coefficient_error(self, settle=0):
         """RMS coefficient error over the run (after ``settle`` samples), relative to the true coefficients' RMS."""
-        d = self.estimated[settle:] - self.true[settle:]
-        return float(np.sqrt(np.mean(np.sum(d**2, axis=1)) / np.mean(np.sum(self.true[settle:] ** 2, axis=1))))
+        return relative_rms_error(self.estimated[settle:], self.true[settle:])
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,8 +215,65 @@ class WakeStudy:
         return {"rows": [dict(zip(keys, row)) for row in self.table()], "settings": self.settings}
 
 
-def _phase(c):
+def relative_rms_error(estimated, true):
+    """RMS over time of the coefficient error's norm over the RMS of the true coefficients' norm.
+
+    Parameters
+    ----------
+    estimated, true : numpy.ndarray, shape (T, O)
+        Coefficient time series.
+
+    Returns
+    -------
+    float
+        ``sqrt(mean_t |est - true|^2 / mean_t |true|^2)`` (a fraction).
+    """
+    d = np.asarray(estimated) - np.asarray(true)
+    return float(np.sqrt(np.mean(np.sum(d**2, axis=1)) / np.mean(np.sum(np.asarray(true) ** 2, axis=1))))
+
+
+def leading_phase_deg(c):
+    """Phase of the leading mode pair, ``atan2(c_2, c_1)``.
+
+    Parameters
+    ----------
+    c : numpy.ndarray, shape (T, O)
+        Coefficients, O >= 2.
+
+    Returns
+    -------
+    numpy.ndarray, shape (T,)
+        [deg], in (-180, 180].
+    """
     return np.degrees(np.arctan2(c[:, 1], c[:, 0]))
+
+
+def track(kf, meas, readings, dt):
+    """Run a filter over a sequence of readings: update at the first sample, then predict and update.
+
+    Parameters
+    ----------
+    kf : Filter
+        A reset filter (e.g. :class:`~lateralline.estimation.KalmanFilter`).
+    meas : MeasurementModel
+        Turns one sample's readings into outputs (:meth:`observe`).
+    readings : numpy.ndarray, shape (T, N)
+        Noisy readings.
+    dt : float
+        Sample interval [s].
+
+    Returns
+    -------
+    numpy.ndarray, shape (T, O)
+        Posterior means.
+    """
+    est = []
+    for t in range(readings.shape[0]):
+        if t:
+            kf.predict(dt)
+        est.append(kf.update(meas.observe(readings[t])).mean)
+    return np.array(est)
+
 
 
 def _vorticity_grid(points, values, x, y):
@@ -314,14 +371,10 @@ def run_wake_study(path=None, n_probes=(2, 4, 8), sigmas=(0.01, 0.05, 0.1), n_mo
         kf = KalmanFilter(meas, lower, upper, fitted if motion == "fitted" else walk)
         kf.reset((prior_mean, prior_cov))
         noisy = readings + sigma * rng.normal(size=readings.shape)
-        est = np.empty_like(true_c)
-        for t in range(test):
-            if t:
-                kf.predict(dt)
-            est[t] = kf.update(meas.observe(noisy[t])).mean
+        est = track(kf, meas, noisy, dt)
         recon = pod.reconstruct_speed(est)
         ebar = percent_error(test_set.speed_field, recon, weights)
-        dphase = (_phase(est) - _phase(true_c) + 180.0) % 360.0 - 180.0
+        dphase = (leading_phase_deg(est) - leading_phase_deg(true_c) + 180.0) % 360.0 - 180.0
         runs.append(WakeRun(motion, n, float(sigma), test_set.times, true_c, est, ebar, dphase))
         if progress is not None:
             progress(k + 1, len(jobs))
@@ -337,7 +390,7 @@ def run_wake_study(path=None, n_probes=(2, 4, 8), sigmas=(0.01, 0.05, 0.1), n_mo
         est_uv = [(e[:p], e[p:]) for e in est_vec]
         w = _vorticity_grid(snaps.field_points, true_uv + est_uv, x, y)
         pictures = {"x": x, "y": y, "true": w[:4], "estimated": w[4:], "times": test_set.times[frames],
-                    "phases": _phase(chosen.true[frames]), "probes": probe_ring(chosen.n_probes, probe_radius),
+                    "phases": leading_phase_deg(chosen.true[frames]), "probes": probe_ring(chosen.n_probes, probe_radius),
                     "run": (chosen.n_probes, chosen.sigma)}
     settings = {"t_train": [float(snaps.times[0]), float(snaps.times[-1])], "t_test": [float(test_set.times[0]), float(test_set.times[-1])],
                 "dt": dt, "n_modes": n_modes, "probe_radius": probe_radius, "seed": seed, "train_snapshots": train,
