@@ -38,16 +38,17 @@ from ..errors import ConfigError, ModelFileError
 from ..estimation import KalmanFilter, LinearDynamics
 from ..flow.snapshots import SnapshotSet
 from ..io.arrays import read_npz
-from ..placement import COSTS, circular_distance_deg, linear_sensitivity, optimise_placement, placement_costs
+from ..placement import COSTS, circular_distance_deg, linear_sensitivity, optimise_placement, output_gramians, placement_costs
 from ..pod import POD, percent_error
 from ..sensors import PressureTaps
 from .wake import leading_phase_deg, relative_rms_error, track
 
 __all__ = [
     "OPENFOAM_WAKE_FILE", "load_openfoam_wake", "dynamics_strouhal", "wall_pressure_strouhal", "even_layout",
-    "TapLayout", "TapRun", "WakeTapStudy", "run_wake_taps_study",
+    "leading_pair_cost", "TapLayout", "TapRun", "WakeTapStudy", "run_wake_taps_study",
 ]
 
+_ORDER = ("observability", "leading pair", "even")
 OPENFOAM_WAKE_FILE = Path(__file__).resolve().parents[1] / "data" / "cylinder_re100_openfoam.npz"
 
 
@@ -177,7 +178,8 @@ class TapLayout:
     Parameters
     ----------
     kind : str
-        ``"observability"`` (optimised) or ``"even"``.
+        ``"observability"`` (the criterion over all coefficients),
+        ``"leading pair"`` (the Cramér-Rao bound of the leading pair only) or ``"even"``.
     n_taps : int
     angles_deg : tuple of float
         Wall angles from the rear stagnation point, counter-clockwise [deg].
@@ -259,9 +261,10 @@ class WakeTapStudy:
         Returns
         -------
         list of tuple
-            ``(kind, N, noise, coef mean [%], coef sd, phase mean [deg], phase sd, Ē mean [%], Ē sd)``.
+            ``(kind, N, noise, coef mean [%], coef sd, phase mean [deg], phase sd, Ē mean [%], Ē sd)``,
+        by noise, N and kind (observability, leading pair, even).
         """
-        keys = sorted({(r.kind, r.n_taps, r.noise) for r in self.runs}, key=lambda k: (k[2], k[1], k[0] != "observability"))
+        keys = sorted({(r.kind, r.n_taps, r.noise) for r in self.runs}, key=lambda k: (k[2], k[1], _ORDER.index(k[0])))
         out = []
         for key in keys:
             rs = [r for r in self.runs if (r.kind, r.n_taps, r.noise) == key]
@@ -277,19 +280,45 @@ class WakeTapStudy:
                 "ebar_pct", "ebar_sd")
         return {"rows": [dict(zip(keys, row)) for row in self.table()],
                 "layouts": [{"layout": k, "n_taps": n, "angles_deg": list(v.angles_deg), "cost": v.cost, "method": v.method}
-                            for (k, n), v in sorted(self.layouts.items(), key=lambda kv: (kv[0][1], kv[0][0]))],
+                            for (k, n), v in sorted(self.layouts.items(), key=lambda kv: (kv[0][1], _ORDER.index(kv[0][0])))],
                 "strouhal": self.strouhal, "floor_ebar_pct": self.floor_ebar,
                 "energy_fraction": self.energy_fraction[: self.settings.get("n_modes", 8)].tolist(), "settings": self.settings}
 
 
+def leading_pair_cost(sens, placements):
+    """``log`` of the trace of the leading pair's block of ``W^-1`` (its Cramér-Rao bound): the shedding phase's criterion.
+
+    Parameters
+    ----------
+    sens : SurfaceSensitivity
+    placements : array_like of int, shape (P, N)
+
+    Returns
+    -------
+    numpy.ndarray, shape (P,)
+        Lower is better; ``inf`` where the Gramian is singular.
+    """
+    w = output_gramians(sens, placements)
+    lam = np.linalg.eigvalsh(w)
+    ok = lam[:, 0] > 1e-12 * np.maximum(lam[:, -1], 1e-300)
+    inv = np.linalg.inv(np.where(ok[:, None, None], w, np.eye(w.shape[-1])))
+    with np.errstate(invalid="ignore"):
+        return np.where(ok, np.log(np.abs(inv[:, 0, 0] + inv[:, 1, 1])), np.inf)
+
+
 def _place(sens, theta_deg, n, criterion, min_sep, rng):
+    """The layouts of N taps: ``{kind: (TapLayout, indices)}``, each scored by ``criterion``."""
     def cost(idx):
         return placement_costs(sens, idx, average="gramian", thesis=False)[COSTS[criterion]]
 
-    opt = optimise_placement(cost, theta_deg, n, min_sep, rng=rng)
-    even = even_layout(n, theta_deg)
-    return (TapLayout("observability", n, tuple(float(a) for a in opt.angles_deg), float(opt.cost), opt.method), opt.indices,
-            TapLayout("even", n, tuple(float(a) for a in np.sort(theta_deg[even])), float(cost(even[None])[0]), "even"), np.sort(even))
+    out = {}
+    for kind, fn in (("observability", cost), ("leading pair", lambda idx: leading_pair_cost(sens, idx))):
+        opt = optimise_placement(fn, theta_deg, n, min_sep, rng=rng)
+        out[kind] = (TapLayout(kind, n, tuple(float(a) for a in opt.angles_deg), float(cost(opt.indices[None])[0]), opt.method),
+                     np.sort(opt.indices))
+    even = np.sort(even_layout(n, theta_deg))
+    out["even"] = (TapLayout("even", n, tuple(float(a) for a in theta_deg[even]), float(cost(even[None])[0]), "even"), even)
+    return out
 
 
 def run_wake_taps_study(path=None, n_taps=(2, 3, 4, 5, 6, 7, 8), noise=(0.01, 0.05, 0.1), seeds=(0, 1, 2, 3, 4), n_modes=8,
@@ -359,9 +388,9 @@ def run_wake_taps_study(path=None, n_taps=(2, 3, 4, 5, 6, 7, 8), noise=(0.01, 0.
     rng = np.random.default_rng(int(seeds[0]))
     layouts, chosen = {}, {}
     for n in n_taps:
-        best, best_idx, even, even_idx = _place(sens, theta_deg, n, criterion, min_separation_deg, rng)
-        layouts[("observability", n)], layouts[("even", n)] = best, even
-        chosen[n] = {"observability": np.sort(best_idx), "even": even_idx}
+        placed = _place(sens, theta_deg, n, criterion, min_separation_deg, rng)
+        layouts.update({(kind, n): lay for kind, (lay, _) in placed.items()})
+        chosen[n] = {kind: idx for kind, (_, idx) in placed.items()}
     span = np.ptp(c_train, axis=0)
     lower, upper = c_train.min(axis=0) - span, c_train.max(axis=0) + span
     prior = (c_train.mean(axis=0), np.cov(c_train.T))

@@ -8,7 +8,9 @@ from .common import panels
 
 __all__ = ["plot_wake_taps", "plot_wake_taps_series", "plot_viscous_placement"]
 
-_STYLE = {"observability": ("-", "o"), "even": ("--", "s")}
+_STYLE = {"observability": ("-", "o"), "leading pair": (":", "^"), "even": ("--", "s")}
+_TAP_COLOUR = {"observability": "C3", "leading pair": "C2", "even": "0.3"}
+_OFFSET = {"observability": -0.2, "leading pair": 0.0, "even": 0.2}
 
 
 def plot_wake_taps(study, axes=None):
@@ -47,9 +49,8 @@ def plot_wake_taps(study, axes=None):
     a = ax[1, 1]
     for (kind, n), lay in sorted(study.layouts.items()):
         ls, mk = _STYLE[kind]
-        off = -0.12 if kind == "observability" else 0.12
-        a.plot(np.mod(np.array(lay.angles_deg) + 180.0, 360.0) - 180.0, np.full(len(lay.angles_deg), n + off), mk,
-               mfc="C3" if kind == "observability" else "none", mec="C3" if kind == "observability" else "0.3", ms=5,
+        a.plot(np.mod(np.array(lay.angles_deg) + 180.0, 360.0) - 180.0, np.full(len(lay.angles_deg), n + _OFFSET[kind]), mk,
+               mfc="none" if kind == "even" else _TAP_COLOUR[kind], mec=_TAP_COLOUR[kind], ms=5,
                label=kind if n == min(k[1] for k in study.layouts) else None)
     a.set_xlim(-180, 180)
     a.set_xticks(np.arange(-180, 181, 45))
