@@ -29,23 +29,29 @@ def plot_wake_taps(study, axes=None):
     """
     fig, ax = panels(axes, 2, 2, figsize=(11, 8))
     ax = np.asarray(ax).reshape(2, 2)
+    from matplotlib.ticker import MaxNLocator
+
     rows = study.table()
     levels = sorted({r[2] for r in rows})
-    colours = {lv: f"C{k}" for k, lv in enumerate(levels)}
+    dashes = dict(zip(levels, ["-", "--", ":", "-."] * 4))
     for lv in levels:
-        for kind, (ls, mk) in _STYLE.items():
+        for kind, (_, mk) in _STYLE.items():
             sel = [r for r in rows if r[0] == kind and r[2] == lv]
+            if not sel:
+                continue
             n = [r[1] for r in sel]
-            for a, col, unit in ((ax[0, 0], 3, ""), (ax[0, 1], 5, ""), (ax[1, 0], 7, "")):
-                a.errorbar(n, [r[col] for r in sel], yerr=[r[col + 1] for r in sel], ls=ls, marker=mk, color=colours[lv], ms=4,
-                           capsize=2, label=f"{kind}, noise {100 * lv:g} %")
+            for a, col in ((ax[0, 0], 3), (ax[0, 1], 5), (ax[1, 0], 7)):
+                a.errorbar(n, [r[col] for r in sel], yerr=[r[col + 1] for r in sel], ls=dashes[lv], marker=mk, color=_TAP_COLOUR[kind], ms=4,
+                           capsize=2, lw=1.2, label=f"{kind}, noise {100 * lv:g} % of ½ρU²")
     ax[1, 0].axhline(study.floor_ebar, color="k", lw=0.8, ls=":", label="projection floor")
     for a, label in ((ax[0, 0], "coefficient error [%]"), (ax[0, 1], "median |phase error|, leading pair [deg]"),
                      (ax[1, 0], "median Ē of the speed [%]")):
         a.set_xlabel("taps N")
         a.set_ylabel(label)
         a.grid(alpha=0.3)
-    ax[0, 0].legend(fontsize=7, ncol=2)
+        a.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax[0, 0].legend(fontsize=6, ncol=2)
+    ax[1, 0].legend(handles=[ax[1, 0].lines[-1]], fontsize=7)
     a = ax[1, 1]
     for (kind, n), lay in sorted(study.layouts.items()):
         ls, mk = _STYLE[kind]
@@ -56,6 +62,7 @@ def plot_wake_taps(study, axes=None):
     a.set_xticks(np.arange(-180, 181, 45))
     a.set_xlabel("tap angle from the rear stagnation point, counter-clockwise [deg]")
     a.set_ylabel("taps N")
+    a.yaxis.set_major_locator(MaxNLocator(integer=True))
     a.legend(fontsize=7)
     a.grid(alpha=0.3)
     fig.tight_layout()
@@ -84,7 +91,7 @@ def plot_wake_taps_series(study, axes=None):
         ax[k].plot(s["times"], s["true"][:, k], "k-", lw=1.5, label="CFD, projected")
         for kind, (ls, _) in _STYLE.items():
             if kind in s:
-                ax[k].plot(s["times"], s[kind][:, k], ls, lw=1, label=f"{kind} taps")
+                ax[k].plot(s["times"], s[kind][:, k], ls, color=_TAP_COLOUR[kind], lw=1.2, label=f"{kind} taps")
         ax[k].set_xlabel("time [s] (D = 1 m, U = 1 m/s)")
         ax[k].set_ylabel(f"coefficient c{k + 1} [joint POD units]")
         ax[k].set_title(f"N = {n}, noise {100 * lv:g} % of ½ρU², seed {study.settings['seeds'][0]}", fontsize=9)
