@@ -340,14 +340,15 @@ def run_viscous_placement_study(sc: Scenario, path=None, n_modes=2, subtract_mea
     """
     p = sc.placement
     lib, meta, dropped = load_viscous_library(path)
-    pot_sc = dataclasses.replace(sc, placement=dataclasses.replace(p, mc_seeds=0))
-    potential = run_placement_study(pot_sc)
     pod = POD("joint", subtract_mean=subtract_mean).fit(lib)
     if not 1 <= n_modes <= min(pod.n_available, p.n_sensors - 1):
         raise ConfigError(f"n_modes must be between 1 and {min(pod.n_available, p.n_sensors - 1)}, got {n_modes}")
     hit = np.flatnonzero((np.abs(lib.speed - p.nominal_speed_m_s) < 1e-6) & (np.abs(np.degrees(lib.alpha) - p.nominal_alpha_deg) < 1e-6))
     if not hit.size:
         raise ConfigError(f"the nominal point Q = {p.nominal_speed_m_s} m/s, alpha = {p.nominal_alpha_deg} deg is not a converged case of the viscous library")
+    if mc_seeds < 1 or mc_samples < 1:
+        raise ConfigError(f"the Monte Carlo needs at least one seed and one sample, got {mc_seeds} and {mc_samples}")
+    potential = run_placement_study(dataclasses.replace(sc, placement=dataclasses.replace(p, mc_seeds=0)))
     library = pod.coefficients_[:, :n_modes]
     sigma = float(build_noise(potential.scenario, 1).sigma[0])
     gamma = potential.sweeps["nominal"].gamma_deg
