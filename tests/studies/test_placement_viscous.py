@@ -73,5 +73,7 @@ def test_noise_free_model_readings_recover_the_projection(library):
 def test_bad_settings_fail_before_anything_runs(bad):
     with pytest.raises(ConfigError):
         run_viscous_placement_study(load_scenario("joukowski"), **bad)
+    with pytest.raises(ConfigError, match="Joukowski foil"):
+        run_viscous_placement_study(load_scenario("circle"))
     with pytest.raises(ConfigError, match="nominal"):
         run_viscous_placement_study(load_scenario("joukowski", ["placement.nominal_alpha_deg=2"]))

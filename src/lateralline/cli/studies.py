@@ -146,10 +146,24 @@ def cp(
 
 @app.command("place-sensors")
 @_friendly
-def place_sensors(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False, force: ForceOpt = False):
+def place_sensors(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_json: JsonOpt = False, force: ForceOpt = False,
+                  viscous: bool = typer.Option(False, "--viscous", help="Compare with placement on the shipped viscous (SST) library of the default foil.")):
     """Sensor placement by empirical observability (thesis sec. 3.3), checked by Monte Carlo estimation."""
     from ..studies import run_placement_study
     from ..studies.thesis import FIG_3_4_OPTIMA_DEG
+
+    if viscous:
+        from ..studies.placement_viscous import run_viscous_placement_study
+        from .text import viscous_placement_lines
+
+        def write_viscous(study, out):
+            from ..viz.wake_taps import plot_viscous_placement
+
+            _save_fig(plot_viscous_placement(study), out / "viscous_placement.png")
+
+        _study(scenario, set_, out, as_json, lambda sc: run_viscous_placement_study(sc, progress=_progress("potential-flow runs")), write_viscous,
+               viscous_placement_lines, kind="place-sensors", force=force)
+        return
 
     def write(study, out):
         from .. import viz

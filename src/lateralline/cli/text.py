@@ -7,7 +7,7 @@ import numpy as np
 from ..studies.thesis import FIG_3_4_OPTIMA_DEG, TABLE_3_1
 from .app import _at_times
 
-__all__ = ["pod_lines", "estimate_lines", "control_lines", "mapping_lines", "cp_lines", "placement_lines"]
+__all__ = ["pod_lines", "estimate_lines", "control_lines", "mapping_lines", "cp_lines", "placement_lines", "viscous_placement_lines"]
 
 
 def pod_lines(study, other):
@@ -185,4 +185,37 @@ def placement_lines(study):
         lines.append("Spearman rank correlation of index with mean Ē (positive: the index is useful)")
         for key, row in study.correlations.items():
             lines.append(f"  {key:>24}: rho = {row['ebar_rho']:+.2f} (p = {row['ebar_p']:.2g}), alpha rho = {row['alpha_rho']:+.2f}")
+    return lines
+
+
+def viscous_placement_lines(study):
+    """Best symmetric angles in potential and viscous flow, the cost of swapping them, and the Monte Carlo table.
+
+    Parameters
+    ----------
+    study : ViscousPlacementStudy
+        From :func:`~lateralline.studies.placement_viscous.run_viscous_placement_study`.
+
+    Returns
+    -------
+    list of str
+    """
+    st = study.settings
+
+    def pair(b):
+        return "(infinite)" if b is None else f"{b[0]:g} / {b[1]:g}"
+
+    def pct(v):
+        return "-" if v is None else f"{v:.1f} %"
+
+    lines = [f"viscous library: {st['cases']} converged cases ({len(study.dropped)} left out), joint POD, {st['n_modes']} modes; "
+             f"noise {st['sigma_pa']:g} Pa",
+             "scoring | index | potential best | viscous best | potential best in viscous | viscous best in potential (percentiles)"]
+    for r in study.comparison():
+        lines.append(f"{r['scoring']} | {r['index']} | {pair(r['potential_best'])} | {pair(r['viscous_best'])} | "
+                     f"{pct(r['potential_best_in_viscous'])} | {pct(r['viscous_best_in_potential'])}")
+    lines.append("sensors [deg] | viscous held-out CFD Ebar [%] | viscous noise-only Ebar [%] | potential Ebar [%] | why")
+    for r in study.summary()["monte_carlo"]:
+        pot = f"{r['potential_ebar_mean']:.2f}" if "potential_ebar_mean" in r else "-"
+        lines.append(f"{', '.join(f'{a:g}' for a in r['angles_deg'])} | {r['viscous_ebar_mean']:.2f} | {r['noise_only_ebar_mean']:.2f} | {pot} | {r['label']}")
     return lines

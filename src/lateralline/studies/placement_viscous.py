@@ -336,10 +336,15 @@ def run_viscous_placement_study(sc: Scenario, path=None, n_modes=2, subtract_mea
     Raises
     ------
     ConfigError
-        If the nominal point is not a converged library case or the mode count does not fit.
+        If the scenario's body is not the library's foil, the nominal point is not a converged library case
+        or the mode count does not fit.
     """
     p = sc.placement
     lib, meta, dropped = load_viscous_library(path)
+    body = meta.get("body", {})
+    if sc.body.kind != "joukowski" or abs(sc.body.chord_m - body.get("chord_m", -1)) > 1e-6 or abs(sc.body.thickness_m - body.get("thickness_m", -1)) > 1e-6:
+        raise ConfigError(f"the viscous library is for a {body.get('chord_m', '?')} m x {body.get('thickness_m', '?')} m Joukowski foil; "
+                          f"the scenario's body is a {sc.body.kind} (chord {sc.body.chord_m} m, thickness {sc.body.thickness_m} m)")
     pod = POD("joint", subtract_mean=subtract_mean).fit(lib)
     if not 1 <= n_modes <= min(pod.n_available, p.n_sensors - 1):
         raise ConfigError(f"n_modes must be between 1 and {min(pod.n_available, p.n_sensors - 1)}, got {n_modes}")
