@@ -30,10 +30,11 @@ import numpy as np
 
 from ..errors import ConfigError, ModelFileError
 from ..estimation import KalmanFilter, Static
+from ..flow import TrueFlow
 from ..flow.snapshots import SnapshotSet
 from ..io.arrays import read_npz
-from ..offline import build_noise
-from ..placement import COSTS, linear_sensitivity, optimise_placement, placement_costs, sweep_symmetric
+from ..offline import build_noise, circulation_of
+from ..placement import COSTS, linear_sensitivity, optimise_placement, placement_costs, surface_sensitivity, sweep_symmetric
 from ..pod import POD, percent_error
 from ..scenario import Scenario
 from ..sensors import PressureTaps
@@ -216,6 +217,9 @@ class ViscousPlacementStudy:
         The viscous joint POD's energy fractions.
     dropped : list of str
         Non-converged library cases left out.
+    potential_same : dict of str to PlacementSweep
+        The potential-flow envelope sweeps (``"envelope_W"``, ``"envelope_mean"``)
+        over the viscous library's own flow conditions.
     settings : dict
         Modes, noise, seeds, samples, cases.
     """
@@ -230,6 +234,7 @@ class ViscousPlacementStudy:
     floor: float
     energy_fraction: np.ndarray
     dropped: list
+    potential_same: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
 
     def comparison(self, keys=("I1", "I3", "neg_log_min_eig", "log_trace_inv")):
@@ -245,11 +250,14 @@ class ViscousPlacementStudy:
         list of dict
             Per scoring and index: ``potential_best``/``viscous_best`` ``(gamma_1, gamma_2)``
             [deg] or None, and the percentile (share of feasible placements
-            scoring strictly better) of each world's best in the other world's map.
+            scoring strictly better) of each world's best in the other world's map;
+            the ``"(same conditions)"`` scorings average the potential flow over
+            the viscous library's (Q, alpha) only.
         """
         out = []
-        for name in self.sweeps:
-            ps, vs = self.potential.sweeps[name], self.sweeps[name]
+        pairs = [(name, self.potential.sweeps[name], self.sweeps[name]) for name in self.sweeps]
+        pairs += [(f"{name} (same conditions)", sweep, self.sweeps[name]) for name, sweep in self.potential_same.items()]
+        for name, ps, vs in pairs:
             for key in keys:
                 pb, vb = ps.best[key], vs.best[key]
                 out.append({"scoring": name, "index": key, "potential_best": None if pb is None else pb[:2],
@@ -286,6 +294,15 @@ def _percentile(sweep, key, best):
     if not np.isfinite(value):
         return 100.0
     return float(100.0 * np.mean(v[ok] < value - 1e-12 * max(1.0, abs(value))))
+
+
+def _potential_envelope(potential, lib, grid, gamma, sigma):
+    """The potential-flow envelope sweeps over the viscous library's own (Q, alpha) conditions."""
+    sc, pod, p = potential.scenario, potential.pod, potential.scenario.placement
+    flow = TrueFlow(potential.body, potential.snapshots.points(), np.zeros(0), circulation_of(sc, potential.body))
+    lam = np.array([pod.transform(pod.field_vectors(*flow.field(q, a)), sc.pod.n_modes) for q, a in zip(lib.speed, lib.alpha)])
+    sens = surface_sensitivity(pod, grid, lam, potential.epsilon, sigma, sc.fluid.density_kg_m3)
+    return {name: sweep_symmetric(sens, gamma, p.min_separation_deg, p.weights, average) for name, key, average in SCORINGS if key == "envelope"}
 
 
 def _layout_candidates(potential, sweeps, optima, scenario_deg):
@@ -361,6 +378,7 @@ def run_viscous_placement_study(sc: Scenario, path=None, n_modes=2, subtract_mea
     grid = np.unique(np.round(np.mod(np.concatenate([gamma, 360.0 - gamma, arc]), 360.0), 9))
     sens = viscous_sensitivities(pod, grid, library[hit[0]], library, p.epsilon_fraction, sigma)
     sweeps = {name: sweep_symmetric(sens[key], gamma, p.min_separation_deg, p.weights, average) for name, key, average in SCORINGS}
+    potential_same = _potential_envelope(potential, lib, grid, gamma, sigma)
     rng = np.random.default_rng(sc.run.seed)
     optima = {}
     for name, key, average in (SCORINGS[0], SCORINGS[2]):
@@ -393,4 +411,5 @@ def run_viscous_placement_study(sc: Scenario, path=None, n_modes=2, subtract_mea
                 "nominal_case": [float(lib.speed[hit[0]]), float(np.degrees(lib.alpha[hit[0]]))], "grid": [int(lib.x.size), int(lib.y.size)],
                 "separation_deg": p.min_separation_deg, "gamma_deg": [float(gamma[0]), float(gamma[-1])], "criterion": p.criterion,
                 "solver": meta.get("solver", "")}
-    return ViscousPlacementStudy(potential, sweeps, optima, candidates, v_ebar, n_ebar, p_ebar, floor, pod.energy_fraction_, dropped, settings)
+    return ViscousPlacementStudy(potential, sweeps, optima, candidates, v_ebar, n_ebar, p_ebar, floor, pod.energy_fraction_, dropped,
+                                  potential_same, settings)
