@@ -57,7 +57,7 @@ def test_even_layout_is_symmetric_about_the_wake_axis():
 
 
 def test_observability_layout_tracks_better_than_even_on_held_out_data():
-    study = run_wake_taps_study(n_taps=(3,), noise=(0.01,), seeds=(0, 1, 2, 3, 4))
+    study = run_wake_taps_study(n_taps=(2,), noise=(0.01,), seeds=(0, 1, 2, 3, 4))
     err = {k: np.array([r.coefficient_error for r in study.runs if r.kind == k]) for k in ("observability", "even")}
     assert study.settings["t_test"][0] > study.settings["t_train"][1]  # tested after the training period
     assert (err["observability"] < err["even"]).sum() >= 4
