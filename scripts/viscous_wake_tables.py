@@ -1,6 +1,6 @@
 """Regenerate docs/results/viscous_wake.md: study C (the OpenFOAM cylinder wake from surface pressure taps) and placement in viscous flow.
 
-Run: python scripts/viscous_wake_tables.py            (about ten minutes on one core)
+Run: python scripts/viscous_wake_tables.py            (about five minutes on one core)
      python scripts/viscous_wake_tables.py wake       (study C only, under a minute)
      python scripts/viscous_wake_tables.py placement  (placement only)
 Prints Markdown, writes it between the page's ``generated`` markers (scripts/pages.py)
