@@ -1,0 +1,1 @@
+"""Flow computations beyond potential flow."""

@@ -1,0 +1,502 @@
+"""Two-dimensional OpenFOAM meshes (one cell thick) around any body outline.
+
+Two generators:
+
+- :func:`gmsh_mesh`: any outline. gmsh's Python API meshes the plane between
+  the body and a circular far field (radius ``far_radius * L`` around the
+  body's centroid) with a quad-dominant mesh, quad boundary-layer cells on the
+  body (first cell height, growth ratio, total thickness), an optional wake
+  refinement box, and extrudes it one cell in z; ``gmshToFoam`` converts it.
+- :func:`circle_ogrid_mesh`: a structured ``blockMesh`` O-grid for a circle.
+
+Both leave patches ``body`` (``wall``), ``farfield`` (``patch``) and
+``frontAndBack`` (``empty``), run ``checkMesh`` and return its numbers as a
+:class:`MeshInfo`; the geometry of the mesh is kept in
+``constant/lateralline_mesh.json`` for the readers.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lateralline.errors import ConfigError, GeometryError
+
+from .foamdict import write_foam_dict
+from .geometry import as_outline, polygon_area, polygon_centroid, resample_outline
+from .run import OpenFOAMError, atomic_write_json, atomic_write_text, run_foam
+
+__all__ = ["Resolution", "resolution", "MeshInfo", "gmsh_mesh", "circle_ogrid_mesh", "check_mesh", "read_mesh_meta"]
+
+META = "lateralline_mesh.json"
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """Mesh resolution, lengths relative to the body's characteristic length L.
+
+    Attributes
+    ----------
+    n_wall : int
+        Wall faces around the body (cells around).
+    first_layer : float
+        First cell height at the wall / L.
+    growth : float
+        Growth ratio of the boundary-layer cells.
+    layer_thickness : float
+        Total thickness of the boundary-layer (quad) region / L.
+    far_radius : float
+        Far-field radius / L, around the outline's centroid.
+    far_size : float
+        Cell size at the far field / L.
+    wake_length : float
+        Length of the wake refinement box behind the body / L (0: none).
+    wake_half_width : float
+        Half width of the wake box / L.
+    wake_size : float
+        Cell size in the wake box / L.
+    thickness : float
+        Span of the one-cell-thick mesh / L.
+    """
+
+    n_wall: int = 160
+    first_layer: float = 3e-4
+    growth: float = 1.15
+    layer_thickness: float = 0.03
+    far_radius: float = 25.0
+    far_size: float = 2.5
+    wake_length: float = 3.0
+    wake_half_width: float = 0.3
+    wake_size: float = 0.04
+    thickness: float = 0.1
+
+    def __post_init__(self):
+        for k, v in asdict(self).items():
+            if not np.isfinite(v) or v < 0 or (v == 0 and k not in ("wake_length",)):
+                raise ConfigError(f"mesh resolution {k} = {v!r} must be positive")
+        if self.growth < 1.0:
+            raise ConfigError(f"mesh resolution growth = {self.growth!r} must be >= 1")
+        if self.n_wall < 8:
+            raise ConfigError(f"mesh resolution n_wall = {self.n_wall!r} must be >= 8")
+
+
+_PRESETS = {
+    "quick": dict(n_wall=48, growth=1.3, layer_thickness=0.06, far_radius=8.0, far_size=1.5, wake_length=0.0),
+    "medium": dict(n_wall=160, growth=1.15, far_radius=25.0, far_size=2.5, wake_length=3.0, wake_size=0.04),
+    "fine": dict(n_wall=320, growth=1.1, far_radius=30.0, far_size=3.0, wake_length=5.0, wake_size=0.03,
+                 wake_half_width=0.4),
+}
+_FIRST = {"rans": {"quick": 2e-3, "medium": 3e-4, "fine": 1.5e-4},
+          "laminar": {"quick": 1e-2, "medium": 4e-3, "fine": 2e-3}}
+_LAYER = {"rans": 0.03, "laminar": 0.08}
+
+
+def resolution(name="medium", regime="rans", **overrides):
+    """A preset mesh resolution.
+
+    Parameters
+    ----------
+    name : {"quick", "medium", "fine"}
+        ``quick`` (about 2 000 cells, for tests), ``medium`` or ``fine``.
+    regime : {"rans", "laminar"}
+        Sets the first cell height: y+ of order 1 for RANS at Re ~ 5e4
+        (``medium``: 3e-4 L), or a laminar boundary layer at Re ~ 100.
+    **overrides
+        Any :class:`Resolution` field.
+
+    Returns
+    -------
+    Resolution
+        The settings.
+    """
+    if name not in _PRESETS:
+        raise ConfigError(f"unknown mesh resolution {name!r}; choose one of {sorted(_PRESETS)}")
+    if regime not in _FIRST:
+        raise ConfigError(f"unknown flow regime {regime!r}; choose 'rans' or 'laminar'")
+    kw = dict(_PRESETS[name], first_layer=_FIRST[regime][name])
+    if name != "quick":
+        kw["layer_thickness"] = _LAYER[regime]
+    kw.update(overrides)
+    try:
+        return Resolution(**kw)
+    except TypeError as exc:
+        raise ConfigError(f"bad mesh resolution override: {exc}") from None
+
+
+@dataclass(frozen=True)
+class MeshInfo:
+    """A mesh and its ``checkMesh`` quality numbers.
+
+    Attributes
+    ----------
+    cells : int
+        Number of cells.
+    wall_faces : int
+        Faces on the body patch (cells around the body).
+    max_non_orthogonality : float
+        Largest face non-orthogonality [deg].
+    max_skewness : float
+        Largest face skewness.
+    max_aspect_ratio : float
+        Largest cell aspect ratio.
+    ok : bool
+        ``checkMesh`` printed "Mesh OK.".
+    failures : tuple of str
+        The ``***`` lines of failed checks.
+    length : float
+        Characteristic length L [m].
+    thickness : float
+        Span of the mesh [m] (cell area = volume / thickness).
+    far_radius : float
+        Far-field radius [m].
+    first_layer : float
+        First cell height at the wall [m].
+    generator : str
+        ``"gmsh"`` or ``"blockMesh"``.
+    """
+
+    cells: int
+    wall_faces: int
+    max_non_orthogonality: float
+    max_skewness: float
+    max_aspect_ratio: float
+    ok: bool
+    failures: tuple = field(default_factory=tuple)
+    length: float = float("nan")
+    thickness: float = float("nan")
+    far_radius: float = float("nan")
+    first_layer: float = float("nan")
+    generator: str = ""
+
+
+def _minimal_system(case):
+    sysdir = Path(case) / "system"
+    if not (sysdir / "controlDict").is_file():
+        write_foam_dict(sysdir / "controlDict", "controlDict",
+                        {"application": "simpleFoam", "startFrom": "startTime", "startTime": 0, "stopAt": "endTime",
+                         "endTime": 1, "deltaT": 1, "writeControl": "timeStep", "writeInterval": 1})
+    if not (sysdir / "fvSchemes").is_file():
+        write_foam_dict(sysdir / "fvSchemes", "fvSchemes",
+                        {k: {"default": v} for k, v in [("ddtSchemes", "steadyState"), ("gradSchemes", "Gauss linear"),
+                                                         ("divSchemes", "none"), ("laplacianSchemes", "Gauss linear corrected"),
+                                                         ("interpolationSchemes", "linear"), ("snGradSchemes", "corrected")]})
+    if not (sysdir / "fvSolution").is_file():
+        write_foam_dict(sysdir / "fvSolution", "fvSolution", {})
+
+
+def _num(pattern, text, default=float("nan")):
+    m = re.search(pattern, text)
+    return float(m.group(1)) if m else default
+
+
+def check_mesh(case_dir, meta=None):
+    """Run ``checkMesh`` on a case and parse its quality numbers.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        The case (with ``constant/polyMesh``).
+    meta : dict, optional
+        Mesh geometry (``length``, ``thickness``, ``far_radius``,
+        ``first_layer``, ``generator``) to store in the result; default read
+        from ``constant/lateralline_mesh.json`` if present.
+
+    Returns
+    -------
+    MeshInfo
+        Cells, wall faces, worst non-orthogonality, skewness, aspect ratio and
+        whether all checks passed.
+    """
+    text = run_foam("checkMesh", case_dir, check=False)
+    mc = re.search(r"^\s*cells:\s+(\d+)", text, re.M)
+    cells = int(mc.group(1)) if mc else -1
+    m = re.search(r"^\s*body\s+(\d+)\s+\d+\s", text, re.M)
+    meta = read_mesh_meta(case_dir) if meta is None else meta
+    return MeshInfo(
+        cells=cells,
+        wall_faces=int(m.group(1)) if m else -1,
+        max_non_orthogonality=_num(r"non-orthogonality Max:\s*([-+\deE.]+)", text),
+        max_skewness=_num(r"Max skewness = ([-+\deE.]+)", text),
+        max_aspect_ratio=_num(r"Max aspect ratio = ([-+\deE.]+)", text),
+        ok=bool(re.search(r"^Mesh OK\.", text, re.M)),
+        failures=tuple(ln.strip() for ln in text.splitlines() if ln.strip().startswith("***")),
+        **{k: meta[k] for k in ("length", "thickness", "far_radius", "first_layer", "generator") if k in meta},
+    )
+
+
+def read_mesh_meta(case_dir):
+    """The mesh geometry written by the generators.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        The case.
+
+    Returns
+    -------
+    dict
+        ``length``, ``thickness``, ``far_radius``, ``centre``, ``first_layer``,
+        ``sharp_te``, ``generator`` and ``wall`` (the wall polygon, list of
+        ``[x, y]`` [m]); empty if the file is missing.
+    """
+    p = Path(case_dir) / "constant" / META
+    return json.loads(p.read_text()) if p.is_file() else {}
+
+
+def _set_patch_types(case, types):
+    bfile = Path(case) / "constant" / "polyMesh" / "boundary"
+    text = bfile.read_text()
+    for name, typ in types.items():
+        pat = re.compile(r"(\n\s*" + re.escape(name) + r"\s*\{)(.*?)(\})", re.S)
+        m = pat.search(text)
+        if m is None:
+            raise OpenFOAMError(f"mesh conversion lost patch {name!r} (see {bfile})")
+        body = re.sub(r"\n\s*(type|physicalType|inGroups)\s+[^;]*;", "", m.group(2))
+        group = f"\n        inGroups        List<word> 1({typ});" if typ in ("wall", "empty") else ""
+        body = f"\n        type            {typ};" + group + body
+        text = text[: m.start(2)] + body + text[m.end(2):]
+    atomic_write_text(bfile, text)
+
+
+def _finish(case, meta, require_ok):
+    atomic_write_json(Path(case) / "constant" / META, meta)
+    info = check_mesh(case, meta)
+    if require_ok and not info.ok:
+        raise GeometryError(f"mesh of {meta.get('name', 'body')} fails checkMesh: {'; '.join(info.failures) or 'see log.checkMesh'}")
+    return info
+
+
+def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", require_ok=True, spline=True):
+    """Mesh the plane around a body with gmsh and convert it with ``gmshToFoam``.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        Case directory (created; its ``constant/polyMesh`` is replaced).
+    outline : array_like, complex (N,) or real (N, 2)
+        Closed body outline [m] in the body frame.
+    length : float
+        Characteristic length L [m] (chord or diameter).
+    sharp_te : bool
+        The body has a sharp trailing edge (at its largest-x vertex): the
+        wall nodes cluster there and it stays a corner.
+    res : Resolution, optional
+        Mesh settings (default ``resolution("medium")``).
+    name : str
+        Body name for messages.
+    require_ok : bool
+        Raise if ``checkMesh`` reports a failed check.
+    spline : bool
+        Interpolate the outline with a cubic spline when resampling (False:
+        straight edges, for polygons with corners).
+
+    Returns
+    -------
+    MeshInfo
+        Mesh statistics.
+
+    Raises
+    ------
+    GeometryError
+        The outline is invalid (e.g. self-intersecting) or cannot be meshed.
+    ConfigError
+        gmsh or OpenFOAM is not installed.
+    """
+    try:
+        import gmsh
+    except ImportError:
+        raise ConfigError("gmsh is not installed; install with: pip install 'lateralline[cfd]' (or pip install gmsh)") from None
+    res = resolution("medium") if res is None else res
+    if not (np.isfinite(length) and length > 0):
+        raise GeometryError(f"{name}: characteristic length {length!r} m must be positive")
+    xy = as_outline(outline, name)
+    wall = resample_outline(xy, res.n_wall, sharp_te=sharp_te, length=length, spline=spline)
+    L = float(length)
+    centre = polygon_centroid(wall)
+    R = res.far_radius * L
+    if np.max(np.hypot(*(wall - centre).T)) > 0.5 * R:
+        raise GeometryError(f"{name}: outline extends beyond half the far-field radius {R:.3g} m; is length = {L!r} m right?")
+    case = Path(case_dir)
+    (case / "constant").mkdir(parents=True, exist_ok=True)
+    _minimal_system(case)
+    msh = case / "constant" / "body.msh"
+    seg = np.hypot(*np.diff(np.vstack([wall, wall[:1]]), axis=0).T)
+    gmsh.initialize(readConfigFiles=False, interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add(name)
+        geo = gmsh.model.geo
+        pts = [geo.addPoint(float(x), float(y), 0.0) for x, y in wall]
+        lines = [geo.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
+        for ln in lines:
+            geo.mesh.setTransfiniteCurve(ln, 2)
+        body_loop = geo.addCurveLoop(lines)
+        c = geo.addPoint(centre[0], centre[1], 0.0)
+        fp = [geo.addPoint(centre[0] + R * np.cos(a), centre[1] + R * np.sin(a), 0.0) for a in np.arange(4) * np.pi / 2]
+        arcs = [geo.addCircleArc(fp[i], c, fp[(i + 1) % 4]) for i in range(4)]
+        n_arc = max(4, int(np.ceil(0.5 * np.pi * R / (res.far_size * L))))
+        for a in arcs:
+            geo.mesh.setTransfiniteCurve(a, n_arc + 1)
+        surf = geo.addPlaneSurface([geo.addCurveLoop(arcs), body_loop])
+        geo.synchronize()
+        fld = gmsh.model.mesh.field
+        bl = fld.add("BoundaryLayer")
+        fld.setNumbers(bl, "CurvesList", lines)
+        fld.setNumber(bl, "Size", res.first_layer * L)
+        fld.setNumber(bl, "Ratio", res.growth)
+        fld.setNumber(bl, "Thickness", res.layer_thickness * L)
+        fld.setNumber(bl, "Quads", 1)
+        if sharp_te:
+            fld.setNumbers(bl, "FanPointsList", [pts[0]])
+        fld.setAsBoundaryLayer(bl)
+        dist = fld.add("Distance")
+        fld.setNumbers(dist, "CurvesList", lines)
+        fld.setNumber(dist, "Sampling", 50)
+        thr = fld.add("Threshold")
+        fld.setNumber(thr, "InField", dist)
+        fld.setNumber(thr, "SizeMin", float(np.median(seg)) * 1.5)
+        fld.setNumber(thr, "SizeMax", res.far_size * L)
+        fld.setNumber(thr, "DistMin", res.layer_thickness * L)
+        fld.setNumber(thr, "DistMax", 0.6 * R)
+        sizes = [thr]
+        if res.wake_length > 0:
+            box = fld.add("Box")
+            x_tail = float(wall[:, 0].max())
+            for k, v in dict(VIn=res.wake_size * L, VOut=res.far_size * L, XMin=centre[0], XMax=x_tail + res.wake_length * L,
+                             YMin=centre[1] - res.wake_half_width * L, YMax=centre[1] + res.wake_half_width * L, ZMin=-L, ZMax=L,
+                             Thickness=max(res.wake_half_width, 0.5) * L).items():
+                fld.setNumber(box, k, float(v))
+            sizes.append(box)
+        mn = fld.add("Min")
+        fld.setNumbers(mn, "FieldsList", sizes)
+        fld.setAsBackgroundMesh(mn)
+        for k, v in {"Mesh.MeshSizeExtendFromBoundary": 0, "Mesh.MeshSizeFromPoints": 0, "Mesh.MeshSizeFromCurvature": 0,
+                     "Mesh.Algorithm": 8, "Mesh.RecombineAll": 1, "Mesh.RecombinationAlgorithm": 1,
+                     "Mesh.Smoothing": 5, "Mesh.MshFileVersion": 2.2, "Mesh.Binary": 0}.items():
+            gmsh.option.setNumber(k, v)
+        geo.mesh.setRecombine(2, surf)
+        t = res.thickness * L
+        geo.translate([(2, surf)], 0.0, 0.0, -0.5 * t)
+        ext = geo.extrude([(2, surf)], 0.0, 0.0, t, numElements=[1], recombine=True)
+        geo.synchronize()
+        top, vol = ext[0][1], ext[1][1]
+        lateral = [e[1] for e in ext[2:] if e[0] == 2]
+        far_s, body_s = [], []
+        for s in lateral:
+            xmin, ymin, _, xmax, ymax, _ = gmsh.model.getBoundingBox(2, s)
+            rr = np.hypot(max(abs(xmin - centre[0]), abs(xmax - centre[0])), max(abs(ymin - centre[1]), abs(ymax - centre[1])))
+            (far_s if rr > 0.6 * R else body_s).append(s)
+        gmsh.model.addPhysicalGroup(3, [vol], name="fluid")
+        gmsh.model.addPhysicalGroup(2, [surf, top], name="frontAndBack")
+        gmsh.model.addPhysicalGroup(2, far_s, name="farfield")
+        gmsh.model.addPhysicalGroup(2, body_s, name="body")
+        gmsh.model.mesh.generate(3)
+        gmsh.write(str(msh))
+    except Exception as exc:  # gmsh raises plain Exception with its message
+        raise GeometryError(f"{name}: gmsh could not mesh the outline: {' '.join(str(exc).split())[:200]}") from None
+    finally:
+        gmsh.finalize()
+    poly = case / "constant" / "polyMesh"
+    if poly.exists():
+        import shutil
+
+        shutil.rmtree(poly)
+    try:
+        run_foam("gmshToFoam", case, [str(msh.resolve())])
+    except OpenFOAMError as exc:
+        raise GeometryError(f"{name}: mesh conversion failed: {exc}") from None
+    msh.unlink()
+    _set_patch_types(case, {"body": "wall", "farfield": "patch", "frontAndBack": "empty"})
+    meta = dict(name=name, generator="gmsh", length=L, thickness=t, far_radius=R, centre=centre.tolist(),
+                first_layer=res.first_layer * L, sharp_te=bool(sharp_te), resolution=asdict(res), wall=wall.tolist(),
+                far_nodes=4 * n_arc, body_area=polygon_area(wall))
+    return _finish(case, meta, require_ok)
+
+
+def circle_ogrid_mesh(case_dir, diameter=1.0, far_radius=25.0, n_around=192, first_layer=4e-3, n_radial=None,
+                      thickness=0.1, require_ok=True):
+    """Structured O-grid around a circle with ``blockMesh`` (four quarter-annulus blocks).
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        Case directory (created).
+    diameter : float
+        Cylinder diameter D [m], centred at the origin.
+    far_radius : float
+        Far-field radius / D.
+    n_around : int
+        Cells around the circle (multiple of 4).
+    first_layer : float
+        First radial cell height / D (geometric grading from it).
+    n_radial : int, optional
+        Radial cells; default chosen so that the outermost cells are about
+        square.
+    thickness : float
+        Span / D.
+    require_ok : bool
+        Raise if ``checkMesh`` fails.
+
+    Returns
+    -------
+    MeshInfo
+        Mesh statistics.
+    """
+    if n_around % 4 or n_around < 8:
+        raise ConfigError(f"circle_ogrid_mesh: n_around = {n_around!r} must be a multiple of 4, >= 8")
+    D, r0, R = float(diameter), 0.5 * float(diameter), far_radius * float(diameter)
+    h0 = first_layer * D
+    dth = 2 * np.pi / n_around
+    if n_radial is None:
+        n_radial = int(np.ceil(np.log(R / r0) / dth))  # square cells under geometric growth exp(dth)
+    from scipy.optimize import brentq
+
+    span = R - r0
+    ratio = brentq(lambda q: h0 * (q**n_radial - 1) / (q - 1) - span, 1.0 + 1e-9, 2.0) if h0 * n_radial < span else 1.0
+    expansion = ratio ** (n_radial - 1)
+    t = thickness * D
+    ang = np.deg2rad([-45.0, 45.0, 135.0, 225.0])
+    verts = []
+    for z in (-0.5 * t, 0.5 * t):
+        for rad in (r0, R):
+            verts += [(rad * np.cos(a), rad * np.sin(a), z) for a in ang]
+    # vertex index: z-plane*8 + (0 inner / 4 outer) + k
+    nq = n_around // 4
+    blocks, edges = [], []
+    for k in range(4):
+        k1 = (k + 1) % 4
+        i0, i1, o0, o1 = k, k1, 4 + k, 4 + k1
+        blocks.append(f"hex ({i1} {i0} {o0} {o1} {i1 + 8} {i0 + 8} {o0 + 8} {o1 + 8}) ({nq} {n_radial} 1) simpleGrading (1 {expansion:.10g} 1)")
+        mid = 0.5 * (ang[k] + ang[k] + np.pi / 2)
+        for zp, base in ((-0.5 * t, 0), (0.5 * t, 8)):
+            for rad, a, b in ((r0, i0, i1), (R, o0, o1)):
+                edges.append(f"arc {a + base} {b + base} ({rad * np.cos(mid):.12g} {rad * np.sin(mid):.12g} {zp:.12g})")
+    faces = lambda rows: [f"({' '.join(map(str, r))})" for r in rows]  # noqa: E731
+    inner = [(k, k + 8, (k + 1) % 4 + 8, (k + 1) % 4) for k in range(4)]
+    outer = [(4 + k, 4 + (k + 1) % 4, 4 + (k + 1) % 4 + 8, 4 + k + 8) for k in range(4)]
+    fb = [(k, (k + 1) % 4, 4 + (k + 1) % 4, 4 + k) for k in range(4)] + [(8 + k, 12 + k, 12 + (k + 1) % 4, 8 + (k + 1) % 4) for k in range(4)]
+    case = Path(case_dir)
+    _minimal_system(case)
+    from .foamdict import Raw
+
+    write_foam_dict(case / "system" / "blockMeshDict", "blockMeshDict", {
+        "scale": 1,
+        "vertices": [Raw(f"({x:.12g} {y:.12g} {z:.12g})") for x, y, z in verts],
+        "blocks": [Raw(b) for b in blocks],
+        "edges": [Raw(e) for e in edges],
+        "boundary": [Raw("body\n    {\n        type wall;\n        faces\n        (\n            " + "\n            ".join(faces(inner)) + "\n        );\n    }"),
+                     Raw("farfield\n    {\n        type patch;\n        faces\n        (\n            " + "\n            ".join(faces(outer)) + "\n        );\n    }"),
+                     Raw("frontAndBack\n    {\n        type empty;\n        faces\n        (\n            " + "\n            ".join(faces(fb)) + "\n        );\n    }")],
+    }, location="system")
+    run_foam("blockMesh", case)
+    th = np.linspace(0.0, 2 * np.pi, n_around, endpoint=False) - np.pi / 4
+    wall = np.column_stack([r0 * np.cos(th), r0 * np.sin(th)])
+    meta = dict(name="circle", generator="blockMesh", length=D, thickness=t, far_radius=R, centre=[0.0, 0.0],
+                first_layer=h0, sharp_te=False, n_radial=n_radial, expansion=expansion, wall=wall.tolist(),
+                far_nodes=n_around, body_area=polygon_area(wall), arc_wall=True)
+    return _finish(case, meta, require_ok)
+

@@ -1,0 +1,338 @@
+"""Reading OpenFOAM results into plain arrays (fields read with foamlib).
+
+Cell centres and volumes come from ``postProcess -funcs
+'(writeCellCentres writeCellVolumes)'`` (run once if missing); velocity and
+kinematic pressure from the time directories, binary or ascii. Pressure is
+returned in Pa (``rho * p_kinematic``). The surface pressure is the value at
+the wall faces of the ``body`` patch (its ``zeroGradient`` condition makes it
+the wall-adjacent cell value), ordered like the mesh's wall polygon.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lateralline.errors import ConfigError, ModelFileError
+
+from .geometry import points_inside
+from .mesh import read_mesh_meta
+from .run import run_foam
+
+__all__ = ["CaseFields", "time_directories", "read_fields", "read_probes", "boundary_flux", "PointInterpolator"]
+
+
+@dataclass(frozen=True)
+class CaseFields:
+    """One time of a 2-D case as plain arrays (SI units, body frame).
+
+    Attributes
+    ----------
+    time : float
+        Time [s] (iteration number for a steady run).
+    x, y : ndarray, shape (n,)
+        Cell centres [m].
+    area : ndarray, shape (n,)
+        Cell areas [m^2] (volume / span): quadrature weights.
+    u, v : ndarray, shape (n,)
+        Velocity [m/s].
+    p : ndarray, shape (n,)
+        Pressure relative to the far field [Pa].
+    wall_x, wall_y : ndarray, shape (m,)
+        Wall face centres [m], face ``i`` between wall nodes ``i`` and ``i+1``.
+    wall_p : ndarray, shape (m,)
+        Surface pressure [Pa].
+    wall_nodes : ndarray, shape (m, 2)
+        The mesh's wall polygon [m] (counter-clockwise).
+    rho : float
+        Density used for the conversion [kg/m^3].
+    """
+
+    time: float
+    x: np.ndarray
+    y: np.ndarray
+    area: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    p: np.ndarray
+    wall_x: np.ndarray
+    wall_y: np.ndarray
+    wall_p: np.ndarray
+    wall_nodes: np.ndarray
+    rho: float
+
+
+def time_directories(case_dir, include_zero=False):
+    """Numeric time directories of a case, sorted by time.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        The case.
+    include_zero : bool
+        Include the initial-condition directory ``0``.
+
+    Returns
+    -------
+    list of (float, Path)
+        Times and their directories.
+    """
+    out = []
+    for d in Path(case_dir).iterdir():
+        if d.is_dir() and re.fullmatch(r"[-+]?\d+(\.\d*)?([eE][-+]?\d+)?", d.name):
+            t = float(d.name)
+            if t != 0.0 or include_zero:
+                out.append((t, d))
+    return sorted(out)
+
+
+def _foamlib():
+    try:
+        import foamlib
+    except ImportError:
+        raise ConfigError("foamlib is not installed; install with: pip install 'lateralline[cfd]' (or pip install foamlib)") from None
+    return foamlib
+
+
+def _read(path):
+    if not path.is_file():
+        raise ModelFileError(f"OpenFOAM field file {str(path)!r} is missing")
+    fl = _foamlib()
+    try:
+        return fl.FoamFieldFile(path)
+    except Exception as exc:  # foamlib parse errors have several types
+        raise ModelFileError(f"cannot read OpenFOAM file {str(path)!r}: {exc}") from None
+
+
+def _geometry(case):
+    """Cell centres, volumes, wall faces (cached per case in constant/lateralline_geometry.npz)."""
+    cache = case / "constant" / "lateralline_geometry.npz"
+    if cache.is_file() and cache.stat().st_mtime >= (case / "constant" / "polyMesh" / "owner").stat().st_mtime:
+        with np.load(cache, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    times = time_directories(case, include_zero=True)
+    if not times:
+        raise ModelFileError(f"{case}: no time directory to compute cell centres in")
+    tdir = times[0][1]
+    if not (tdir / "C").is_file() or not (tdir / "V").is_file():
+        run_foam("postProcess", case, ["-funcs", "(writeCellCentres writeCellVolumes)", "-time", tdir.name],
+                 log_name="log.cellGeometry")
+    C = _read(tdir / "C")
+    V = _read(tdir / "V")
+    fl = _foamlib()
+    owner = np.asarray(fl.FoamFile(case / "constant" / "polyMesh" / "owner")[None], dtype=np.int64)
+    bnd = dict(fl.FoamFile(case / "constant" / "polyMesh" / "boundary")[None])
+    if "body" not in bnd:
+        raise ModelFileError(f"{case}: mesh has no 'body' patch")
+    start, nf = int(bnd["body"]["startFace"]), int(bnd["body"]["nFaces"])
+    cc = np.asarray(C.internal_field, dtype=float)
+    wc = np.asarray(C.boundary_field["body"]["value"], dtype=float).reshape(-1, 3)
+    vol = np.asarray(V.internal_field, dtype=float)
+    for name in ("C", "Cx", "Cy", "Cz", "V"):
+        if tdir.name == "0":
+            (tdir / name).unlink(missing_ok=True)
+    geo = {"x": cc[:, 0], "y": cc[:, 1], "vol": vol, "wall_cells": owner[start:start + nf], "wall_x": wc[:, 0], "wall_y": wc[:, 1]}
+    meta = read_mesh_meta(case)
+    if meta.get("wall"):
+        from scipy.spatial import cKDTree
+
+        nodes = np.asarray(meta["wall"], dtype=float)
+        mid = 0.5 * (nodes + np.roll(nodes, -1, axis=0))
+        if len(mid) == nf:
+            d, idx = cKDTree(np.column_stack([geo["wall_x"], geo["wall_y"]])).query(mid)
+            if len(set(idx.tolist())) == nf:
+                for k in ("wall_cells", "wall_x", "wall_y"):
+                    geo[k] = geo[k][idx]
+    from .run import atomic_write_npz
+
+    atomic_write_npz(cache, **geo)
+    return geo
+
+
+def _rho(case, rho):
+    if rho is not None:
+        return float(rho)
+    p = case / "constant" / "lateralline_case.json"
+    return float(json.loads(p.read_text())["rho"]) if p.is_file() else 1000.0
+
+
+def read_fields(case_dir, time=None, rho=None):
+    """Velocity and pressure of one time of a case at the cell centres and on the wall.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        The case (run).
+    time : float or str, optional
+        Time directory to read (default the latest, not ``0``).
+    rho : float, optional
+        Density [kg/m^3] (default the one the case was written with).
+
+    Returns
+    -------
+    CaseFields
+        The fields (pressure in Pa).
+
+    Raises
+    ------
+    ModelFileError
+        No results, or a field file is missing or unreadable.
+    """
+    case = Path(case_dir)
+    times = time_directories(case)
+    if not times:
+        raise ModelFileError(f"{case}: no results (no time directory other than 0)")
+    if time is None:
+        t, tdir = times[-1]
+    else:
+        match = [(t, d) for t, d in times if d.name == str(time) or np.isclose(t, float(time), rtol=1e-9, atol=1e-12)]
+        if not match:
+            raise ModelFileError(f"{case}: no time {time!r}; available {times[0][0]:g} ... {times[-1][0]:g}")
+        t, tdir = match[0]
+    geo = _geometry(case)
+    meta = read_mesh_meta(case)
+    r = _rho(case, rho)
+    U = np.asarray(_read(tdir / "U").internal_field, dtype=float)
+    p = np.asarray(_read(tdir / "p").internal_field, dtype=float)
+    n = len(geo["x"])
+    if U.ndim == 1:  # uniform
+        U = np.broadcast_to(U, (n, 3))
+    if p.ndim == 0:
+        p = np.full(n, float(p))
+    if U.shape[0] != n or p.shape[0] != n:
+        raise ModelFileError(f"{tdir}: fields have {U.shape[0]} / {p.shape[0]} values for {n} cells")
+    return CaseFields(time=t, x=geo["x"], y=geo["y"], area=geo["vol"] / meta.get("thickness", 1.0),
+                      u=U[:, 0].copy(), v=U[:, 1].copy(), p=r * p, wall_x=geo["wall_x"], wall_y=geo["wall_y"],
+                      wall_p=r * p[geo["wall_cells"]], wall_nodes=np.asarray(meta.get("wall", np.zeros((0, 2)))), rho=r)
+
+
+def read_probes(case_dir, name="surfaceProbes", field="p", rho=None):
+    """Time series of a probes function object (restarts concatenated, overlaps dropped).
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        The case.
+    name : str
+        Function-object name.
+    field : str
+        Field name (``p`` is converted to Pa).
+    rho : float, optional
+        Density [kg/m^3] (default the case's).
+
+    Returns
+    -------
+    t : ndarray, shape (T,)
+        Times [s].
+    points : ndarray, shape (M, 3)
+        Probe locations [m].
+    values : ndarray, shape (T, M)
+        Values (Pa for p).
+    """
+    case = Path(case_dir)
+    base = case / "postProcessing" / name
+    files = sorted(((float(d.name), d / field) for d in base.glob("*") if (d / field).is_file()), key=lambda a: a[0]) \
+        if base.is_dir() else []
+    if not files:
+        raise ModelFileError(f"{case}: no probe output postProcessing/{name}/*/{field}")
+    pts, ts, vals = None, [], []
+    for _, f in files:
+        text = f.read_text()
+        locs = re.findall(r"^# Probe \d+ \(([^)]*)\)", text, re.M)
+        pts = np.array([[float(c) for c in s.split()] for s in locs])
+        data = np.loadtxt(f, comments="#", ndmin=2)
+        if ts:
+            data = data[data[:, 0] > ts[-1][-1]]
+        ts.append(data[:, 0])
+        vals.append(data[:, 1:])
+    scale = _rho(case, rho) if field == "p" else 1.0
+    return np.concatenate(ts), pts, scale * np.vstack(vals)
+
+
+def boundary_flux(case_dir, time=None):
+    """Volume flux through each patch (sum of ``phi``), to check mass conservation.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        The case.
+    time : float or str, optional
+        Time directory (default the latest).
+
+    Returns
+    -------
+    dict of str to float
+        Net outward flux [m^3/s] per patch (``empty`` patches omitted).
+    """
+    case = Path(case_dir)
+    times = time_directories(case)
+    if not times:
+        raise ModelFileError(f"{case}: no results")
+    tdir = times[-1][1] if time is None else case / str(time)
+    phi = _read(tdir / "phi")
+    out = {}
+    for name, pf in phi.boundary_field.items():
+        if pf.get("type") == "empty" or "value" not in pf:
+            continue
+        out[name] = float(np.sum(np.asarray(pf["value"], dtype=float)))
+    return out
+
+
+class PointInterpolator:
+    """Linear interpolation from scattered cell centres (plus wall faces) onto fixed points.
+
+    The Delaunay triangulation and barycentric weights are computed once, so
+    interpolating many snapshots costs one sparse product each. Points inside
+    the body or outside the triangulated region get NaN.
+
+    Parameters
+    ----------
+    fields : CaseFields
+        Supplies the cell centres, wall face centres and the wall polygon.
+    px, py : ndarray, shape (P,)
+        Target points [m].
+    """
+
+    def __init__(self, fields, px, py):
+        from scipy.spatial import Delaunay
+
+        self.px, self.py = np.ravel(px).astype(float), np.ravel(py).astype(float)
+        src = np.column_stack([np.concatenate([fields.x, fields.wall_x]), np.concatenate([fields.y, fields.wall_y])])
+        self.n_cells, self.n_wall = len(fields.x), len(fields.wall_x)
+        tri = Delaunay(src)
+        pts = np.column_stack([self.px, self.py])
+        simp = tri.find_simplex(pts)
+        self.valid = simp >= 0
+        if len(fields.wall_nodes):
+            self.valid &= ~points_inside(fields.wall_nodes, self.px, self.py)
+        s = np.where(self.valid, simp, 0)
+        T = tri.transform[s]
+        b = np.einsum("ijk,ik->ij", T[:, :2, :], pts - T[:, 2, :])
+        self.weights = np.column_stack([b, 1.0 - b.sum(axis=1)])
+        self.vertices = tri.simplices[s]
+
+    def __call__(self, cell_values, wall_values=None):
+        """Interpolate one or several fields.
+
+        Parameters
+        ----------
+        cell_values : ndarray, shape (n_cells,) or (k, n_cells)
+            Values at the cell centres.
+        wall_values : ndarray, shape (n_wall,) or (k, n_wall), optional
+            Values at the wall faces (default 0: the no-slip velocity).
+
+        Returns
+        -------
+        ndarray, shape (P,) or (k, P)
+            Interpolated values, NaN inside the body or outside the mesh.
+        """
+        cv = np.atleast_2d(np.asarray(cell_values, dtype=float))
+        wv = np.zeros((cv.shape[0], self.n_wall)) if wall_values is None else np.atleast_2d(np.asarray(wall_values, float))
+        allv = np.hstack([cv, wv])
+        out = np.einsum("kpj,pj->kp", allv[:, self.vertices], self.weights)
+        out[:, ~self.valid] = np.nan
+        return out[0] if np.ndim(cell_values) == 1 else out

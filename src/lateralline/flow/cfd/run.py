@@ -1,0 +1,261 @@
+"""Running OpenFOAM tools: environment, subprocess calls, logs, atomic writes.
+
+OpenFOAM is optional: nothing here is needed to import lateralline, and a
+missing installation is reported as one :class:`~lateralline.errors.ConfigError`
+line saying how to install it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from lateralline.errors import ConfigError, LateralLineError
+
+__all__ = [
+    "OpenFOAMError",
+    "INSTALL_HINT",
+    "foam_env",
+    "require_openfoam",
+    "run_foam",
+    "atomic_write_text",
+    "atomic_write_json",
+    "atomic_write_npz",
+    "parse_residuals",
+    "fatal_message",
+]
+
+INSTALL_HINT = "install with: apt-get install -y openfoam"
+_DEFAULT_ENV = {"FOAM_ETC": "/usr/share/openfoam/etc", "WM_PROJECT_DIR": "/usr/share/openfoam"}
+
+
+class OpenFOAMError(LateralLineError, RuntimeError):
+    """An OpenFOAM tool stopped with an error (its one-line reason and the log file)."""
+
+
+def foam_env(base=None):
+    """Environment for OpenFOAM commands of the Debian package.
+
+    Parameters
+    ----------
+    base : mapping, optional
+        Starting environment (default ``os.environ``); ``FOAM_ETC`` and
+        ``WM_PROJECT_DIR`` are added unless already set, one thread per BLAS.
+
+    Returns
+    -------
+    dict
+        The environment.
+    """
+    env = dict(os.environ if base is None else base)
+    for k, v in _DEFAULT_ENV.items():
+        env.setdefault(k, v)
+    env.setdefault("OMP_NUM_THREADS", "1")
+    return env
+
+
+def require_openfoam(tools=("blockMesh", "simpleFoam", "pimpleFoam", "checkMesh", "gmshToFoam", "postProcess"), env=None):
+    """Check that OpenFOAM's tools are on the PATH and can start.
+
+    Parameters
+    ----------
+    tools : sequence of str
+        Executables needed.
+    env : mapping, optional
+        Environment to look in (default :func:`foam_env`).
+
+    Raises
+    ------
+    ConfigError
+        A tool is missing or its etc directory does not exist (one line, with
+        the install command).
+    """
+    env = foam_env() if env is None else env
+    for tool in tools:
+        if shutil.which(tool, path=env.get("PATH", "")) is None:
+            raise ConfigError(f"OpenFOAM not found: no {tool!r} on the PATH; {INSTALL_HINT}")
+    etc = Path(env.get("FOAM_ETC", ""))
+    if not (etc / "controlDict").is_file():
+        raise ConfigError(f"OpenFOAM etc directory {str(etc)!r} (FOAM_ETC) has no controlDict; {INSTALL_HINT}")
+
+
+def fatal_message(text):
+    """One-line reason of an OpenFOAM failure, from its log text.
+
+    Parameters
+    ----------
+    text : str
+        Standard output and error of the tool.
+
+    Returns
+    -------
+    str
+        The first lines after ``FOAM FATAL ...ERROR`` joined into one line, or
+        the last non-empty log line.
+    """
+    m = re.search(r"FOAM FATAL (?:IO )?ERROR:?\s*(?:\(openfoam-\d+\))?\s*\n(.*?)(?:\n\s*\n|From function|$)", text, re.S)
+    if m and m.group(1).strip():
+        return " ".join(m.group(1).split())[:300]
+    if "Floating point exception" in text or "sigFpe" in text:
+        return "floating point exception (the solution diverged)"
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    return lines[-1][:300] if lines else "no output"
+
+
+def run_foam(tool, case_dir, args=(), log_name=None, timeout=None, env=None, check=True):
+    """Run one OpenFOAM tool on a case and keep its log.
+
+    Parameters
+    ----------
+    tool : str
+        Executable (``"simpleFoam"``, ``"checkMesh"``...).
+    case_dir : str or Path
+        The case; the tool runs with ``-case case_dir``.
+    args : sequence of str
+        Extra arguments.
+    log_name : str, optional
+        Log file name in the case (default ``log.<tool>``).
+    timeout : float, optional
+        Seconds before the tool is killed.
+    env : mapping, optional
+        Environment (default :func:`foam_env`).
+    check : bool
+        Raise on a non-zero exit status.
+
+    Returns
+    -------
+    str
+        The combined standard output and error.
+
+    Raises
+    ------
+    ConfigError
+        OpenFOAM is not installed.
+    OpenFOAMError
+        The tool failed (with ``check``) or timed out.
+    """
+    env = foam_env() if env is None else env
+    exe = shutil.which(tool, path=env.get("PATH", ""))
+    if exe is None:
+        raise ConfigError(f"OpenFOAM not found: no {tool!r} on the PATH; {INSTALL_HINT}")
+    case_dir = Path(case_dir).resolve()
+    log = case_dir / (log_name or f"log.{tool}")
+    env = {**env, "PWD": str(case_dir)}
+    try:
+        with open(log, "w") as fh:
+            proc = subprocess.run([exe, "-case", str(case_dir), *map(str, args)], stdout=fh, stderr=subprocess.STDOUT,
+                                  env=env, timeout=timeout, cwd=str(case_dir))
+    except subprocess.TimeoutExpired:
+        raise OpenFOAMError(f"{tool} on {case_dir} did not finish within {timeout:g} s (log {log})") from None
+    text = log.read_text(errors="replace")
+    if check and proc.returncode != 0:
+        raise OpenFOAMError(f"{tool} failed on {case_dir}: {fatal_message(text)} (log {log})")
+    return text
+
+
+def _atomic(path, write):
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent))
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def atomic_write_text(path, text):
+    """Write a text file atomically (temporary file in the same directory, then rename).
+
+    Parameters
+    ----------
+    path : str or Path
+        Destination.
+    text : str
+        Content.
+    """
+    _atomic(path, lambda fh: fh.write(text.encode()))
+
+
+def atomic_write_json(path, obj):
+    """Write JSON atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Destination.
+    obj : object
+        JSON-serialisable content (numpy scalars and arrays are converted).
+    """
+    def conv(o):
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        if isinstance(o, np.generic):
+            return o.item()
+        if isinstance(o, Path):
+            return str(o)
+        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+    atomic_write_text(path, json.dumps(obj, indent=1, default=conv, allow_nan=True) + "\n")
+
+
+def atomic_write_npz(path, **arrays):
+    """Write a compressed ``.npz`` atomically (no object arrays: it must load with ``allow_pickle=False``).
+
+    Parameters
+    ----------
+    path : str or Path
+        Destination (should end in ``.npz``).
+    **arrays : ndarray
+        Named arrays.
+    """
+    for k, v in arrays.items():
+        if np.asarray(v).dtype == object:
+            raise TypeError(f"array {k!r} has dtype object; refusing to write a pickled array")
+    _atomic(path, lambda fh: np.savez_compressed(fh, **arrays))
+
+
+_RES = re.compile(r"Solving for (\w+), Initial residual = ([-+\deE.naifNAIF]+), Final residual = ([-+\deE.naifNAIF]+), No Iterations (\d+)")
+_TIME = re.compile(r"^Time = ([-+\deE.]+)\s*$", re.M)
+
+
+def parse_residuals(text):
+    """Initial residual of every solved field at every time step of a solver log.
+
+    Parameters
+    ----------
+    text : str
+        The solver log.
+
+    Returns
+    -------
+    times : ndarray, shape (T,)
+        Time (or iteration) of each step.
+    residuals : dict of str to ndarray, shape (T,)
+        First initial residual of each field in each step (NaN if the field
+        was not solved in that step).
+    """
+    chunks = _TIME.split(text)
+    times, rows = [], []
+    for i in range(1, len(chunks) - 1, 2):
+        first = {}
+        for m in _RES.finditer(chunks[i + 1]):
+            first.setdefault(m.group(1), float(m.group(2)))
+        times.append(float(chunks[i]))
+        rows.append(first)
+    fields = sorted({k for r in rows for k in r})
+    res = {f: np.array([r.get(f, np.nan) for r in rows]) for f in fields}
+    return np.array(times), res
