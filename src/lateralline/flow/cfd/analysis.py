@@ -38,15 +38,7 @@ def read_force_coeffs(case_dir, name="forceCoeffs"):
     """
     base = Path(case_dir) / "postProcessing" / name
     starts = sorted((float(d.name), d) for d in base.glob("*") if d.is_dir()) if base.is_dir() else []
-    files = []
-    for _, d in starts:
-        f = d / "coefficient.dat"
-        if not f.is_file():
-            f = d / "forceCoeffs.dat"
-        if f.is_file():
-            files.append(f)
-    if not files:
-        raise ModelFileError(f"{case_dir}: no force coefficients (postProcessing/{name}/*/coefficient.dat)")
+    files = [f for _, d in starts for f in sorted(d.glob("coefficient*.dat")) + sorted(d.glob("forceCoeffs*.dat"))]
     cols, chunks = None, []
     for f in files:
         text = f.read_text()
@@ -60,12 +52,13 @@ def read_force_coeffs(case_dir, name="forceCoeffs"):
             raise ModelFileError(f"{f}: unreadable force coefficients: {exc}") from None
         if data.size == 0:
             continue
-        if chunks:
-            data = data[data[:, 0] > chunks[-1][-1, 0]]
-        chunks.append(data)
+        chunks.append((data[0, 0], f.stat().st_mtime, data))
     if not chunks:
         raise ModelFileError(f"{case_dir}: force-coefficient files are empty")
-    data = np.vstack(chunks)
+    chunks.sort(key=lambda c: (c[0], c[1]))
+    data = chunks[0][2]
+    for start, _, d in chunks[1:]:  # a restart supersedes what was written from its start time on
+        data = np.vstack([data[data[:, 0] < start], d])
     out = {("time" if c == "Time" else c): data[:, i] for i, c in enumerate(cols[: data.shape[1]])}
     if "CmPitch" in out:
         out["Cm"] = out["CmPitch"]
@@ -113,7 +106,8 @@ def steady_convergence(log_text, coeffs, window=200, force_tol=2e-3, residual_to
     coeffs : dict
         Output of :func:`read_force_coeffs`.
     window : int
-        Iterations over which the force coefficients must have settled.
+        Iterations over which the force coefficients must have settled (at
+        most a quarter of the run, at least 20).
     force_tol : float
         Tolerance on the spread of CL and CD over the window.
     residual_tol : float
@@ -132,6 +126,7 @@ def steady_convergence(log_text, coeffs, window=200, force_tol=2e-3, residual_to
     cl, cd = coeffs["Cl"], coeffs["Cd"]
     if not np.all(np.isfinite(cl)) or not np.all(np.isfinite(cd)) or n == 0:
         return SteadyConvergence(False, "non-finite force coefficients or no iterations (diverged)", n, final, np.nan, np.nan)
+    window = min(window, max(20, len(cl) // 4))
     w = min(window, len(cl))
     clr, cdr = float(np.ptp(cl[-w:])), float(np.ptp(cd[-w:]))
     settled = clr <= force_tol * max(1.0, abs(cl[-1])) and cdr <= force_tol * max(1.0, abs(cd[-1]))

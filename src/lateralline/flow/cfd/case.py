@@ -101,6 +101,9 @@ class SteadyRANS:
         Initial-residual targets at which ``simpleFoam`` stops.
     write_binary : bool
         Binary field files.
+    turbulence : {"kOmegaSST", "laminar"}
+        Turbulence model; ``"laminar"`` for a steady laminar flow (e.g. a
+        cylinder at Re < 47).
     """
 
     iterations: int = 3000
@@ -108,7 +111,14 @@ class SteadyRANS:
     residual_U: float = 1e-6
     residual_turb: float = 1e-6
     write_binary: bool = True
+    turbulence: str = "kOmegaSST"
     application = "simpleFoam"
+
+    def __post_init__(self):
+        if self.turbulence not in ("kOmegaSST", "laminar"):
+            raise ConfigError(f"turbulence = {self.turbulence!r}: choose 'kOmegaSST' or 'laminar'")
+        if self.iterations < 1:
+            raise ConfigError(f"iterations = {self.iterations!r} must be >= 1")
 
 
 @dataclass(frozen=True)
@@ -199,6 +209,7 @@ def write_control_dict(case_dir, flow, solver, probes=None, cof_r=None, start="s
     steady = isinstance(solver, SteadyRANS)
     end = (solver.iterations if steady else solver.end_time) if end_time is None else end_time
     wint = (end if steady else solver.write_interval) if write_interval is None else write_interval
+    wint = min(wint, end)  # the last time is always written (adjustable run time hits multiples of it)
     functions = {
         "forceCoeffs": {
             "type": "forceCoeffs", "libs": '("libforces.so")', "writeControl": "timeStep", "writeInterval": 1,
@@ -298,6 +309,14 @@ def write_case(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity
     if not (case / "constant" / "polyMesh" / "boundary").is_file():
         raise ModelFileError(f"{case}: no mesh (constant/polyMesh/boundary missing); make the mesh first")
     steady = isinstance(solver, SteadyRANS)
+    rans = steady and solver.turbulence != "laminar"
+    import shutil
+
+    from .read import time_directories
+
+    for _, d in time_directories(case):  # a fresh case: results of an earlier run would be mixed in
+        shutil.rmtree(d)
+    shutil.rmtree(case / "postProcessing", ignore_errors=True)
     if non_orthogonality is None:
         import re
 
@@ -313,7 +332,7 @@ def write_case(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity
     write_foam_dict(case / "system" / "fvSolution", "fvSolution", _solution(solver, non_orthogonality), location="system")
     write_foam_dict(case / "constant" / "transportProperties", "transportProperties",
                     {"transportModel": "Newtonian", "nu": f"[0 2 -1 0 0 0 0] {flow.nu!r}"}, location="constant")
-    turb = {"simulationType": "RAS", "RAS": {"RASModel": "kOmegaSST", "turbulence": "on", "printCoeffs": "on"}} if steady \
+    turb = {"simulationType": "RAS", "RAS": {"RASModel": "kOmegaSST", "turbulence": "on", "printCoeffs": "on"}} if rans \
         else {"simulationType": "laminar"}
     write_foam_dict(case / "constant" / "turbulenceProperties", "turbulenceProperties", turb, location="constant")
     u, v = (float(c) for c in flow.velocity)
@@ -329,7 +348,7 @@ def write_case(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity
     _field(case, "p", "volScalarField", "[0 2 -2 0 0 0 0]", "uniform 0",
            {"type": "zeroGradient"},
            {"type": "freestreamPressure", "freestreamValue": "uniform 0", "value": "uniform 0"})
-    if steady:
+    if rans:
         k = 1.5 * (flow.turbulence_intensity * flow.speed) ** 2
         omega = k / (flow.nu * flow.viscosity_ratio)
         nut = k / omega

@@ -142,18 +142,18 @@ def as_outline(outline, name="outline"):
         arr = arr[:-1]
     if len(arr) < 3:
         raise GeometryError(f"{name}: outline needs at least 3 distinct points, got {len(arr)}")
-    area = polygon_area(arr)
-    scale = np.ptp(arr, axis=0).max()
-    if abs(area) <= 1e-12 * scale**2:
-        raise GeometryError(f"{name}: outline encloses no area (area {area:.3g} m^2)")
-    if area < 0:
-        arr = arr[::-1].copy()
     hit = find_self_intersection(arr)
     if hit is not None:
         i, j = hit
         raise GeometryError(
             f"{name}: outline intersects itself (edge {i} at ({arr[i, 0]:.4g}, {arr[i, 1]:.4g}) m "
             f"crosses edge {j} at ({arr[j, 0]:.4g}, {arr[j, 1]:.4g}) m); it cannot be meshed")
+    area = polygon_area(arr)
+    scale = np.ptp(arr, axis=0).max()
+    if abs(area) <= 1e-12 * scale**2:
+        raise GeometryError(f"{name}: outline encloses no area (area {area:.3g} m^2)")
+    if area < 0:
+        arr = arr[::-1].copy()
     return arr
 
 

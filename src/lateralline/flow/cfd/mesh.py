@@ -364,12 +364,15 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
         fld.setNumber(thr, "DistMax", 0.6 * R)
         sizes = [thr]
         if res.wake_length > 0:
-            box = fld.add("Box")
-            x_tail = float(wall[:, 0].max())
-            for k, v in dict(VIn=res.wake_size * L, VOut=res.far_size * L, XMin=centre[0], XMax=x_tail + res.wake_length * L,
-                             YMin=centre[1] - res.wake_half_width * L, YMax=centre[1] + res.wake_half_width * L, ZMin=-L, ZMax=L,
-                             Thickness=max(res.wake_half_width, 0.5) * L).items():
-                fld.setNumber(box, k, float(v))
+            # wake box [x_c, x_tail + wake_length] x [y_c -/+ half width]: wake_size inside, growing linearly
+            # (rate 0.1) with the distance outside it (max(a, 0) written as (a + |a|) / 2 for gmsh's MathEval)
+            x0, x1 = float(centre[0]), float(wall[:, 0].max()) + res.wake_length * L
+            hw, yc = res.wake_half_width * L, float(centre[1])
+            pos = lambda a: f"(({a}) + Fabs({a})) / 2"  # noqa: E731
+            dx = f"{pos(f'{x0!r} - x')} + {pos(f'x - {x1!r}')}"
+            dy = pos(f"Fabs(y - {yc!r}) - {hw!r}")
+            box = fld.add("MathEval")
+            fld.setString(box, "F", f"{res.wake_size * L!r} + 0.1 * Sqrt(({dx})^2 + ({dy})^2)")
             sizes.append(box)
         mn = fld.add("Min")
         fld.setNumbers(mn, "FieldsList", sizes)

@@ -23,7 +23,7 @@ from .geometry import points_inside
 from .mesh import read_mesh_meta
 from .run import run_foam
 
-__all__ = ["CaseFields", "time_directories", "read_fields", "read_probes", "boundary_flux", "PointInterpolator"]
+__all__ = ["CaseFields", "time_directories", "read_fields", "read_probes", "boundary_flux", "read_cell_geometry", "wall_values_at", "PointInterpolator"]
 
 
 @dataclass(frozen=True)
@@ -111,12 +111,15 @@ def _read(path):
 def _geometry(case):
     """Cell centres, volumes, wall faces (cached per case in constant/lateralline_geometry.npz)."""
     cache = case / "constant" / "lateralline_geometry.npz"
-    if cache.is_file() and cache.stat().st_mtime >= (case / "constant" / "polyMesh" / "owner").stat().st_mtime:
+    if cache.is_file() and (case / "constant" / "polyMesh" / "owner").is_file() and cache.stat().st_mtime >= (case / "constant" / "polyMesh" / "owner").stat().st_mtime:
         with np.load(cache, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
+    if not (case / "constant" / "polyMesh" / "owner").is_file():
+        raise ModelFileError(f"{case}: no mesh (constant/polyMesh/owner missing)")
     times = time_directories(case, include_zero=True)
     if not times:
-        raise ModelFileError(f"{case}: no time directory to compute cell centres in")
+        (case / "0").mkdir(exist_ok=True)
+        times = time_directories(case, include_zero=True)
     tdir = times[0][1]
     if not (tdir / "C").is_file() or not (tdir / "V").is_file():
         run_foam("postProcess", case, ["-funcs", "(writeCellCentres writeCellVolumes)", "-time", tdir.name],
@@ -151,6 +154,28 @@ def _geometry(case):
 
     atomic_write_npz(cache, **geo)
     return geo
+
+
+def read_cell_geometry(case_dir):
+    """Cell centres and areas of a 2-D mesh, and its wall faces.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        A meshed case (no results needed).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``x``, ``y`` (n,) cell centres [m]; ``area`` (n,) cell areas [m^2]
+        (volume / span); ``wall_x``, ``wall_y`` (m,) wall face centres [m];
+        ``wall_cells`` (m,) indices of the wall-adjacent cells.
+    """
+    case = Path(case_dir)
+    geo = _geometry(case)
+    meta = read_mesh_meta(case)
+    return {"x": geo["x"], "y": geo["y"], "area": geo["vol"] / meta.get("thickness", 1.0), "wall_x": geo["wall_x"],
+            "wall_y": geo["wall_y"], "wall_cells": geo["wall_cells"]}
 
 
 def _rho(case, rho):
@@ -235,20 +260,23 @@ def read_probes(case_dir, name="surfaceProbes", field="p", rho=None):
     """
     case = Path(case_dir)
     base = case / "postProcessing" / name
-    files = sorted(((float(d.name), d / field) for d in base.glob("*") if (d / field).is_file()), key=lambda a: a[0]) \
-        if base.is_dir() else []
-    if not files:
-        raise ModelFileError(f"{case}: no probe output postProcessing/{name}/*/{field}")
-    pts, ts, vals = None, [], []
-    for _, f in files:
+    files = [f for d in sorted(base.glob("*"), key=lambda d: float(d.name)) if d.is_dir()
+             for f in sorted(d.glob(f"{field}")) + sorted(d.glob(f"{field}_*"))] if base.is_dir() else []
+    pts, chunks = None, []
+    for f in files:
         text = f.read_text()
         locs = re.findall(r"^# Probe \d+ \(([^)]*)\)", text, re.M)
         pts = np.array([[float(c) for c in s.split()] for s in locs])
         data = np.loadtxt(f, comments="#", ndmin=2)
-        if ts:
-            data = data[data[:, 0] > ts[-1][-1]]
-        ts.append(data[:, 0])
-        vals.append(data[:, 1:])
+        if data.size:
+            chunks.append((data[0, 0], f.stat().st_mtime, data))
+    if not chunks:
+        raise ModelFileError(f"{case}: probe output postProcessing/{name} is empty")
+    chunks.sort(key=lambda c: (c[0], c[1]))
+    data = chunks[0][2]
+    for start, _, d in chunks[1:]:  # a restart supersedes what was written from its start time on
+        data = np.vstack([data[data[:, 0] < start], d])
+    ts, vals = [data[:, 0]], [data[:, 1:]]
     scale = _rho(case, rho) if field == "p" else 1.0
     return np.concatenate(ts), pts, scale * np.vstack(vals)
 
@@ -280,6 +308,42 @@ def boundary_flux(case_dir, time=None):
             continue
         out[name] = float(np.sum(np.asarray(pf["value"], dtype=float)))
     return out
+
+
+def wall_values_at(wall_nodes, face_values, points):
+    """Interpolate wall-face values at surface points, linearly in arc length along the wall.
+
+    Parameters
+    ----------
+    wall_nodes : ndarray, shape (m, 2)
+        Wall polygon [m]; face ``i`` joins nodes ``i`` and ``i + 1`` (mod m).
+    face_values : ndarray, shape (m,) or (k, m)
+        Values at the face centres (mid-points).
+    points : ndarray, shape (M, 2)
+        Surface points [m]; each is projected onto the nearest wall segment.
+
+    Returns
+    -------
+    ndarray, shape (M,) or (k, M)
+        Interpolated values.
+    """
+    nodes = np.asarray(wall_nodes, dtype=float)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    a, b = nodes, np.roll(nodes, -1, axis=0)
+    d = b - a
+    seg = np.hypot(d[:, 0], d[:, 1])
+    s0 = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
+    total = float(seg.sum())
+    rel = pts[:, None, :] - a[None, :, :]
+    t = np.clip(np.einsum("pmk,mk->pm", rel, d) / np.maximum(seg**2, 1e-300), 0.0, 1.0)
+    dist = np.hypot(*(rel - t[..., None] * d[None]).transpose(2, 0, 1))
+    j = np.argmin(dist, axis=1)
+    sp = s0[j] + t[np.arange(len(pts)), j] * seg[j]
+    smid = s0 + 0.5 * seg
+    fv = np.atleast_2d(np.asarray(face_values, dtype=float))
+    xs = np.concatenate([smid - total, smid, smid + total])
+    out = np.array([np.interp(sp, xs, np.tile(row, 3)) for row in fv])
+    return out[0] if np.ndim(face_values) == 1 else out
 
 
 class PointInterpolator:
