@@ -96,11 +96,17 @@ def main(argv=None):
     ap.add_argument("--wake-size", type=float, default=None, help="cell size in the wake box [D] (default 0.1)")
     ap.add_argument("--far-radius", type=float, default=40.0, help="far-field radius [D]")
     ap.add_argument("--max-co", type=float, default=0.9, help="largest Courant number")
+    ap.add_argument("--domain", choices=["unconfined", "dns"], default="unconfined",
+                    help="unconfined: far-field circle (the validation and the shipped data); dns: the Nek5000 DNS's own "
+                         "domain, a channel x in [-5, 15], y in [-5, 5] with uniform inflow, slip side walls and a "
+                         "zero-pressure outlet (no data file written)")
     args = ap.parse_args(argv)
     require_openfoam()
     quick = args.quick
-    work = Path(args.work or ("/tmp/lateralline_cyl_re100" + ("_quick" if quick else "")))
-    json_out = (Path("/tmp") if quick else ROOT / "docs" / "data") / "cfd_cylinder_re100.json"
+    dns_domain = args.domain == "dns"
+    tag = "_dns_domain" if dns_domain else ""
+    work = Path(args.work or ("/tmp/lateralline_cyl_re100" + tag + ("_quick" if quick else "")))
+    json_out = (Path("/tmp") if quick else ROOT / "docs" / "data") / f"cfd_cylinder_re100{tag}.json"
     npz_out = (Path("/tmp") if quick else ROOT / "src" / "lateralline" / "data") / "cylinder_re100_openfoam.npz"
     json_out.parent.mkdir(parents=True, exist_ok=True)
     n_wall = args.n_wall or (64 if quick else 160)
@@ -111,8 +117,11 @@ def main(argv=None):
     res = Resolution(n_wall=n_wall, first_layer=0.004 if not quick else 0.01, growth=1.08 if not quick else 1.2,
                      layer_thickness=0.08, far_radius=args.far_radius if not quick else 15.0, far_size=3.0,
                      wake_length=15.5, wake_half_width=2.5, wake_size=wake, thickness=0.1)
+    if dns_domain:
+        res = Resolution(**{**res.__dict__, "far_size": 0.25, "wake_length": 14.5})
     t0 = time.perf_counter()
-    mesh = gmsh_mesh(work, circle_outline(1.0, 1024), 1.0, sharp_te=False, res=res, name="cylinder")
+    mesh = gmsh_mesh(work, circle_outline(1.0, 1024), 1.0, sharp_te=False, res=res, name="cylinder",
+                     channel=BOX if dns_domain else None)
     t_mesh = time.perf_counter() - t0
     print(f"mesh: {mesh.cells} cells, {mesh.wall_faces} around, checkMesh {'OK' if mesh.ok else mesh.failures} ({t_mesh:.1f} s)")
     th = 2 * np.pi * np.arange(N_SURF) / N_SURF
@@ -153,11 +162,11 @@ def main(argv=None):
     shape = (len(snaps), len(gy), len(gx))
 
     def q(a):
-        """float32 with the 8 lowest mantissa bits rounded off (relative precision 3e-5, far below the
-        discretisation error) so that the file compresses."""
+        """float32 with the 11 lowest mantissa bits rounded off (relative precision 1.2e-4, far below the
+        discretisation error) so that the file compresses to < 5 MB."""
         b = np.ascontiguousarray(np.asarray(a, dtype=np.float32)).view(np.uint32)
         fin = np.isfinite(b.view(np.float32))
-        b = np.where(fin, (b + np.uint32(0x80)) & np.uint32(0xFFFFFF00), b)
+        b = np.where(fin, (b + np.uint32(0x400)) & np.uint32(0xFFFFF800), b)
         return b.view(np.float32)
 
     # probes and field wall pressure agree (both are the wall-face values)
@@ -187,7 +196,7 @@ def main(argv=None):
         # the same from the shipped (subsampled) grid data
         Xg = np.vstack([np.array(uu).reshape(len(snaps), -1).T, np.array(vv).reshape(len(snaps), -1).T])
         good = np.all(np.isfinite(Xg), axis=1)
-        Xg = np.where(good[:, None], Xg - np.nanmean(Xg, axis=1, keepdims=True), 0.0)
+        Xg = np.where(good[:, None], Xg - np.where(good[:, None], Xg, 0.0).mean(axis=1, keepdims=True), 0.0)
         ug, sg, _ = np.linalg.svd(Xg, full_matrices=False)
         from scipy.interpolate import RegularGridInterpolator
 
@@ -207,8 +216,15 @@ def main(argv=None):
     else:
         print(f"DNS data not found at {dns_path}: POD comparison skipped")
 
+    if dns_path.is_file():  # the DNS's own shedding frequency, from its POD coefficients
+        from lateralline.flow.cfd.analysis import limit_cycle as _lc
+
+        dd = np.load(dns_path, allow_pickle=False)
+        pod["dns_strouhal_from_coefficients"] = _lc(dd["t"], dd["a"][:, 0], dd["a"][:, 0], 1.0, 1.0, t_min=200.0).strouhal
     results = {
-        "case": "circular cylinder, Re = 100, unconfined (far-field circle), laminar pimpleFoam (OpenFOAM v1912)",
+        "case": ("circular cylinder, Re = 100, in the Nek5000 DNS's domain (channel x in [-5, 15], y in [-5, 5], slip side "
+                 "walls: blockage 10 %)" if dns_domain else "circular cylinder, Re = 100, unconfined (far-field circle)")
+                + ", laminar pimpleFoam (OpenFOAM v1912)",
         "units": "D = 1 m, U = 1 m/s, nu = 0.01 m^2/s, rho = 1 kg/m^3",
         "strouhal": lc.strouhal, "strouhal_fft": lc.strouhal_fft, "cd_mean": lc.cd_mean, "cl_amplitude": lc.cl_amplitude,
         "cl_rms": lc.cl_rms, "periods": lc.periods, "window": [lc.t_start, lc.t_end], "limit_cycle_settled": lc.settled,
@@ -218,7 +234,8 @@ def main(argv=None):
         "error": {"strouhal": lc.strouhal / 0.165 - 1.0, "cd_mean": lc.cd_mean / 1.33 - 1.0},
         "mesh": {**mesh.__dict__, "failures": list(mesh.failures), "first_layer_D": res.first_layer, "growth": res.growth,
                  "wake_box_D": [0.0, 0.5 + res.wake_length, -res.wake_half_width, res.wake_half_width],
-                 "wake_cell_D": res.wake_size, "far_radius_D": res.far_radius, "far_cell_D": res.far_size},
+                 "wake_cell_D": res.wake_size, "far_cell_D": res.far_size,
+                 **({"channel_D": list(BOX)} if dns_domain else {"far_radius_D": res.far_radius})},
         "time_stepping": {"scheme": "backward (2nd order), PISO 2 correctors, LUST convection", "max_courant_setting": args.max_co,
                           "max_courant_seen_sampling": r2["max_courant"], "dt_mean_sampling": float(np.mean(dts[tt[1:] > t1])),
                           "dt_min_sampling": float(np.min(dts[tt[1:] > t1])), "steps_spin_up": r1["steps"],
@@ -230,6 +247,9 @@ def main(argv=None):
         "data_file": str(npz_out.relative_to(ROOT)) if not quick else str(npz_out),
     }
     atomic_write_json(json_out, results)
+    if dns_domain:
+        print(f"wrote {json_out}; total {time.perf_counter() - t0:.0f} s")
+        return
     atomic_write_npz(
         npz_out, t=np.asarray(snaps, dtype=np.float32), x=gx.astype(np.float32), y=gy.astype(np.float32),
         u=q(np.reshape(uu, shape)), v=q(np.reshape(vv, shape)), p=q(np.reshape(pp, shape)), surface_theta=th.astype(np.float32), surface_x=surf[:, 0].astype(np.float32),

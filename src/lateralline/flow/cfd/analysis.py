@@ -69,7 +69,7 @@ def read_force_coeffs(case_dir, name="forceCoeffs"):
 class SteadyConvergence:
     """Verdict on a steady run.
 
-    Attributes
+    Parameters
     ----------
     converged : bool
         Residuals below target and force coefficients settled.
@@ -147,7 +147,7 @@ def steady_convergence(log_text, coeffs, window=200, force_tol=2e-3, residual_to
 class LimitCycle:
     """Statistics of periodic vortex shedding over whole periods.
 
-    Attributes
+    Parameters
     ----------
     strouhal : float
         ``f L / Q`` from the zero crossings of CL.

@@ -36,7 +36,7 @@ __all__ = ["Flow", "SteadyRANS", "TransientLaminar", "wind_axes", "write_case", 
 class Flow:
     """Free stream and fluid.
 
-    Attributes
+    Parameters
     ----------
     speed : float
         Free-stream speed Q [m/s].
@@ -93,7 +93,7 @@ class Flow:
 class SteadyRANS:
     """Steady RANS, ``simpleFoam`` with k-omega SST (SIMPLEC).
 
-    Attributes
+    Parameters
     ----------
     iterations : int
         Maximum iterations.
@@ -125,7 +125,7 @@ class SteadyRANS:
 class TransientLaminar:
     """Unsteady laminar ``pimpleFoam`` (PISO mode), backward Euler in time, adjustable step.
 
-    Attributes
+    Parameters
     ----------
     end_time : float
         End of the run [s].
@@ -275,8 +275,12 @@ def _solution(solver, non_orthogonal):
     return {"solvers": sol, **algo}
 
 
-def _field(case, name, cls, dims, internal, body, far):
-    bf = {"body": body, "farfield": far, "frontAndBack": {"type": "empty"}}
+def _field(case, name, cls, dims, internal, body, far, channel=None):
+    bf = {"body": body, "frontAndBack": {"type": "empty"}}
+    if channel is None:
+        bf["farfield"] = far
+    else:
+        bf.update(channel)
     write_foam_dict(case / "0" / name, name, {"dimensions": dims, "internalField": internal, "boundaryField": bf},
                     cls=cls, location="0")
 
@@ -343,22 +347,33 @@ def write_case(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity
         iv = np.asarray(initial_velocity, dtype=float)
         uint = nonuniform_field(np.column_stack([iv[:, 0], iv[:, 1], np.zeros(len(iv))]))
     (case / "0").mkdir(exist_ok=True)
+    channel = read_mesh_meta(case).get("channel")
+    if channel is not None and flow.alpha_deg != 0:
+        raise ConfigError(f"alpha = {flow.alpha_deg!r} deg in a channel with slip side walls: rotate the outline instead")
+    zg = {"type": "zeroGradient"}
+    ch = (lambda inlet, outlet, sides: {"inlet": inlet, "outlet": outlet, "sides": sides}) if channel is not None \
+        else (lambda *a: None)
     _field(case, "U", "volVectorField", "[0 1 -1 0 0 0 0]", uint, {"type": "noSlip"},
-           {"type": "freestreamVelocity", "freestreamValue": uinf, "value": uinf})
-    _field(case, "p", "volScalarField", "[0 2 -2 0 0 0 0]", "uniform 0",
-           {"type": "zeroGradient"},
-           {"type": "freestreamPressure", "freestreamValue": "uniform 0", "value": "uniform 0"})
+           {"type": "freestreamVelocity", "freestreamValue": uinf, "value": uinf},
+           ch({"type": "fixedValue", "value": uinf},
+              {"type": "inletOutlet", "inletValue": "uniform (0 0 0)", "value": uinf}, {"type": "slip"}))
+    _field(case, "p", "volScalarField", "[0 2 -2 0 0 0 0]", "uniform 0", zg,
+           {"type": "freestreamPressure", "freestreamValue": "uniform 0", "value": "uniform 0"},
+           ch(zg, {"type": "fixedValue", "value": "uniform 0"}, {"type": "slip"}))
     if rans:
         k = 1.5 * (flow.turbulence_intensity * flow.speed) ** 2
         omega = k / (flow.nu * flow.viscosity_ratio)
         nut = k / omega
         io = lambda val: {"type": "inletOutlet", "inletValue": f"uniform {val!r}", "value": f"uniform {val!r}"}  # noqa: E731
+        fv = lambda val: {"type": "fixedValue", "value": f"uniform {val!r}"}  # noqa: E731
         _field(case, "k", "volScalarField", "[0 2 -2 0 0 0 0]", f"uniform {k!r}",
-               {"type": "fixedValue", "value": "uniform 1e-14"}, io(k))
+               {"type": "fixedValue", "value": "uniform 1e-14"}, io(k), ch(fv(k), io(k), {"type": "slip"}))
         _field(case, "omega", "volScalarField", "[0 0 -1 0 0 0 0]", f"uniform {omega!r}",
-               {"type": "omegaWallFunction", "blended": "true", "value": f"uniform {omega!r}"}, io(omega))
+               {"type": "omegaWallFunction", "blended": "true", "value": f"uniform {omega!r}"}, io(omega),
+               ch(fv(omega), io(omega), {"type": "slip"}))
+        calc = {"type": "calculated", "value": f"uniform {nut!r}"}
         _field(case, "nut", "volScalarField", "[0 2 -1 0 0 0 0]", f"uniform {nut!r}",
-               {"type": "nutLowReWallFunction", "value": "uniform 0"}, {"type": "calculated", "value": f"uniform {nut!r}"})
+               {"type": "nutLowReWallFunction", "value": "uniform 0"}, calc, ch(calc, calc, {"type": "slip"}))
     else:
         for stale in ("k", "omega", "nut"):
             (case / "0" / stale).unlink(missing_ok=True)

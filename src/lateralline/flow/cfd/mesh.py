@@ -39,7 +39,7 @@ META = "lateralline_mesh.json"
 class Resolution:
     """Mesh resolution, lengths relative to the body's characteristic length L.
 
-    Attributes
+    Parameters
     ----------
     n_wall : int
         Wall faces around the body (cells around).
@@ -131,7 +131,7 @@ def resolution(name="medium", regime="rans", **overrides):
 class MeshInfo:
     """A mesh and its ``checkMesh`` quality numbers.
 
-    Attributes
+    Parameters
     ----------
     cells : int
         Number of cells.
@@ -270,7 +270,8 @@ def _finish(case, meta, require_ok):
     return info
 
 
-def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", require_ok=True, spline=True):
+def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", require_ok=True, spline=True,
+              channel=None):
     """Mesh the plane around a body with gmsh and convert it with ``gmshToFoam``.
 
     Parameters
@@ -293,6 +294,11 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
     spline : bool
         Interpolate the outline with a cubic spline when resampling (False:
         straight edges, for polygons with corners).
+    channel : tuple of float, optional
+        ``(x_min, x_max, y_min, y_max)`` [m]: a rectangular channel (a water
+        tunnel) instead of the circular far field, with patches ``inlet``
+        (x_min), ``outlet`` (x_max) and ``sides`` (slip walls); cells of
+        ``res.far_size * L`` on its boundary.
 
     Returns
     -------
@@ -317,9 +323,15 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
     wall = resample_outline(xy, res.n_wall, sharp_te=sharp_te, length=length, spline=spline)
     L = float(length)
     centre = polygon_centroid(wall)
-    R = res.far_radius * L
-    if np.max(np.hypot(*(wall - centre).T)) > 0.5 * R:
-        raise GeometryError(f"{name}: outline extends beyond half the far-field radius {R:.3g} m; is length = {L!r} m right?")
+    if channel is None:
+        R = res.far_radius * L
+        if np.max(np.hypot(*(wall - centre).T)) > 0.5 * R:
+            raise GeometryError(f"{name}: outline extends beyond half the far-field radius {R:.3g} m; is length = {L!r} m right?")
+    else:
+        cx0, cx1, cy0, cy1 = (float(v) for v in channel)
+        if not (cx0 < wall[:, 0].min() and cx1 > wall[:, 0].max() and cy0 < wall[:, 1].min() and cy1 > wall[:, 1].max()):
+            raise GeometryError(f"{name}: the body does not fit inside the channel {tuple(channel)!r} m")
+        R = float(np.max(np.hypot(np.array([cx0, cx1, cx1, cx0]) - centre[0], np.array([cy0, cy0, cy1, cy1]) - centre[1])))
     case = Path(case_dir)
     (case / "constant").mkdir(parents=True, exist_ok=True)
     _minimal_system(case)
@@ -335,12 +347,22 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
         for ln in lines:
             geo.mesh.setTransfiniteCurve(ln, 2)
         body_loop = geo.addCurveLoop(lines)
-        c = geo.addPoint(centre[0], centre[1], 0.0)
-        fp = [geo.addPoint(centre[0] + R * np.cos(a), centre[1] + R * np.sin(a), 0.0) for a in np.arange(4) * np.pi / 2]
-        arcs = [geo.addCircleArc(fp[i], c, fp[(i + 1) % 4]) for i in range(4)]
-        n_arc = max(4, int(np.ceil(0.5 * np.pi * R / (res.far_size * L))))
-        for a in arcs:
-            geo.mesh.setTransfiniteCurve(a, n_arc + 1)
+        if channel is None:
+            c = geo.addPoint(centre[0], centre[1], 0.0)
+            fp = [geo.addPoint(centre[0] + R * np.cos(a), centre[1] + R * np.sin(a), 0.0) for a in np.arange(4) * np.pi / 2]
+            arcs = [geo.addCircleArc(fp[i], c, fp[(i + 1) % 4]) for i in range(4)]
+            n_arc = max(4, int(np.ceil(0.5 * np.pi * R / (res.far_size * L))))
+            for a in arcs:
+                geo.mesh.setTransfiniteCurve(a, n_arc + 1)
+            n_far = 4 * n_arc
+        else:
+            fp = [geo.addPoint(x, y, 0.0) for x, y in ((cx0, cy0), (cx1, cy0), (cx1, cy1), (cx0, cy1))]
+            arcs = [geo.addLine(fp[i], fp[(i + 1) % 4]) for i in range(4)]
+            n_far = 0
+            for i, a in enumerate(arcs):
+                n_edge = max(2, int(np.ceil((cx1 - cx0 if i % 2 == 0 else cy1 - cy0) / (res.far_size * L))))
+                geo.mesh.setTransfiniteCurve(a, n_edge + 1)
+                n_far += n_edge
         surf = geo.addPlaneSurface([geo.addCurveLoop(arcs), body_loop])
         geo.synchronize()
         fld = gmsh.model.mesh.field
@@ -388,15 +410,26 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
         geo.synchronize()
         top, vol = ext[0][1], ext[1][1]
         lateral = [e[1] for e in ext[2:] if e[0] == 2]
-        far_s, body_s = [], []
+        groups = {"farfield": [], "inlet": [], "outlet": [], "sides": [], "body": []}
+        tol = 1e-6 * R
         for s in lateral:
             xmin, ymin, _, xmax, ymax, _ = gmsh.model.getBoundingBox(2, s)
-            rr = np.hypot(max(abs(xmin - centre[0]), abs(xmax - centre[0])), max(abs(ymin - centre[1]), abs(ymax - centre[1])))
-            (far_s if rr > 0.6 * R else body_s).append(s)
+            if channel is None:
+                rr = np.hypot(max(abs(xmin - centre[0]), abs(xmax - centre[0])), max(abs(ymin - centre[1]), abs(ymax - centre[1])))
+                groups["farfield" if rr > 0.6 * R else "body"].append(s)
+            elif abs(xmax - cx0) < tol:
+                groups["inlet"].append(s)
+            elif abs(xmin - cx1) < tol:
+                groups["outlet"].append(s)
+            elif abs(ymax - cy0) < tol or abs(ymin - cy1) < tol:
+                groups["sides"].append(s)
+            else:
+                groups["body"].append(s)
         gmsh.model.addPhysicalGroup(3, [vol], name="fluid")
         gmsh.model.addPhysicalGroup(2, [surf, top], name="frontAndBack")
-        gmsh.model.addPhysicalGroup(2, far_s, name="farfield")
-        gmsh.model.addPhysicalGroup(2, body_s, name="body")
+        for gname, ents in groups.items():
+            if ents:
+                gmsh.model.addPhysicalGroup(2, ents, name=gname)
         gmsh.model.mesh.generate(3)
         gmsh.write(str(msh))
     except Exception as exc:  # gmsh raises plain Exception with its message
@@ -413,10 +446,11 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
     except OpenFOAMError as exc:
         raise GeometryError(f"{name}: mesh conversion failed: {exc}") from None
     msh.unlink()
-    _set_patch_types(case, {"body": "wall", "farfield": "patch", "frontAndBack": "empty"})
+    outer = {"farfield": "patch"} if channel is None else {"inlet": "patch", "outlet": "patch", "sides": "patch"}
+    _set_patch_types(case, {"body": "wall", **outer, "frontAndBack": "empty"})
     meta = dict(name=name, generator="gmsh", length=L, thickness=t, far_radius=R, centre=centre.tolist(),
                 first_layer=res.first_layer * L, sharp_te=bool(sharp_te), resolution=asdict(res), wall=wall.tolist(),
-                far_nodes=4 * n_arc, body_area=polygon_area(wall))
+                far_nodes=n_far, body_area=polygon_area(wall), channel=None if channel is None else [cx0, cx1, cy0, cy1])
     return _finish(case, meta, require_ok)
 
 

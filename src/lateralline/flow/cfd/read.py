@@ -30,7 +30,7 @@ __all__ = ["CaseFields", "time_directories", "read_fields", "read_probes", "boun
 class CaseFields:
     """One time of a 2-D case as plain arrays (SI units, body frame).
 
-    Attributes
+    Parameters
     ----------
     time : float
         Time [s] (iteration number for a steady run).

@@ -28,7 +28,7 @@ __all__ = ["SteadyResult", "copy_mesh", "solve_steady", "solve_transient"]
 class SteadyResult:
     """Outcome of a steady case.
 
-    Attributes
+    Parameters
     ----------
     converged : bool
         See :func:`~lateralline.flow.cfd.analysis.steady_convergence`.
@@ -40,6 +40,8 @@ class SteadyResult:
         Iterations run.
     wall_time : float
         Seconds for the whole case (mesh, solver, post-processing).
+    cpu_time : float
+        CPU seconds of the solver (its last ``ExecutionTime``).
     final_residuals : dict
         Last initial residual per field.
     """
@@ -51,6 +53,7 @@ class SteadyResult:
     cm: float
     iterations: int
     wall_time: float
+    cpu_time: float
     final_residuals: dict
 
     def as_dict(self):
@@ -138,7 +141,15 @@ def solve_steady(case_dir, flow, solver=None, outline=None, length=None, sharp_t
     coeffs = read_force_coeffs(case)
     verdict = steady_convergence(log, coeffs)
     return SteadyResult(verdict.converged, verdict.reason, float(coeffs["Cl"][-1]), float(coeffs["Cd"][-1]),
-                        float(coeffs["Cm"][-1]), verdict.iterations, time.perf_counter() - t0, verdict.final_residuals)
+                        float(coeffs["Cm"][-1]), verdict.iterations, time.perf_counter() - t0, _cpu(log),
+                        verdict.final_residuals)
+
+
+def _cpu(log):
+    import re
+
+    m = re.findall(r"ExecutionTime = ([-+\deE.]+) s", log)
+    return float(m[-1]) if m else float("nan")
 
 
 def solve_transient(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity=None, restart=False,
@@ -177,7 +188,7 @@ def solve_transient(case_dir, flow, solver, probes=None, cof_r=None, initial_vel
     Returns
     -------
     dict
-        ``wall_time`` [s], ``steps``, ``max_courant`` (largest Courant
+        ``wall_time`` [s], ``cpu_time`` (solver CPU seconds), ``steps``, ``max_courant`` (largest Courant
         number in the log), force history ``coeffs`` and, if possible,
         ``limit_cycle`` (:class:`~lateralline.flow.cfd.analysis.LimitCycle`)
         or ``limit_cycle_error``.
@@ -211,8 +222,8 @@ def solve_transient(case_dir, flow, solver, probes=None, cof_r=None, initial_vel
     import re
 
     cos = [float(x) for x in re.findall(r"Courant Number mean: [-+\deE.]+ max: ([-+\deE.]+)", log)]
-    out = {"wall_time": time.perf_counter() - t0, "steps": log.count("\nTime = "), "max_courant": max(cos) if cos else np.nan,
-           "coeffs": coeffs}
+    out = {"wall_time": time.perf_counter() - t0, "cpu_time": _cpu(log), "steps": log.count("\nTime = "),
+           "max_courant": max(cos) if cos else np.nan, "coeffs": coeffs}
     meta = read_mesh_meta(case)
     t = coeffs["time"]
     try:

@@ -45,7 +45,7 @@ _FATAL_IO = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM,
 class Body:
     """A body for the CFD: outline, characteristic length, trailing edge.
 
-    Attributes
+    Parameters
     ----------
     outline : ndarray, shape (N, 2)
         Closed counter-clockwise outline [m] (body frame, x head to tail).
@@ -84,7 +84,7 @@ class Body:
 class CaseSpec:
     """One steady case of a sweep.
 
-    Attributes
+    Parameters
     ----------
     name : str
         Unique directory name of the case.
