@@ -167,6 +167,21 @@ def test_mesh_circle_area_and_quality(tmp_path):
 
 
 @needs_cfd
+def test_blockmesh_ogrid_circle(tmp_path):
+    from lateralline.flow.cfd.ogrid import circle_ogrid_mesh
+    from lateralline.flow.cfd.read import read_cell_geometry
+
+    info = circle_ogrid_mesh(tmp_path / "o", diameter=1.0, far_radius=10.0, n_around=64, first_layer=0.01)
+    assert info.ok and info.generator == "blockMesh" and info.wall_faces == 64
+    assert info.max_non_orthogonality < 1.0  # an orthogonal O-grid
+    geo = read_cell_geometry(tmp_path / "o")
+    # arcs are exact in blockMesh up to the face discretisation: between inscribed polygon and circle areas
+    exact = math.pi * (100.0 - 0.25)
+    assert 0.995 * exact < geo["area"].sum() < exact
+    assert info.cells == 64 * int(np.ceil(np.log(20.0) / (2 * np.pi / 64)))
+
+
+@needs_cfd
 def test_mesh_naca0012_keeps_sharp_trailing_edge(tmp_path):
     from lateralline.flow.cfd.mesh import gmsh_mesh, read_mesh_meta, resolution
 

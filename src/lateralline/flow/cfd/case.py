@@ -99,6 +99,14 @@ class SteadyRANS:
         Maximum iterations.
     residual_p, residual_U, residual_turb : float
         Initial-residual targets at which ``simpleFoam`` stops.
+    stop_window : int
+        Iterations of the early stop: the run is stopped (fields written)
+        once CL and CD have varied by less than ``stop_tol * max(1, |C|)``
+        over the last ``stop_window`` iterations.
+    stop_tol : float
+        Tolerance of the early stop (0 disables it).
+    min_iterations : int
+        No early stop before this many iterations.
     write_binary : bool
         Binary field files.
     turbulence : {"kOmegaSST", "laminar"}
@@ -112,6 +120,9 @@ class SteadyRANS:
     residual_turb: float = 1e-6
     write_binary: bool = True
     turbulence: str = "kOmegaSST"
+    stop_window: int = 300
+    stop_tol: float = 1e-4
+    min_iterations: int = 500
     application = "simpleFoam"
 
     def __post_init__(self):
@@ -231,7 +242,7 @@ def write_control_dict(case_dir, flow, solver, probes=None, cof_r=None, start="s
         "writeControl": "timeStep" if steady else "adjustableRunTime", "writeInterval": wint,
         "purgeWrite": 1 if steady else 0, "writeFormat": "binary" if solver.write_binary else "ascii",
         "writePrecision": 10, "writeCompression": "off", "timeFormat": "general", "timePrecision": 10,
-        "runTimeModifiable": "false",
+        "runTimeModifiable": "true" if steady else "false",
     }
     if not steady:
         entries.update({"adjustTimeStep": "yes", "maxCo": solver.max_courant, "maxDeltaT": 1e9})

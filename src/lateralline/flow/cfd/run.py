@@ -25,6 +25,7 @@ __all__ = [
     "foam_env",
     "require_openfoam",
     "run_foam",
+    "request_stop",
     "atomic_write_text",
     "atomic_write_json",
     "atomic_write_npz",
@@ -109,7 +110,22 @@ def fatal_message(text):
     return lines[-1][:300] if lines else "no output"
 
 
-def run_foam(tool, case_dir, args=(), log_name=None, timeout=None, env=None, check=True):
+def request_stop(case_dir):
+    """Ask a running solver to write its fields and stop (``stopAt writeNow`` in its controlDict).
+
+    The case must have ``runTimeModifiable true``.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        The case.
+    """
+    cd = Path(case_dir) / "system" / "controlDict"
+    text = cd.read_text()
+    atomic_write_text(cd, re.sub(r"\bstopAt\s+\w+;", "stopAt          writeNow;", text, count=1))
+
+
+def run_foam(tool, case_dir, args=(), log_name=None, timeout=None, env=None, check=True, monitor=None, poll=2.0):
     """Run one OpenFOAM tool on a case and keep its log.
 
     Parameters
@@ -128,6 +144,11 @@ def run_foam(tool, case_dir, args=(), log_name=None, timeout=None, env=None, che
         Environment (default :func:`foam_env`).
     check : bool
         Raise on a non-zero exit status.
+    monitor : callable, optional
+        Called every ``poll`` seconds while the tool runs; when it returns
+        True the tool is asked to write and stop (:func:`request_stop`).
+    poll : float
+        Seconds between monitor calls.
 
     Returns
     -------
@@ -148,12 +169,34 @@ def run_foam(tool, case_dir, args=(), log_name=None, timeout=None, env=None, che
     case_dir = Path(case_dir).resolve()
     log = case_dir / (log_name or f"log.{tool}")
     env = {**env, "PWD": str(case_dir)}
-    try:
-        with open(log, "w") as fh:
-            proc = subprocess.run([exe, "-case", str(case_dir), *map(str, args)], stdout=fh, stderr=subprocess.STDOUT,
-                                  env=env, timeout=timeout, cwd=str(case_dir))
-    except subprocess.TimeoutExpired:
-        raise OpenFOAMError(f"{tool} on {case_dir} did not finish within {timeout:g} s (log {log})") from None
+    import time
+
+    t_end = None if timeout is None else time.monotonic() + timeout
+    stopped = False
+    with open(log, "w") as fh:
+        proc = subprocess.Popen([exe, "-case", str(case_dir), *map(str, args)], stdout=fh, stderr=subprocess.STDOUT,
+                                env=env, cwd=str(case_dir))
+        try:
+            while True:
+                wait = poll if monitor is not None else None
+                if t_end is not None:
+                    wait = max(0.0, min(wait if wait is not None else 1e9, t_end - time.monotonic()))
+                try:
+                    proc.wait(timeout=wait)
+                    break
+                except subprocess.TimeoutExpired:
+                    if t_end is not None and time.monotonic() >= t_end:
+                        proc.kill()
+                        proc.wait()
+                        raise OpenFOAMError(f"{tool} on {case_dir} did not finish within {timeout:g} s (log {log})") from None
+                    if monitor is not None and not stopped and monitor():
+                        request_stop(case_dir)
+                        stopped = True
+        except BaseException:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+            raise
     text = log.read_text(errors="replace")
     if check and proc.returncode != 0:
         raise OpenFOAMError(f"{tool} failed on {case_dir}: {fatal_message(text)} (log {log})")

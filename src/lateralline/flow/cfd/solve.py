@@ -17,7 +17,7 @@ import numpy as np
 from lateralline.errors import ModelFileError
 
 from .analysis import limit_cycle, read_force_coeffs, steady_convergence
-from .case import SteadyRANS, TransientLaminar, write_case, write_control_dict
+from .case import SteadyRANS, write_case, write_control_dict
 from .mesh import META, gmsh_mesh, read_mesh_meta, resolution
 from .run import run_foam
 
@@ -137,7 +137,20 @@ def solve_steady(case_dir, flow, solver=None, outline=None, length=None, sharp_t
             raise ModelFileError("solve_steady needs an outline and its length, or mesh_from")
         gmsh_mesh(case, outline, length, sharp_te, resolution("medium") if res is None else res)
     write_case(case, flow, solver, probes=probes, cof_r=cof_r)
-    log = run_foam(solver.application, case, timeout=timeout)
+
+    def settled():
+        try:
+            c = read_force_coeffs(case)
+        except ModelFileError:
+            return False
+        cl, cd = c["Cl"], c["Cd"]
+        if len(cl) < max(solver.min_iterations, solver.stop_window):
+            return False
+        w = slice(-solver.stop_window, None)
+        tol = solver.stop_tol
+        return bool(np.ptp(cl[w]) <= tol * max(1.0, abs(cl[-1])) and np.ptp(cd[w]) <= tol * max(1.0, abs(cd[-1])))
+
+    log = run_foam(solver.application, case, timeout=timeout, monitor=settled if solver.stop_tol > 0 else None)
     coeffs = read_force_coeffs(case)
     verdict = steady_convergence(log, coeffs)
     return SteadyResult(verdict.converged, verdict.reason, float(coeffs["Cl"][-1]), float(coeffs["Cd"][-1]),

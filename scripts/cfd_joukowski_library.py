@@ -1,0 +1,125 @@
+"""The shipped viscous snapshot library of the default robot (Joukowski foil), regenerated with OpenFOAM.
+
+Run:  python scripts/cfd_joukowski_library.py [--workers 2] [--out DIR]     (resumable: rerun after an interruption)
+      python scripts/cfd_joukowski_library.py --timing                       (also time a subset with 1 and 2 workers)
+
+Body: symmetric Joukowski foil, chord 0.192 m, thickness 0.038 m (the package's default robot), in the frame of the
+map z = zeta + a^2 / zeta (trailing edge at z = 2a). Water: nu = 1.0e-6 m^2/s, rho = 1000 kg/m^3.
+Grid of cases (reduced from the potential-flow library's 0.02 m/s x 2 deg): Q = 0.2, 0.25, 0.3, 0.35, 0.4 m/s
+(Re = 3.8e4 ... 7.7e4) x alpha = -20, -16, ..., 20 deg: 55 steady RANS cases (simpleFoam, k-omega SST, the gmsh
+``medium`` mesh, stopped when CL and CD have settled, at most 2500 iterations; a case that does not settle - the
+stalled foil at large |alpha| - is kept with converged = False and its reason).
+
+Writes src/lateralline/data/joukowski_viscous_library.npz (float32): per case speed, alpha, converged, CL, CD, Cm;
+u, v, p on the scenario's default field grid [-L, L] x [-L/2, L/2], 141 x 71 points (NaN inside the body), and the
+surface pressure at the 360 probe-ring points (circle-plane angles 0, 1, ..., 359 deg, 0 = trailing edge).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lateralline.flow.cfd.case import SteadyRANS
+from lateralline.flow.cfd.geometry import joukowski_outline
+from lateralline.flow.cfd.mesh import resolution
+from lateralline.flow.cfd.run import atomic_write_json, atomic_write_npz
+from lateralline.flow.cfd.sweep import Body, library_cases, load_library, run_sweep
+
+ROOT = Path(__file__).resolve().parent.parent
+CHORD, THICK, NU, RHO = 0.192, 0.038, 1.0e-6, 1000.0
+SPEEDS = (0.2, 0.25, 0.3, 0.35, 0.4)
+ALPHAS = tuple(float(a) for a in range(-20, 21, 4))
+
+
+def _q(a):
+    """float32 with the 11 lowest mantissa bits rounded off (relative precision 1.2e-4) so the file compresses."""
+    b = np.ascontiguousarray(np.asarray(a, dtype=np.float32)).view(np.uint32)
+    fin = np.isfinite(b.view(np.float32))
+    return np.where(fin, (b + np.uint32(0x400)) & np.uint32(0xFFFFF800), b).view(np.float32)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--out", default="/tmp/lateralline_joukowski_library")
+    ap.add_argument("--mesh", default="medium")
+    ap.add_argument("--iterations", type=int, default=2500)
+    ap.add_argument("--timing", action="store_true", help="time the 4 cases at Q = 0.3, alpha = -4..8 with 1 and 2 workers first")
+    ap.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (default: a local cluster)")
+    args = ap.parse_args(argv)
+    xy, a, eps = joukowski_outline(CHORD, THICK, n=800)
+    body = Body(xy, CHORD, True, "joukowski")
+    L = CHORD
+    gx, gy = np.linspace(-L, L, 141), np.linspace(-L / 2, L / 2, 71)
+    GX, GY = np.meshgrid(gx, gy)
+    th = np.deg2rad(np.arange(360.0))
+    zeta = -eps * a + a * (1 + eps) * np.exp(1j * th)
+    zs = zeta + a * a / zeta
+    surf = np.column_stack([zs.real, zs.imag])
+    res = resolution(args.mesh, "rans")
+    solver = SteadyRANS(iterations=args.iterations)
+    common = dict(res=res, solver=solver, field_points=np.column_stack([GX.ravel(), GY.ravel()]), surface_points=surf,
+                  nu=NU, rho=RHO)
+    timing = {}
+    if args.timing:
+        sub = library_cases(body, [0.3], [-4.0, 0.0, 4.0, 8.0], **common)
+        for n in (1, 2):
+            d = Path(args.out + f"_timing{n}")
+            shutil.rmtree(d, ignore_errors=True)
+            t0 = time.perf_counter()
+            s = run_sweep(sub, d, n_workers=n, progress=False)
+            timing[f"{n}_workers_s"] = time.perf_counter() - t0
+            lib = load_library(d)
+            timing[f"{n}_workers_case_wall_s"] = lib["wall_time"].tolist()
+            print(f"timing: 4 cases with {n} worker(s): {timing[f'{n}_workers_s']:.0f} s (mesh included; {s['failed'] or 'no failures'})")
+        timing["load_average_after"] = os.getloadavg()
+    cases = library_cases(body, SPEEDS, ALPHAS, **common)
+    t0 = time.perf_counter()
+    s = run_sweep(cases, args.out, scheduler=args.scheduler, n_workers=args.workers)
+    wall = time.perf_counter() - t0
+    lib = load_library(args.out)
+    n = len(lib["name"])
+    if n != len(cases):
+        print(f"warning: {len(cases) - n} cases missing (failed: {s['failed']})")
+    mesh_info = json.loads(next((Path(args.out) / "meshes").glob("*/mesh.json")).read_text())
+    meta = {
+        "body": {"shape": "symmetric Joukowski", "chord_m": CHORD, "thickness_m": THICK, "a_m": a, "eps": eps,
+                 "frame": "map frame z = zeta + a^2/zeta, trailing edge at z = 2a, x head to tail"},
+        "fluid": {"nu_m2_s": NU, "rho_kg_m3": RHO},
+        "solver": "OpenFOAM v1912 simpleFoam, k-omega SST (fully turbulent), Tu 0.5 %, nu_t/nu = 1",
+        "stopping": f"CL, CD varied < {solver.stop_tol:g} over {solver.stop_window} iterations, or {solver.iterations} iterations",
+        "mesh": mesh_info,
+        "field_grid": "x in [-L, L] (141), y in [-L/2, L/2] (71), L = chord; u, v, p shape (case, y, x); NaN inside the body",
+        "surface": "circle-plane angles 0..359 deg (0 = trailing edge, counter-clockwise), p [Pa]",
+        "sweep_wall_time_s": wall, "sweep_workers": args.workers, "cases_run_now": len(s["ran"]),
+        "timing": timing, "script": "scripts/cfd_joukowski_library.py",
+        "not_converged": {str(nm): str(r) for nm, r, c in zip(lib["name"], lib["reason"], lib["converged"]) if not c},
+    }
+    shape = (n, len(gy), len(gx))
+    out = ROOT / "src" / "lateralline" / "data" / "joukowski_viscous_library.npz"
+    atomic_write_npz(
+        out, speed=lib["speed"].astype(np.float32), alpha_deg=lib["alpha_deg"].astype(np.float32), converged=lib["converged"],
+        cl=lib["cl"].astype(np.float32), cd=lib["cd"].astype(np.float32), cm=lib["cm"].astype(np.float32),
+        iterations=lib["iterations"].astype(np.int32), x=gx.astype(np.float32), y=gy.astype(np.float32),
+        u=_q(lib["field_u"].reshape(shape)), v=_q(lib["field_v"].reshape(shape)), p=_q(lib["field_p"].reshape(shape)),
+        surface_theta=th.astype(np.float32), surface_x=surf[:, 0].astype(np.float32), surface_y=surf[:, 1].astype(np.float32),
+        surface_p=_q(lib["surface_p"]), meta=np.array(json.dumps(meta)),
+    )
+    atomic_write_json(ROOT / "docs" / "data" / "cfd_joukowski_library.json",
+                      {**meta, "cases": [{"name": str(nm), "speed": float(q), "alpha_deg": float(al), "converged": bool(c),
+                                          "cl": float(cl), "cd": float(cd), "cm": float(cm), "wall_time_s": float(w)}
+                                         for nm, q, al, c, cl, cd, cm, w in zip(lib["name"], lib["speed"], lib["alpha_deg"],
+                                                                                 lib["converged"], lib["cl"], lib["cd"],
+                                                                                 lib["cm"], lib["wall_time"])]})
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB): {n} cases, {int(lib['converged'].sum())} converged; sweep {wall:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
