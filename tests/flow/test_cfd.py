@@ -276,6 +276,20 @@ def test_transient_cylinder_sheds_and_probes_agree(tmp_path):
     assert p[-1] == pytest.approx(f.wall_p[nearest], abs=1e-9)  # both are the wall-face values
 
 
+@needs_cfd
+def test_steady_run_stops_when_forces_settle(tmp_path):
+    from lateralline.flow.cfd.mesh import resolution
+    from lateralline.flow.cfd.solve import solve_steady
+
+    xy, _, _ = joukowski_outline()
+    solver = SteadyRANS(iterations=5000, min_iterations=200, stop_window=100, stop_tol=1e-3, residual_p=1e-12,
+                        residual_U=1e-12, residual_turb=1e-12)  # residual targets out of reach: only the early stop ends it
+    r = solve_steady(tmp_path / "f", Flow(0.3, 4.0), solver, outline=xy, length=0.192, sharp_te=True, res=resolution("quick"))
+    assert r.converged, r.reason
+    assert 200 <= r.iterations < 5000
+    assert (tmp_path / "f" / str(r.iterations) / "U").is_file()  # the fields of the last iteration were written
+
+
 # ---------------------------------------------------------------- sweeps
 
 def _foil_cases(alphas=(-4.0, 0.0, 4.0), iterations=150):

@@ -91,13 +91,14 @@ class SteadyConvergence:
     cd_range: float
 
 
-def steady_convergence(log_text, coeffs, window=200, force_tol=2e-3, residual_tol=1e-3):
+def steady_convergence(log_text, coeffs, window=200, force_tol=5e-3, residual_tol=1e-3):
     """Decide whether a steady RANS run converged.
 
     Converged means both: ``simpleFoam`` reached its residual targets (it
     prints "SIMPLE solution converged") or every field's last initial residual
     is below ``residual_tol``; and over the last ``window`` iterations CL and
-    CD vary by less than ``force_tol * max(1, |C|)`` (absolute for small C).
+    CD vary by less than ``force_tol * max(0.05, |C|)`` (relative, with a
+    floor for coefficients near zero).
 
     Parameters
     ----------
@@ -129,7 +130,7 @@ def steady_convergence(log_text, coeffs, window=200, force_tol=2e-3, residual_to
     window = min(window, max(20, len(cl) // 4))
     w = min(window, len(cl))
     clr, cdr = float(np.ptp(cl[-w:])), float(np.ptp(cd[-w:]))
-    settled = clr <= force_tol * max(1.0, abs(cl[-1])) and cdr <= force_tol * max(1.0, abs(cd[-1]))
+    settled = clr <= force_tol * max(0.05, abs(cl[-1])) and cdr <= force_tol * max(0.05, abs(cd[-1]))
     worst = max(final, key=final.get) if final else "?"
     res_ok = reached or (final and final[worst] < residual_tol)
     if len(cl) < window and not reached:

@@ -101,7 +101,7 @@ class SteadyRANS:
         Initial-residual targets at which ``simpleFoam`` stops.
     stop_window : int
         Iterations of the early stop: the run is stopped (fields written)
-        once CL and CD have varied by less than ``stop_tol * max(1, |C|)``
+        once CL and CD have varied by less than ``stop_tol * max(0.05, |C|)``
         over the last ``stop_window`` iterations.
     stop_tol : float
         Tolerance of the early stop (0 disables it).
@@ -121,7 +121,7 @@ class SteadyRANS:
     write_binary: bool = True
     turbulence: str = "kOmegaSST"
     stop_window: int = 300
-    stop_tol: float = 1e-4
+    stop_tol: float = 1e-3
     min_iterations: int = 500
     application = "simpleFoam"
 

@@ -120,9 +120,14 @@ def request_stop(case_dir):
     case_dir : str or Path
         The case.
     """
+    import time
+
     cd = Path(case_dir) / "system" / "controlDict"
     text = cd.read_text()
     atomic_write_text(cd, re.sub(r"\bstopAt\s+\w+;", "stopAt          writeNow;", text, count=1))
+    # OpenFOAM ignores changes within fileModificationSkew (10 s) of the time it last read the file: date it ahead
+    future = time.time() + 30.0
+    os.utime(cd, (future, future))
 
 
 def run_foam(tool, case_dir, args=(), log_name=None, timeout=None, env=None, check=True, monitor=None, poll=2.0):
@@ -189,9 +194,10 @@ def run_foam(tool, case_dir, args=(), log_name=None, timeout=None, env=None, che
                         proc.kill()
                         proc.wait()
                         raise OpenFOAMError(f"{tool} on {case_dir} did not finish within {timeout:g} s (log {log})") from None
-                    if monitor is not None and not stopped and monitor():
-                        request_stop(case_dir)
-                        stopped = True
+                    if monitor is not None and (stopped or monitor()):
+                        if not stopped or time.monotonic() - stopped > 15.0:  # (again, if it was not taken)
+                            request_stop(case_dir)
+                            stopped = time.monotonic()
         except BaseException:
             if proc.poll() is None:
                 proc.kill()
