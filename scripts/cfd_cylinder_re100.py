@@ -169,10 +169,13 @@ def main(argv=None):
         b = np.where(fin, (b + np.uint32(0x400)) & np.uint32(0xFFFFF800), b)
         return b.view(np.float32)
 
-    # probes and field wall pressure agree (both are the wall-face values)
+    # patchProbes (nearest wall face) agree with the wall-face values read from the fields at the same time
     tp, ppts, pv = read_probes(work)
     k_last = int(np.argmin(np.abs(tp - snaps[-1])))
-    probe_vs_field = float(np.nanmax(np.abs(pv[k_last] - ws[-1])))
+    fl = read_fields(work, snaps[-1])
+    nearest = [int(np.argmin(np.hypot(fl.wall_x - x, fl.wall_y - y))) for x, y in surf]
+    probe_vs_field = float(np.nanmax(np.abs(pv[k_last] - fl.wall_p[nearest])))
+    probe_vs_interpolated = float(np.nanmax(np.abs(pv[k_last] - ws[-1])))
 
     # POD and the DNS
     pod = {}
@@ -243,6 +246,7 @@ def main(argv=None):
         "wall_time_s": {"mesh": t_mesh, "spin_up": r1["wall_time"], "sampling": r2["wall_time"],
                         "total": time.perf_counter() - t0, "n_procs": args.n_procs, "machine": "2 cores"},
         "surface_probe_vs_field_max_abs_pa": probe_vs_field,
+        "surface_probe_vs_angle_interpolated_max_abs_pa": probe_vs_interpolated,
         "pod_vs_dns": pod,
         "data_file": str(npz_out.relative_to(ROOT)) if not quick else str(npz_out),
     }

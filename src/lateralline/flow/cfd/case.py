@@ -109,9 +109,10 @@ class SteadyRANS:
         No early stop before this many iterations.
     write_binary : bool
         Binary field files.
-    turbulence : {"kOmegaSST", "laminar"}
-        Turbulence model; ``"laminar"`` for a steady laminar flow (e.g. a
-        cylinder at Re < 47).
+    turbulence : {"kOmegaSST", "kOmegaSSTLM", "laminar"}
+        Turbulence model: fully turbulent k-omega SST; SST with the
+        Langtry-Menter gamma-Re_theta transition model; or ``"laminar"`` for a
+        steady laminar flow (e.g. a cylinder at Re < 47).
     """
 
     iterations: int = 3000
@@ -126,8 +127,8 @@ class SteadyRANS:
     application = "simpleFoam"
 
     def __post_init__(self):
-        if self.turbulence not in ("kOmegaSST", "laminar"):
-            raise ConfigError(f"turbulence = {self.turbulence!r}: choose 'kOmegaSST' or 'laminar'")
+        if self.turbulence not in ("kOmegaSST", "kOmegaSSTLM", "laminar"):
+            raise ConfigError(f"turbulence = {self.turbulence!r}: choose 'kOmegaSST', 'kOmegaSSTLM' or 'laminar'")
         if self.iterations < 1:
             raise ConfigError(f"iterations = {self.iterations!r} must be >= 1")
 
@@ -254,7 +255,7 @@ def _schemes(steady):
     div = {"default": "none", "div(phi,U)": "bounded Gauss linearUpwind grad(U)" if steady else "Gauss LUST grad(U)",
            "div((nuEff*dev2(T(grad(U)))))": "Gauss linear"}
     if steady:
-        div.update({"div(phi,k)": "bounded Gauss limitedLinear 1", "div(phi,omega)": "bounded Gauss limitedLinear 1"})
+        div.update({f"div(phi,{f})": "bounded Gauss limitedLinear 1" for f in ("k", "omega", "ReThetat", "gammaInt")})
     return {
         "ddtSchemes": {"default": "steadyState" if steady else "backward"},
         "gradSchemes": {"default": "Gauss linear", "grad(U)": "cellLimited Gauss linear 1",
@@ -271,15 +272,15 @@ def _solution(solver, non_orthogonal):
     sol = {
         "p": {"solver": "GAMG", "smoother": "DIC", "tolerance": 1e-8, "relTol": 0.05},
         "pFinal": {"solver": "GAMG", "smoother": "DIC", "tolerance": 1e-8, "relTol": 0.0},
-        '"(U|k|omega)"': {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-10, "relTol": 0.1},
-        '"(U|k|omega)Final"': {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-10, "relTol": 0.0},
+        '"(U|k|omega|ReThetat|gammaInt)"': {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-10, "relTol": 0.1},
+        '"(U|k|omega|ReThetat|gammaInt)Final"': {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-10, "relTol": 0.0},
     }
     nno = 1 if non_orthogonal > 30 else 0
     if isinstance(solver, SteadyRANS):
         algo = {"SIMPLE": {"nNonOrthogonalCorrectors": nno, "consistent": "yes",
                            "residualControl": {"p": solver.residual_p, "U": solver.residual_U,
-                                               '"(k|omega)"': solver.residual_turb}},
-                "relaxationFactors": {"equations": {"U": 0.9, '"(k|omega)"': 0.7}}}
+                                               '"(k|omega|ReThetat|gammaInt)"': solver.residual_turb}},
+                "relaxationFactors": {"equations": {"U": 0.9, '"(k|omega|ReThetat|gammaInt)"': 0.7}}}
     else:
         algo = {"PIMPLE": {"momentumPredictor": "yes", "nOuterCorrectors": 1, "nCorrectors": solver.n_correctors,
                            "nNonOrthogonalCorrectors": nno, "pRefCell": 0, "pRefValue": 0}}
@@ -347,7 +348,7 @@ def write_case(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity
     write_foam_dict(case / "system" / "fvSolution", "fvSolution", _solution(solver, non_orthogonality), location="system")
     write_foam_dict(case / "constant" / "transportProperties", "transportProperties",
                     {"transportModel": "Newtonian", "nu": f"[0 2 -1 0 0 0 0] {flow.nu!r}"}, location="constant")
-    turb = {"simulationType": "RAS", "RAS": {"RASModel": "kOmegaSST", "turbulence": "on", "printCoeffs": "on"}} if rans \
+    turb = {"simulationType": "RAS", "RAS": {"RASModel": solver.turbulence, "turbulence": "on", "printCoeffs": "on"}} if rans \
         else {"simulationType": "laminar"}
     write_foam_dict(case / "constant" / "turbulenceProperties", "turbulenceProperties", turb, location="constant")
     u, v = (float(c) for c in flow.velocity)
@@ -385,8 +386,14 @@ def write_case(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity
         calc = {"type": "calculated", "value": f"uniform {nut!r}"}
         _field(case, "nut", "volScalarField", "[0 2 -1 0 0 0 0]", f"uniform {nut!r}",
                {"type": "nutLowReWallFunction", "value": "uniform 0"}, calc, ch(calc, calc, {"type": "slip"}))
+        if solver.turbulence == "kOmegaSSTLM":
+            tu = 100.0 * flow.turbulence_intensity  # Langtry-Menter free-stream transition-onset Re_theta, Tu [%]
+            ret = 1173.51 - 589.428 * tu + 0.2196 / tu**2 if tu <= 1.3 else 331.5 * (tu - 0.5658) ** -0.671
+            for name, val in (("ReThetat", ret), ("gammaInt", 1.0)):
+                _field(case, name, "volScalarField", "[0 0 0 0 0 0 0]", f"uniform {val!r}", zg, io(val),
+                       ch(fv(val), io(val), {"type": "slip"}))
     else:
-        for stale in ("k", "omega", "nut"):
+        for stale in ("k", "omega", "nut", "ReThetat", "gammaInt"):
             (case / "0" / stale).unlink(missing_ok=True)
 
 

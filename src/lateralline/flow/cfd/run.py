@@ -180,7 +180,7 @@ def run_foam(tool, case_dir, args=(), log_name=None, timeout=None, env=None, che
     stopped = False
     with open(log, "w") as fh:
         proc = subprocess.Popen([exe, "-case", str(case_dir), *map(str, args)], stdout=fh, stderr=subprocess.STDOUT,
-                                env=env, cwd=str(case_dir))
+                                env=env, cwd=str(case_dir), preexec_fn=_die_with_parent)
         try:
             while True:
                 wait = poll if monitor is not None else None
@@ -207,6 +207,24 @@ def run_foam(tool, case_dir, args=(), log_name=None, timeout=None, env=None, che
     if check and proc.returncode != 0:
         raise OpenFOAMError(f"{tool} failed on {case_dir}: {fatal_message(text)} (log {log})")
     return text
+
+
+def _resolve_prctl():
+    try:
+        import ctypes
+
+        return ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+
+
+_PRCTL = _resolve_prctl()  # resolved here, not in the forked child (no dlopen between fork and exec)
+
+
+def _die_with_parent():
+    """In the child: SIGKILL when the parent dies, so a killed sweep worker leaves no solver running (Linux)."""
+    if _PRCTL is not None:
+        _PRCTL(1, 9)  # prctl(PR_SET_PDEATHSIG, SIGKILL)
 
 
 def _atomic(path, write):
