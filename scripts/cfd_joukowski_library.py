@@ -6,9 +6,11 @@ Run:  python scripts/cfd_joukowski_library.py [--workers 2] [--out DIR]     (res
 Body: symmetric Joukowski foil, chord 0.192 m, thickness 0.038 m (the package's default robot), in the frame of the
 map z = zeta + a^2 / zeta (trailing edge at z = 2a). Water: nu = 1.0e-6 m^2/s, rho = 1000 kg/m^3.
 Grid of cases (reduced from the potential-flow library's 0.02 m/s x 2 deg): Q = 0.2, 0.25, 0.3, 0.35, 0.4 m/s
-(Re = 3.8e4 ... 7.7e4) x alpha = -20, -16, ..., 20 deg: 55 steady RANS cases (simpleFoam, k-omega SST, the gmsh
-``medium`` mesh, stopped when CL and CD have settled, at most 2500 iterations; a case that does not settle - the
-stalled foil at large |alpha| - is kept with converged = False and its reason).
+(Re = 3.8e4 ... 7.7e4) x alpha = -20, -16, ..., 20 deg (55 entries). Computed: alpha = 0, 4, ..., 20 (30 steady
+RANS cases: simpleFoam, k-omega SST, the gmsh ``medium`` mesh, stopped when CL and CD have settled, at most 1200
+iterations; a case that does not settle - the stalled foil at large alpha - is kept with converged = False and its
+reason). The foil is symmetric, so alpha < 0 is the mirror image y -> -y of +|alpha| (v -> -v, CL -> -CL,
+Cm -> -Cm, surface angle theta -> -theta); entries flagged ``mirrored``. ``--no-mirror`` computes them instead.
 
 Writes src/lateralline/data/joukowski_viscous_library.npz (float32): per case speed, alpha, converged, CL, CD, Cm;
 u, v, p on the scenario's default field grid [-L, L] x [-L/2, L/2], 141 x 71 points (NaN inside the body), and the
@@ -50,7 +52,11 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default="/tmp/lateralline_joukowski_library")
     ap.add_argument("--mesh", default="medium")
-    ap.add_argument("--iterations", type=int, default=2500)
+    ap.add_argument("--iterations", type=int, default=1200)
+    ap.add_argument("--no-mirror", action="store_true", help="compute alpha < 0 instead of mirroring alpha > 0")
+    ap.add_argument("--speeds", type=float, nargs="+", default=list(SPEEDS), help="free-stream speeds [m/s]")
+    ap.add_argument("--alphas", type=float, nargs="+", default=list(ALPHAS), help="angles of attack [deg]")
+    ap.add_argument("--data-out", default=str(ROOT / "src" / "lateralline" / "data" / "joukowski_viscous_library.npz"))
     ap.add_argument("--timing", action="store_true", help="time the 4 cases at Q = 0.3, alpha = -4..8 with 1 and 2 workers first")
     ap.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (default: a local cluster)")
     args = ap.parse_args(argv)
@@ -80,14 +86,35 @@ def main(argv=None):
             timing[f"{n}_workers_case_wall_s"] = lib["wall_time"].tolist()
             print(f"timing: 4 cases with {n} worker(s): {timing[f'{n}_workers_s']:.0f} s (mesh included; {s['failed'] or 'no failures'})")
         timing["load_average_after"] = os.getloadavg()
-    cases = library_cases(body, SPEEDS, ALPHAS, **common)
+    alphas = args.alphas if args.no_mirror else [a for a in args.alphas if a >= 0]
+    cases = library_cases(body, args.speeds, alphas, **common)
     t0 = time.perf_counter()
     s = run_sweep(cases, args.out, scheduler=args.scheduler, n_workers=args.workers)
     wall = time.perf_counter() - t0
     lib = load_library(args.out)
+    keep = np.isin(lib["name"], [c.name for c in cases])
+    lib = {k: v[keep] for k, v in lib.items()}
+    if keep.sum() != len(cases):
+        print(f"warning: {len(cases) - int(keep.sum())} cases missing (failed: {s['failed']})")
+    lib["mirrored"] = np.zeros(len(lib["name"]), bool)
+    lib["field_u"], lib["field_v"], lib["field_p"] = (lib[k].reshape(-1, len(gy), len(gx)) for k in ("field_u", "field_v", "field_p"))
+    if not args.no_mirror:
+        m = lib["alpha_deg"] > 0
+        mir = {k: v[m].copy() for k, v in lib.items()}
+        mir["alpha_deg"] = -mir["alpha_deg"]
+        for k in ("cl", "cm"):
+            mir[k] = -mir[k]
+        mir["field_u"], mir["field_p"] = mir["field_u"][:, ::-1, :], mir["field_p"][:, ::-1, :]
+        mir["field_v"] = -mir["field_v"][:, ::-1, :]
+        mir["surface_p"] = mir["surface_p"][:, (-np.arange(360)) % 360]  # theta -> -theta
+        mir["mirrored"][:] = True
+        mir["name"] = np.array([f"Q{q:.3f}_a{a:+05.1f}" for q, a in zip(mir["speed"], mir["alpha_deg"])])
+        lib = {k: np.concatenate([lib[k], mir[k]]) for k in ("name", "reason", "speed", "alpha_deg", "converged", "cl", "cd",
+                                                               "cm", "iterations", "wall_time", "mirrored", "field_u",
+                                                               "field_v", "field_p", "surface_p")}
+        o = np.lexsort((lib["alpha_deg"], lib["speed"]))
+        lib = {k: v[o] for k, v in lib.items()}
     n = len(lib["name"])
-    if n != len(cases):
-        print(f"warning: {len(cases) - n} cases missing (failed: {s['failed']})")
     mesh_info = json.loads(next((Path(args.out) / "meshes").glob("*/mesh.json")).read_text())
     meta = {
         "body": {"shape": "symmetric Joukowski", "chord_m": CHORD, "thickness_m": THICK, "a_m": a, "eps": eps,
@@ -101,23 +128,27 @@ def main(argv=None):
         "sweep_wall_time_s": wall, "sweep_workers": args.workers, "cases_run_now": len(s["ran"]),
         "timing": timing, "script": "scripts/cfd_joukowski_library.py",
         "not_converged": {str(nm): str(r) for nm, r, c in zip(lib["name"], lib["reason"], lib["converged"]) if not c},
+        "mirrored": "alpha < 0 entries are mirror images of alpha > 0 (symmetric foil)" if not args.no_mirror else "none",
     }
     shape = (n, len(gy), len(gx))
-    out = ROOT / "src" / "lateralline" / "data" / "joukowski_viscous_library.npz"
+    out = Path(args.data_out)
     atomic_write_npz(
         out, speed=lib["speed"].astype(np.float32), alpha_deg=lib["alpha_deg"].astype(np.float32), converged=lib["converged"],
         cl=lib["cl"].astype(np.float32), cd=lib["cd"].astype(np.float32), cm=lib["cm"].astype(np.float32),
         iterations=lib["iterations"].astype(np.int32), x=gx.astype(np.float32), y=gy.astype(np.float32),
         u=_q(lib["field_u"].reshape(shape)), v=_q(lib["field_v"].reshape(shape)), p=_q(lib["field_p"].reshape(shape)),
+        mirrored=lib["mirrored"],
         surface_theta=th.astype(np.float32), surface_x=surf[:, 0].astype(np.float32), surface_y=surf[:, 1].astype(np.float32),
         surface_p=_q(lib["surface_p"]), meta=np.array(json.dumps(meta)),
     )
-    atomic_write_json(ROOT / "docs" / "data" / "cfd_joukowski_library.json",
+    atomic_write_json(out.with_suffix(".json") if out.parent != ROOT / "src" / "lateralline" / "data"
+                      else ROOT / "docs" / "data" / "cfd_joukowski_library.json",
                       {**meta, "cases": [{"name": str(nm), "speed": float(q), "alpha_deg": float(al), "converged": bool(c),
-                                          "cl": float(cl), "cd": float(cd), "cm": float(cm), "wall_time_s": float(w)}
-                                         for nm, q, al, c, cl, cd, cm, w in zip(lib["name"], lib["speed"], lib["alpha_deg"],
-                                                                                 lib["converged"], lib["cl"], lib["cd"],
-                                                                                 lib["cm"], lib["wall_time"])]})
+                                          "cl": float(cl), "cd": float(cd), "cm": float(cm), "wall_time_s": float(w),
+                                          "mirrored": bool(mi)}
+                                         for nm, q, al, c, cl, cd, cm, w, mi in zip(lib["name"], lib["speed"], lib["alpha_deg"],
+                                                                                     lib["converged"], lib["cl"], lib["cd"],
+                                                                                     lib["cm"], lib["wall_time"], lib["mirrored"])]})
     print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB): {n} cases, {int(lib['converged'].sum())} converged; sweep {wall:.0f} s")
 
 

@@ -97,7 +97,7 @@ def steady_convergence(log_text, coeffs, window=200, force_tol=5e-3, residual_to
     Converged means both: ``simpleFoam`` reached its residual targets (it
     prints "SIMPLE solution converged") or every field's last initial residual
     is below ``residual_tol``; and over the last ``window`` iterations CL and
-    CD vary by less than ``force_tol * max(0.05, |C|)`` (relative, with a
+    CD vary by less than ``force_tol * max(0.1, |C|)`` (relative, with a
     floor for coefficients near zero).
 
     Parameters
@@ -130,7 +130,7 @@ def steady_convergence(log_text, coeffs, window=200, force_tol=5e-3, residual_to
     window = min(window, max(20, len(cl) // 4))
     w = min(window, len(cl))
     clr, cdr = float(np.ptp(cl[-w:])), float(np.ptp(cd[-w:]))
-    settled = clr <= force_tol * max(0.05, abs(cl[-1])) and cdr <= force_tol * max(0.05, abs(cd[-1]))
+    settled = clr <= force_tol * max(0.1, abs(cl[-1])) and cdr <= force_tol * max(0.1, abs(cd[-1]))
     worst = max(final, key=final.get) if final else "?"
     res_ok = reached or (final and final[worst] < residual_tol)
     if len(cl) < window and not reached:

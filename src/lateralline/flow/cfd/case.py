@@ -101,7 +101,7 @@ class SteadyRANS:
         Initial-residual targets at which ``simpleFoam`` stops.
     stop_window : int
         Iterations of the early stop: the run is stopped (fields written)
-        once CL and CD have varied by less than ``stop_tol * max(0.05, |C|)``
+        once CL and CD have varied by less than ``stop_tol * max(0.1, |C|)``
         over the last ``stop_window`` iterations.
     stop_tol : float
         Tolerance of the early stop (0 disables it).

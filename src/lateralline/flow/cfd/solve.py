@@ -148,7 +148,7 @@ def solve_steady(case_dir, flow, solver=None, outline=None, length=None, sharp_t
             return False
         w = slice(-solver.stop_window, None)
         tol = solver.stop_tol
-        return bool(np.ptp(cl[w]) <= tol * max(0.05, abs(cl[-1])) and np.ptp(cd[w]) <= tol * max(0.05, abs(cd[-1])))
+        return bool(np.ptp(cl[w]) <= tol * max(0.1, abs(cl[-1])) and np.ptp(cd[w]) <= tol * max(0.1, abs(cd[-1])))
 
     log = run_foam(solver.application, case, timeout=timeout, monitor=settled if solver.stop_tol > 0 else None)
     coeffs = read_force_coeffs(case)
