@@ -8,8 +8,8 @@ Re = Q c / nu = 57 600; alpha = 0, 2, 4, 6 deg.
 - OpenFOAM: simpleFoam k-omega SST (fully turbulent; free-stream Tu 0.5 %, nu_t/nu = 1), on two gmsh meshes
   (``medium``: 160 wall faces, first cell 3e-4 c; ``fine``: 320 wall faces, first cell 1.5e-4 c), far field 25-30 c.
 - XFOIL 6.99 on the same coordinates (LOADed, normalised to unit chord), ``VISC 57600``, ``ITER 300``, the angle
-  approached in 0.5 deg steps: free transition with e^N, Ncrit = 9, and forced transition at 5 % chord on both
-  sides (closer to a fully turbulent RANS model).
+  approached in 0.5 deg steps: free transition with e^N, Ncrit = 9 (quiet tunnel) and Ncrit = 4 (Mack's
+  correlation for the RANS inlet's Tu = 0.5 %), and forced transition at 5 % chord on both sides.
 - Inviscid: the exact Joukowski solution with the Kutta condition, CL = 8 pi R sin(alpha) / c, R = a (1 + eps),
   and its surface Cp from the conformal map.
 
@@ -41,6 +41,10 @@ ROOT = Path(__file__).resolve().parent.parent
 CHORD, THICK, Q, NU, RHO = 0.192, 0.038, 0.3, 1.0e-6, 1000.0
 ALPHAS = (0.0, 2.0, 4.0, 6.0)
 RE = Q * CHORD / NU
+# XFOIL transition settings: e^N with Ncrit 9 (a quiet tunnel, Tu ~ 0.07 %), Ncrit 4 (Mack's correlation for the
+# RANS inlet's Tu = 0.5 %), and transition forced at 5 % chord on both sides (a fully turbulent boundary layer)
+XFOIL_VARIANTS = {"xfoil_ncrit9": ["VPAR", "N 9", ""], "xfoil_ncrit4": ["VPAR", "N 4", ""],
+                  "xfoil_forced5pct": ["VPAR", "N 9", "XTR 0.05 0.05", ""]}
 
 
 def inviscid(a, eps, alpha_deg, theta):
@@ -56,7 +60,7 @@ def inviscid(a, eps, alpha_deg, theta):
 
 
 def _xfoil(coords, cmds_extra, tmp):
-    """Run XFOIL on unit-chord coordinates; returns {alpha: (CL, CD, xtr_top, xtr_bot)} and {alpha: (x, cp)}."""
+    """Run XFOIL on unit-chord coordinates; returns {alpha: (CL, CD, xtr_top, xtr_bot, CM)} and {alpha: (x, cp)}."""
     (tmp / "foil.dat").write_text("joukowski\n" + "".join(f"{x:.8f} {y:.8f}\n" for x, y in coords))
     steps = np.arange(0.0, max(ALPHAS) + 1e-9, 0.5)
     cmds = ["PLOP", "G", "", "LOAD foil.dat", "PPAR", "N 300", "", "", "OPER", f"VISC {RE:.0f}", "ITER 300", *cmds_extra,
@@ -80,7 +84,7 @@ def _xfoil(coords, cmds_extra, tmp):
         p = line.split()
         try:
             al = float(p[0])
-            polar[round(al, 3)] = (float(p[1]), float(p[2]), float(p[5]), float(p[6]))
+            polar[round(al, 3)] = (float(p[1]), float(p[2]), float(p[5]), float(p[6]), float(p[4]))
         except (ValueError, IndexError):
             continue
     cps = {}
@@ -127,8 +131,8 @@ def main(argv=None):
     unit = np.vstack([unit, unit[:1]])
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        xf_free = _xfoil(unit[::2] if len(unit) > 360 else unit, ["VPAR", "N 9", ""], tmp)
-        xf_forced = _xfoil(unit[::2] if len(unit) > 360 else unit, ["VPAR", "N 9", "XTR 0.05 0.05", ""], tmp)
+        pts = unit[::2] if len(unit) > 360 else unit
+        xf = {tag: _xfoil(pts, cmds, tmp) for tag, cmds in XFOIL_VARIANTS.items()}
 
     rows = []
     for i, al in enumerate(ALPHAS):
@@ -138,15 +142,17 @@ def main(argv=None):
             k = int(np.argmin(np.abs(v["lib"]["alpha_deg"] - al)))
             row[f"cl_sst_{m}"] = float(v["lib"]["cl"][k])
             row[f"cd_sst_{m}"] = float(v["lib"]["cd"][k])
+            row[f"cm_sst_{m}"] = float(v["lib"]["cm"][k])
             row[f"converged_sst_{m}"] = bool(v["lib"]["converged"][k])
-        for tag, (pol, _, _) in (("xfoil_ncrit9", xf_free), ("xfoil_forced5pct", xf_forced)):
+        for tag, (pol, _, _) in xf.items():
             p = pol.get(round(al, 3))
             row[f"cl_{tag}"] = p[0] if p else None
             row[f"cd_{tag}"] = p[1] if p else None
+            row[f"cm_{tag}"] = p[4] if p else None
             row[f"xtr_top_{tag}"] = p[2] if p else None
             row[f"xtr_bot_{tag}"] = p[3] if p else None
         best = f"cl_sst_{list(cfd)[-1]}"
-        for tag in ("xfoil_ncrit9", "xfoil_forced5pct"):
+        for tag in xf:
             ref = row[f"cl_{tag}"]
             row[f"sst_vs_{tag}_pct"] = (100 * (row[best] / ref - 1) if ref and abs(ref) > 1e-3 else None)
         row["sst_vs_inviscid_pct"] = 100 * (row[best] / row["cl_inviscid_exact"] - 1) if al else None
@@ -167,7 +173,9 @@ def main(argv=None):
         "sst_wall_time_s": {m: dict(zip(v["lib"]["name"].tolist(), v["lib"]["wall_time"].tolist())) for m, v in cfd.items()},
         "cfd_total_wall_time_s": t_cfd, "workers": args.workers,
         "xfoil": {"settings": f"XFOIL 6.99, LOADed coordinates (unit chord), PPAR N 300, VISC {RE:.0f}, ITER 300, 0.5 deg steps",
-                  "ncrit9_converged": sorted(xf_free[0]), "forced_converged": sorted(xf_forced[0])},
+                  "variants": {tag: " ".join(c for c in cmds if c) for tag, cmds in XFOIL_VARIANTS.items()},
+                  "converged_alphas": {tag: sorted(v[0]) for tag, v in xf.items()},
+                  "mack_ncrit": "Ncrit = -8.43 - 2.4 ln(Tu): Tu = 0.5 % (the RANS inlet) gives 4.3; 0.07 % gives 9"},
         "table": rows,
     }
     atomic_write_json(ROOT / "docs" / "data" / "cfd_foil_validation.json", summary)
@@ -189,7 +197,9 @@ def main(argv=None):
         ax.plot(((z.real - x_le) / CHORD)[ok], cp_inv[ok], "k-", lw=1, label="inviscid (exact)")
         k = int(np.argmin(np.abs(lib["alpha_deg"] - al)))
         ax.plot(xs, lib["surface_p"][k] / (0.5 * RHO * Q**2), "C0-", lw=1.5, label=f"OpenFOAM k-$\\omega$ SST ({best})")
-        for (pol, cps, _), lab, c in ((xf_free, "XFOIL Ncrit 9", "C1--"), (xf_forced, "XFOIL forced tr. 5 %", "C2:")):
+        for tag, lab, c in (("xfoil_ncrit9", "XFOIL Ncrit 9", "C1--"), ("xfoil_ncrit4", "XFOIL Ncrit 4 (Tu 0.5 %)", "C3-."),
+                            ("xfoil_forced5pct", "XFOIL forced tr. 5 %", "C2:")):
+            pol, cps, _ = xf[tag]
             if al in cps:
                 ax.plot(cps[al][0], cps[al][1], c, lw=1.2, label=lab)
         ax.set_title(f"alpha = {al:g} deg, Re = {RE:.0f}")
