@@ -243,6 +243,7 @@ def main(argv=None):
                           "max_courant_seen_sampling": r2["max_courant"], "dt_mean_sampling": float(np.mean(dts[tt[1:] > t1])),
                           "dt_min_sampling": float(np.min(dts[tt[1:] > t1])), "steps_spin_up": r1["steps"],
                           "steps_sampling": r2["steps"], "spin_up_end": t1, "sampling_end": t1 + t_span, "write_interval": dt_write},
+        "cpu_time_s": {"spin_up": r1.get("cpu_time"), "sampling": r2.get("cpu_time")},
         "wall_time_s": {"mesh": t_mesh, "spin_up": r1["wall_time"], "sampling": r2["wall_time"],
                         "total": time.perf_counter() - t0, "n_procs": args.n_procs, "machine": "2 cores"},
         "surface_probe_vs_field_max_abs_pa": probe_vs_field,

@@ -218,19 +218,20 @@ def solve_transient(case_dir, flow, solver, probes=None, cof_r=None, initial_vel
             write_case(case, flow, solver, probes=probes, cof_r=cof_r, initial_velocity=initial_velocity(geo["x"], geo["y"]))
     write_control_dict(case, flow, solver, probes=probes, cof_r=cof_r, start="latestTime" if restart else "startTime",
                        end_time=end, write_interval=write_interval)
+    log_name = f"log.{solver.application}" + (".restart" if restart else "")  # keep the first run's log
     if n_procs > 1:
         from .foamdict import write_foam_dict
 
         write_foam_dict(case / "system" / "decomposeParDict", "decomposeParDict",
                         {"numberOfSubdomains": int(n_procs), "method": "scotch"}, location="system")
         run_foam("decomposePar", case, ["-force", "-latestTime"])
-        _mpirun(solver.application, case, n_procs, timeout)
+        _mpirun(solver.application, case, n_procs, timeout, log_name)
         run_foam("reconstructPar", case, ["-newTimes"])
         for d in case.glob("processor*"):
             shutil.rmtree(d)
-        log = (case / f"log.{solver.application}").read_text(errors="replace")
+        log = (case / log_name).read_text(errors="replace")
     else:
-        log = run_foam(solver.application, case, timeout=timeout, log_name=f"log.{solver.application}")
+        log = run_foam(solver.application, case, timeout=timeout, log_name=log_name)
     coeffs = read_force_coeffs(case)
     import re
 
@@ -247,7 +248,7 @@ def solve_transient(case_dir, flow, solver, probes=None, cof_r=None, initial_vel
     return out
 
 
-def _mpirun(app, case, n, timeout):
+def _mpirun(app, case, n, timeout, log_name):
     import subprocess
 
     from .run import OpenFOAMError, fatal_message, foam_env
@@ -255,7 +256,7 @@ def _mpirun(app, case, n, timeout):
     exe = shutil.which("mpirun")
     if exe is None:
         raise OpenFOAMError("mpirun not found: run with n_procs=1 or install openmpi-bin")
-    logf = case / f"log.{app}"
+    logf = case / log_name
     env = foam_env()
     with open(logf, "w") as fh:
         proc = subprocess.run([exe, "--allow-run-as-root", "--oversubscribe", "-np", str(n), app, "-parallel", "-case", str(case.resolve())],
