@@ -34,6 +34,16 @@ def potential(a, eps, speed, alpha_deg, z):
     return u, v, 1 - (u * u + v * v) / speed**2
 
 
+def surface_cp(a, eps, alpha_deg, theta):
+    """Exact potential-flow Cp on the foil at circle-plane angles theta (0 = trailing edge)."""
+    al = np.deg2rad(alpha_deg)
+    R, zc = a * (1 + eps), -eps * a
+    zeta = zc + R * np.exp(1j * theta)
+    wz = np.exp(-1j * al) - R**2 * np.exp(1j * al) / (zeta - zc) ** 2 + 1j * 4 * np.pi * R * np.sin(al) / (2 * np.pi * (zeta - zc))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return 1 - np.abs(wz / (1 - a * a / zeta**2)) ** 2
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--speed", type=float, default=0.3)
@@ -59,7 +69,7 @@ def foil_figure(plt, args):
     x, y = z["x"].astype(float), z["y"].astype(float)
     X, Y = np.meshgrid(x, y)
     n = len(args.alpha)
-    fig, axs = plt.subplots(n, 3, figsize=(15, 3.3 * n), squeeze=False)
+    fig, axs = plt.subplots(n, 3, figsize=(15, 3.8 * n), squeeze=False, gridspec_kw={"hspace": 0.55})
     for row, al in zip(axs, args.alpha):
         k = int(np.argmin(np.abs(z["speed"] - args.speed) + np.abs(z["alpha_deg"] - al)))
         q, alk = float(z["speed"][k]), float(z["alpha_deg"][k])
@@ -75,8 +85,7 @@ def foil_figure(plt, args):
             ax.set_title(f"{title}\nQ = {q:g} m/s, alpha = {alk:g} deg", fontsize=9)
         fig.colorbar(im, ax=row[:2], label="|U| / Q", shrink=0.9)
         th = z["surface_theta"].astype(float)
-        zs = z["surface_x"] + 1j * z["surface_y"]
-        _, _, cpp = potential(a, eps, q, alk, zs * (1 + 1e-9))
+        cpp = surface_cp(a, eps, alk, th)
         xc = (z["surface_x"] - z["surface_x"].min()) / np.ptp(z["surface_x"])
         ok = np.abs(np.angle(np.exp(1j * th))) > 0.03
         row[2].plot(xc[ok], cpp[ok], "k-", lw=1, label="potential")
@@ -84,9 +93,9 @@ def foil_figure(plt, args):
         row[2].invert_yaxis()
         row[2].set_xlabel("x / c")
         row[2].set_ylabel("Cp")
-        conv = "converged" if z["converged"][k] else "NOT converged (unsteady: last iterate)"
-        row[2].set_title(f"surface pressure; CL viscous {z['cl'][k]:.3f} ({conv})\n"
-                         f"CL potential {8 * np.pi * a * (1 + eps) * np.sin(np.deg2rad(alk)) / meta['body']['chord_m']:.3f}",
+        conv = "converged" if z["converged"][k] else "NOT converged: last iterate"
+        row[2].set_title(f"CL viscous {z['cl'][k]:.3f} ({conv}), "
+                         f"potential {8 * np.pi * a * (1 + eps) * np.sin(np.deg2rad(alk)) / meta['body']['chord_m']:.3f}",
                          fontsize=9)
         row[2].legend(fontsize=8)
         row[2].grid(alpha=0.3)
