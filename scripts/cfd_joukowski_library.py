@@ -86,6 +86,7 @@ def main(argv=None):
             timing[f"{n}_workers_case_wall_s"] = lib["wall_time"].tolist()
             print(f"timing: 4 cases with {n} worker(s): {timing[f'{n}_workers_s']:.0f} s (mesh included; {s['failed'] or 'no failures'})")
         timing["load_average_after"] = os.getloadavg()
+        timing["cases"] = "Q = 0.3 m/s, alpha = -4, 0, 4, 8 deg (all converge), medium mesh, mesh generation included"
     alphas = args.alphas if args.no_mirror else [a for a in args.alphas if a >= 0]
     cases = library_cases(body, args.speeds, alphas, **common)
     t0 = time.perf_counter()
@@ -94,6 +95,7 @@ def main(argv=None):
     lib = load_library(args.out)
     keep = np.isin(lib["name"], [c.name for c in cases])
     lib = {k: v[keep] for k, v in lib.items()}
+    lib_all = {k: lib[k] for k in ("finished_at", "wall_time", "cpu_time")}
     if keep.sum() != len(cases):
         print(f"warning: {len(cases) - int(keep.sum())} cases missing (failed: {s['failed']})")
     lib["mirrored"] = np.zeros(len(lib["name"]), bool)
@@ -125,7 +127,9 @@ def main(argv=None):
         "mesh": mesh_info,
         "field_grid": "x in [-L, L] (141), y in [-L/2, L/2] (71), L = chord; u, v, p shape (case, y, x); NaN inside the body",
         "surface": "circle-plane angles 0..359 deg (0 = trailing edge, counter-clockwise), p [Pa]",
-        "sweep_wall_time_s": wall, "sweep_workers": args.workers, "cases_run_now": len(s["ran"]),
+        "sweep_wall_time_s_this_run": wall, "sweep_workers": args.workers, "cases_run_now": len(s["ran"]),
+        "sweep_span_s": float(np.max(lib_all["finished_at"]) - np.min(lib_all["finished_at"] - lib_all["wall_time"])),
+        "case_wall_time_sum_s": float(np.sum(lib_all["wall_time"])), "case_solver_cpu_time_sum_s": float(np.nansum(lib_all["cpu_time"])),
         "timing": timing, "script": "scripts/cfd_joukowski_library.py",
         "not_converged": {str(nm): str(r) for nm, r, c in zip(lib["name"], lib["reason"], lib["converged"]) if not c},
         "mirrored": "alpha < 0 entries are mirror images of alpha > 0 (symmetric foil)" if not args.no_mirror else "none",

@@ -412,8 +412,8 @@ def load_library(out_dir, converged_only=False):
     -------
     dict of str to ndarray
         ``name`` (n,), ``speed`` (n,) [m/s], ``alpha_deg`` (n,), ``converged``
-        (n,) bool, ``cl``, ``cd``, ``cm``, ``iterations``, ``wall_time`` [s]
-        (n,), and the stacked result arrays of the cases (e.g. ``field_u``
+        (n,) bool, ``cl``, ``cd``, ``cm``, ``iterations``, ``wall_time`` [s],
+        ``cpu_time`` (solver CPU seconds), ``finished_at`` (Unix time) (n,), and the stacked result arrays of the cases (e.g. ``field_u``
         (n, P) [m/s], ``field_p`` (n, P) [Pa], ``surface_p`` (n, M) [Pa],
         ``wall_p`` (n, m) [Pa] when every case has the same wall), plus
         ``reason`` (n,) strings.
@@ -434,7 +434,8 @@ def load_library(out_dir, converged_only=False):
     recs.sort(key=lambda rc: (rc[0]["speed"], rc[0]["alpha_deg"]))
     out = {"name": np.array([r["name"] for r, _ in recs]), "reason": np.array([r["reason"] for r, _ in recs])}
     for k, dt in (("speed", float), ("alpha_deg", float), ("converged", bool), ("cl", float), ("cd", float), ("cm", float),
-                  ("iterations", int), ("wall_time", float), ("reynolds", float)):
+                  ("iterations", int), ("wall_time", float), ("cpu_time", float), ("finished_at", float),
+                  ("reynolds", float)):
         out[k] = np.array([r.get(k, np.nan) for r, _ in recs], dtype=dt)
     arrays = {}
     for _, cdir in recs:
