@@ -1,7 +1,8 @@
-"""The shipped viscous snapshot library of the default robot (Joukowski foil), regenerated with OpenFOAM.
+"""The shipped viscous snapshot libraries (default Joukowski robot, NACA 0012 of the same chord), made with OpenFOAM.
 
 Run:  python scripts/cfd_joukowski_library.py [--workers 2] [--out DIR]     (resumable: rerun after an interruption)
       python scripts/cfd_joukowski_library.py --timing                       (also time a subset with 1 and 2 workers)
+      python scripts/cfd_joukowski_library.py --body naca0012 --workers 1    (the second body: NACA 0012, chord 0.192 m)
 
 Body: symmetric Joukowski foil, chord 0.192 m, thickness 0.038 m (the package's default robot), in the frame of the
 map z = zeta + a^2 / zeta (trailing edge at z = 2a). Water: nu = 1.0e-6 m^2/s, rho = 1000 kg/m^3.
@@ -12,7 +13,12 @@ iterations; a case that does not settle - the stalled foil at large alpha - is k
 reason). The foil is symmetric, so alpha < 0 is the mirror image y -> -y of +|alpha| (v -> -v, CL -> -CL,
 Cm -> -Cm, surface angle theta -> -theta); entries flagged ``mirrored``. ``--no-mirror`` computes them instead.
 
-Writes src/lateralline/data/joukowski_viscous_library.npz (float32): per case speed, alpha, converged, CL, CD, Cm;
+``--body naca0012``: a NACA 0012 (closed trailing edge, x^4 coefficient -0.1036) of the same chord 0.192 m, mid-chord
+at the origin (the frame of the scenario's panel body, ``body.kind = "contour"``, ``contour = "NACA0012"``), same cases,
+mesh and solver; surface points are 360 points uniform in arc length from the trailing edge counter-clockwise (upper
+surface first), surface_theta = 2 pi s / S [rad] (s the arc length from the trailing edge, S the perimeter).
+
+Writes src/lateralline/data/<body>_viscous_library.npz (float32): per case speed, alpha, converged, CL, CD, Cm;
 u, v, p on the scenario's default field grid [-L, L] x [-L/2, L/2], 141 x 71 points (NaN inside the body), and the
 surface pressure at the 360 probe-ring points (circle-plane angles 0, 1, ..., 359 deg, 0 = trailing edge).
 """
@@ -29,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from lateralline.flow.cfd.case import SteadyRANS
-from lateralline.flow.cfd.geometry import joukowski_outline
+from lateralline.flow.cfd.geometry import joukowski_outline, naca4_outline
 from lateralline.flow.cfd.mesh import resolution
 from lateralline.flow.cfd.run import atomic_write_json, atomic_write_npz
 from lateralline.flow.cfd.sweep import Body, library_cases, load_library, run_sweep
@@ -47,28 +53,55 @@ def _q(a):
     return np.where(fin, (b + np.uint32(0x400)) & np.uint32(0xFFFFF800), b).view(np.float32)
 
 
+def _joukowski():
+    xy, a, eps = joukowski_outline(CHORD, THICK, n=800)
+    th = np.deg2rad(np.arange(360.0))
+    zeta = -eps * a + a * (1 + eps) * np.exp(1j * th)
+    zs = zeta + a * a / zeta
+    meta = {"shape": "symmetric Joukowski", "chord_m": CHORD, "thickness_m": THICK, "a_m": a, "eps": eps,
+            "frame": "map frame z = zeta + a^2/zeta, trailing edge at z = 2a, x head to tail"}
+    return (Body(xy, CHORD, True, "joukowski"), th, np.column_stack([zs.real, zs.imag]), meta,
+            "circle-plane angles 0..359 deg (0 = trailing edge, counter-clockwise), p [Pa]")
+
+
+def _naca0012():
+    xy = naca4_outline("0012", chord=CHORD, n_side=401, closed_te=True)
+    xy = xy - [CHORD / 2, 0.0]  # mid-chord at the origin, as the scenario's panel body (bodies.panel_body(chord=...))
+    closed = np.vstack([xy, xy[:1]])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(closed, axis=0).T))])
+    frac = np.arange(360.0) / 360.0
+    surf = np.column_stack([np.interp(frac * s[-1], s, closed[:, 0]), np.interp(frac * s[-1], s, closed[:, 1])])
+    meta = {"shape": "NACA 0012 (closed trailing edge, x^4 coefficient -0.1036)", "chord_m": CHORD,
+            "thickness_m": 0.12 * CHORD, "perimeter_m": float(s[-1]),
+            "frame": "mid-chord at the origin, leading edge at x = -c/2, trailing edge at x = +c/2, x head to tail"}
+    return (Body(xy, CHORD, True, "naca0012"), 2.0 * np.pi * frac, surf, meta,
+            "360 points uniform in arc length s from the trailing edge, counter-clockwise (upper surface first); "
+            "surface_theta = 2 pi s / S [rad], S the perimeter; p [Pa]")
+
+
+BODIES = {"joukowski": _joukowski, "naca0012": _naca0012}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--out", default="/tmp/lateralline_joukowski_library")
+    ap.add_argument("--out", default=None, help="sweep directory (default /tmp/lateralline_<body>_library)")
     ap.add_argument("--mesh", default="medium")
     ap.add_argument("--iterations", type=int, default=1200)
     ap.add_argument("--no-mirror", action="store_true", help="compute alpha < 0 instead of mirroring alpha > 0")
     ap.add_argument("--speeds", type=float, nargs="+", default=list(SPEEDS), help="free-stream speeds [m/s]")
     ap.add_argument("--alphas", type=float, nargs="+", default=list(ALPHAS), help="angles of attack [deg]")
-    ap.add_argument("--data-out", default=str(ROOT / "src" / "lateralline" / "data" / "joukowski_viscous_library.npz"))
+    ap.add_argument("--body", choices=sorted(BODIES), default="joukowski", help="which body's library")
+    ap.add_argument("--data-out", default=None, help="the .npz written (default src/lateralline/data/<body>_viscous_library.npz)")
     ap.add_argument("--timing", action="store_true", help="time the 4 cases at Q = 0.3, alpha = -4..8 with 1 and 2 workers first")
     ap.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (default: a local cluster)")
     args = ap.parse_args(argv)
-    xy, a, eps = joukowski_outline(CHORD, THICK, n=800)
-    body = Body(xy, CHORD, True, "joukowski")
+    args.out = args.out or f"/tmp/lateralline_{args.body}_library"
+    body, th, surf, body_meta, surface_meta = BODIES[args.body]()
+    data_out = args.data_out or str(ROOT / "src" / "lateralline" / "data" / f"{args.body}_viscous_library.npz")
     L = CHORD
     gx, gy = np.linspace(-L, L, 141), np.linspace(-L / 2, L / 2, 71)
     GX, GY = np.meshgrid(gx, gy)
-    th = np.deg2rad(np.arange(360.0))
-    zeta = -eps * a + a * (1 + eps) * np.exp(1j * th)
-    zs = zeta + a * a / zeta
-    surf = np.column_stack([zs.real, zs.imag])
     res = resolution(args.mesh, "rans")
     solver = SteadyRANS(iterations=args.iterations)
     common = dict(res=res, solver=solver, field_points=np.column_stack([GX.ravel(), GY.ravel()]), surface_points=surf,
@@ -119,23 +152,22 @@ def main(argv=None):
     n = len(lib["name"])
     mesh_info = json.loads(next((Path(args.out) / "meshes").glob("*/mesh.json")).read_text())
     meta = {
-        "body": {"shape": "symmetric Joukowski", "chord_m": CHORD, "thickness_m": THICK, "a_m": a, "eps": eps,
-                 "frame": "map frame z = zeta + a^2/zeta, trailing edge at z = 2a, x head to tail"},
+        "body": body_meta,
         "fluid": {"nu_m2_s": NU, "rho_kg_m3": RHO},
         "solver": "OpenFOAM v1912 simpleFoam, k-omega SST (fully turbulent), Tu 0.5 %, nu_t/nu = 1",
         "stopping": f"CL, CD varied < {solver.stop_tol:g} over {solver.stop_window} iterations, or {solver.iterations} iterations",
         "mesh": mesh_info,
         "field_grid": "x in [-L, L] (141), y in [-L/2, L/2] (71), L = chord; u, v, p shape (case, y, x); NaN inside the body",
-        "surface": "circle-plane angles 0..359 deg (0 = trailing edge, counter-clockwise), p [Pa]",
+        "surface": surface_meta,
         "sweep_wall_time_s_this_run": wall, "sweep_workers": args.workers, "cases_run_now": len(s["ran"]),
         "sweep_span_s": float(np.max(lib_all["finished_at"]) - np.min(lib_all["finished_at"] - lib_all["wall_time"])),
         "case_wall_time_sum_s": float(np.sum(lib_all["wall_time"])), "case_solver_cpu_time_sum_s": float(np.nansum(lib_all["cpu_time"])),
-        "timing": timing, "script": "scripts/cfd_joukowski_library.py",
+        "timing": timing, "script": f"scripts/cfd_joukowski_library.py --body {args.body}",
         "not_converged": {str(nm): str(r) for nm, r, c in zip(lib["name"], lib["reason"], lib["converged"]) if not c},
         "mirrored": "alpha < 0 entries are mirror images of alpha > 0 (symmetric foil)" if not args.no_mirror else "none",
     }
     shape = (n, len(gy), len(gx))
-    out = Path(args.data_out)
+    out = Path(data_out)
     atomic_write_npz(
         out, speed=lib["speed"].astype(np.float32), alpha_deg=lib["alpha_deg"].astype(np.float32), converged=lib["converged"],
         cl=lib["cl"].astype(np.float32), cd=lib["cd"].astype(np.float32), cm=lib["cm"].astype(np.float32),
@@ -146,7 +178,7 @@ def main(argv=None):
         surface_p=_q(lib["surface_p"]), meta=np.array(json.dumps(meta)),
     )
     atomic_write_json(out.with_suffix(".json") if out.parent != ROOT / "src" / "lateralline" / "data"
-                      else ROOT / "docs" / "data" / "cfd_joukowski_library.json",
+                      else ROOT / "docs" / "data" / f"cfd_{args.body}_library.json",
                       {**meta, "cases": [{"name": str(nm), "speed": float(q), "alpha_deg": float(al), "converged": bool(c),
                                           "cl": float(cl), "cd": float(cd), "cm": float(cm), "wall_time_s": float(w),
                                           "mirrored": bool(mi)}
