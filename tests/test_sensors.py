@@ -11,30 +11,24 @@ import pytest
 from scipy import stats
 
 from lateralline.errors import ConfigError, GeometryError
-from lateralline.geometry import circle, joukowski_foil
+from lateralline.bodies import circle, joukowski_foil
 from lateralline.pod import POD
-from lateralline.sensors import MeasurementModel, NoiseModel, SensorLayout, difference_matrix, pair_indices
-from lateralline.snapshots import FieldGrid, generate_library, parameter_grid
+from lateralline.sensors import NoiseModel, PressureDifferences, SensorLayout, difference_matrix, pair_indices
+
+NOISE4 = NoiseModel.absolute(1.0, 4)
 
 RHO = 1000.0
 SENSORS_DEG = [160.0, 170.0, 190.0, 200.0]
 
 
 @pytest.fixture(scope="module")
-def foil():
-    return joukowski_foil()
+def lib(foil_library):
+    return foil_library
 
 
 @pytest.fixture(scope="module")
-def lib(foil):
-    grid = FieldGrid(-0.192, 0.192, -0.096, 0.096, 21, 11)
-    speed, alpha = parameter_grid()
-    return generate_library(foil, grid, speed, alpha, np.radians(np.arange(0.0, 360.0, 5.0)))
-
-
-@pytest.fixture(scope="module")
-def comp(lib):
-    return POD("components").fit(lib)
+def comp(foil_pod):
+    return foil_pod
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +38,7 @@ def layout(foil):
 
 @pytest.fixture(scope="module")
 def model(comp, layout):
-    return MeasurementModel(comp, layout, 2)
+    return PressureDifferences(comp, layout, 2, NOISE4)
 
 
 def bernoulli_pressures(body, theta, q, alpha):
@@ -117,7 +111,7 @@ def test_predict_symmetric_in_sign(model):
 def test_predict_not_symmetric_with_mean(lib, layout):
     """With a subtracted mean the forms gain linear terms, so D(L) != D(-L)."""
     pod = POD("components", subtract_mean=True).fit(lib)
-    m = MeasurementModel(pod, layout, 2)
+    m = PressureDifferences(pod, layout, 2, NOISE4)
     lam = pod.coefficients_[200, :2]
     assert np.max(np.abs(m.predict(lam) - m.predict(-lam))) > 1.0  # Pa
     # and still exact for a library snapshot
@@ -147,7 +141,7 @@ def test_speed_formulation_model_at_probe(lib, layout, foil):
     energy ranks below 1e-10; measured 0.27 Pa of 45 Pa dynamic pressure.
     """
     pod = POD("speed").fit(lib)
-    m = MeasurementModel(pod, layout, pod.n_available)
+    m = PressureDifferences(pod, layout, pod.n_available, NOISE4)
     lam = pod.coefficients_[50]
     p = bernoulli_pressures(foil, np.radians(SENSORS_DEG), lib.speed[50], lib.alpha[50])
     np.testing.assert_allclose(m.predict(lam), difference_matrix(4) @ p, atol=1e-2 * 0.5 * RHO * lib.speed[50] ** 2)
