@@ -31,12 +31,14 @@ from pathlib import Path
 
 import numpy as np
 
-from lateralline.flow.cfd.case import Flow, TransientLaminar, vortex_perturbation
-from lateralline.flow.cfd.geometry import circle_outline
-from lateralline.flow.cfd.mesh import Resolution, gmsh_mesh
-from lateralline.flow.cfd.read import PointInterpolator, read_fields, read_probes, time_directories
-from lateralline.flow.cfd.run import atomic_write_json, atomic_write_npz, require_openfoam
-from lateralline.flow.cfd.solve import solve_transient
+from lateralline.cfd.case import Flow, TransientLaminar, vortex_perturbation
+from lateralline.cfd.geometry import circle_outline
+from lateralline.cfd.mesh import Resolution, gmsh_mesh
+from lateralline.cfd.read import PointInterpolator, read_fields, read_probes
+from lateralline.io.openfoam import time_directories
+from lateralline.cfd.run import require_openfoam
+from lateralline.io.files import write_json, write_npz
+from lateralline.cfd.solve import solve_transient
 
 ROOT = Path(__file__).resolve().parent.parent
 DNS = ROOT.parent.parent / "shared" / "data" / "cylinder-re100-nek5000" / "cyl_re100_nek_pod.npz"
@@ -220,7 +222,7 @@ def main(argv=None):
         print(f"DNS data not found at {dns_path}: POD comparison skipped")
 
     if dns_path.is_file():  # the DNS's own shedding frequency, from its POD coefficients
-        from lateralline.flow.cfd.analysis import limit_cycle as _lc
+        from lateralline.cfd.analysis import limit_cycle as _lc
 
         dd = np.load(dns_path, allow_pickle=False)
         pod["dns_strouhal_from_coefficients"] = _lc(dd["t"], dd["a"][:, 0], dd["a"][:, 0], 1.0, 1.0, t_min=200.0).strouhal
@@ -251,11 +253,11 @@ def main(argv=None):
         "pod_vs_dns": pod,
         "data_file": str(npz_out.relative_to(ROOT)) if not quick else str(npz_out),
     }
-    atomic_write_json(json_out, results)
+    write_json(json_out, results)
     if dns_domain:
         print(f"wrote {json_out}; total {time.perf_counter() - t0:.0f} s")
         return
-    atomic_write_npz(
+    write_npz(
         npz_out, t=np.asarray(snaps, dtype=np.float32), x=gx.astype(np.float32), y=gy.astype(np.float32),
         u=q(np.reshape(uu, shape)), v=q(np.reshape(vv, shape)), p=q(np.reshape(pp, shape)), surface_theta=th.astype(np.float32), surface_x=surf[:, 0].astype(np.float32),
         surface_y=surf[:, 1].astype(np.float32), surface_p=q(ws),

@@ -31,11 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lateralline.flow.cfd.case import SteadyRANS
-from lateralline.flow.cfd.geometry import joukowski_outline
-from lateralline.flow.cfd.mesh import resolution
-from lateralline.flow.cfd.run import atomic_write_json, atomic_write_text
-from lateralline.flow.cfd.sweep import Body, library_cases, load_library, run_sweep
+from lateralline.cfd.case import SteadyRANS
+from lateralline.cfd.geometry import joukowski_outline
+from lateralline.cfd.mesh import resolution
+from lateralline.io.files import write_json, write_text
+from lateralline.cfd.sweep import Body, library_cases, load_library, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 CHORD, THICK, Q, NU, RHO = 0.192, 0.038, 0.3, 1.0e-6, 1000.0
@@ -164,7 +164,7 @@ def main(argv=None):
     for r in rows:
         w.writerow({k: ("" if v is None else (f"{v:.5g}" if isinstance(v, float) else v)) for k, v in r.items()})
     (ROOT / "docs" / "data").mkdir(parents=True, exist_ok=True)
-    atomic_write_text(ROOT / "docs" / "data" / "cfd_foil_validation.csv", buf.getvalue())
+    write_text(ROOT / "docs" / "data" / "cfd_foil_validation.csv", buf.getvalue())
     summary = {
         "foil": {"chord_m": CHORD, "thickness_m": THICK, "a_m": a, "eps": eps, "R_m": a * (1 + eps)},
         "flow": {"speed_m_s": Q, "nu_m2_s": NU, "reynolds": RE, "sst_turbulence_intensity": 0.005, "sst_viscosity_ratio": 1.0},
@@ -178,7 +178,7 @@ def main(argv=None):
                   "mack_ncrit": "Ncrit = -8.43 - 2.4 ln(Tu): Tu = 0.5 % (the RANS inlet) gives 4.3; 0.07 % gives 9"},
         "table": rows,
     }
-    atomic_write_json(ROOT / "docs" / "data" / "cfd_foil_validation.json", summary)
+    write_json(ROOT / "docs" / "data" / "cfd_foil_validation.json", summary)
     print(buf.getvalue())
 
     # figure: surface Cp at every alpha

@@ -34,11 +34,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lateralline.flow.cfd.case import SteadyRANS
-from lateralline.flow.cfd.geometry import joukowski_outline, naca4_outline
-from lateralline.flow.cfd.mesh import resolution
-from lateralline.flow.cfd.run import atomic_write_json, atomic_write_npz
-from lateralline.flow.cfd.sweep import Body, library_cases, load_library, run_sweep
+from lateralline.cfd.case import SteadyRANS
+from lateralline.cfd.geometry import joukowski_outline, naca4_outline
+from lateralline.cfd.mesh import resolution
+from lateralline.io.files import write_json, write_npz
+from lateralline.cfd.sweep import Body, library_cases, load_library, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 CHORD, THICK, NU, RHO = 0.192, 0.038, 1.0e-6, 1000.0
@@ -168,7 +168,7 @@ def main(argv=None):
     }
     shape = (n, len(gy), len(gx))
     out = Path(data_out)
-    atomic_write_npz(
+    write_npz(
         out, speed=lib["speed"].astype(np.float32), alpha_deg=lib["alpha_deg"].astype(np.float32), converged=lib["converged"],
         cl=lib["cl"].astype(np.float32), cd=lib["cd"].astype(np.float32), cm=lib["cm"].astype(np.float32),
         iterations=lib["iterations"].astype(np.int32), x=gx.astype(np.float32), y=gy.astype(np.float32),
@@ -177,7 +177,7 @@ def main(argv=None):
         surface_theta=th.astype(np.float32), surface_x=surf[:, 0].astype(np.float32), surface_y=surf[:, 1].astype(np.float32),
         surface_p=_q(lib["surface_p"]), meta=np.array(json.dumps(meta)),
     )
-    atomic_write_json(out.with_suffix(".json") if out.parent != ROOT / "src" / "lateralline" / "data"
+    write_json(out.with_suffix(".json") if out.parent != ROOT / "src" / "lateralline" / "data"
                       else ROOT / "docs" / "data" / f"cfd_{args.body}_library.json",
                       {**meta, "cases": [{"name": str(nm), "speed": float(q), "alpha_deg": float(al), "converged": bool(c),
                                           "cl": float(cl), "cd": float(cd), "cm": float(cm), "wall_time_s": float(w),

@@ -23,6 +23,7 @@ LAYERS = [
     ("estimation",),
     ("placement", "control"),
     ("io",),
+    ("cfd",),  # runs external programs (OpenFOAM, gmsh) and writes case files: after io (its readers, atomic writes), before offline
     ("offline",),
     ("studies",),
     ("viz",),

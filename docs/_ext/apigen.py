@@ -17,7 +17,7 @@ from pathlib import Path
 
 #: the stages in the order the data flows (tests/test_architecture.py LAYERS)
 ORDER = ["errors", "version", "constants", "checks", "scenario", "bodies", "flow", "pod", "sensors", "estimation",
-         "placement", "control", "io", "offline", "studies", "viz", "cli"]
+         "placement", "control", "io", "cfd", "offline", "studies", "viz", "cli"]
 
 
 def stages():

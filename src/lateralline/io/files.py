@@ -29,7 +29,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 
-__all__ = ["atomic_write", "write_text", "write_bytes", "write_netcdf", "check_not_input", "check_output_file", "output_directory", "MARKER"]
+__all__ = ["atomic_write", "write_text", "write_bytes", "write_netcdf", "write_json", "write_npz", "check_not_input", "check_output_file", "output_directory", "MARKER"]
 
 #: The file that marks a directory as the output of a lateralline command (its kind inside).
 MARKER = ".lateralline-output.json"
@@ -177,6 +177,71 @@ def write_text(path, text):
         ``path``.
     """
     return write_bytes(path, text.encode("utf-8"))
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def write_json(path, obj, indent=1):
+    """Write JSON atomically with :func:`atomic_write` (numpy scalars and arrays, paths converted).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    obj : object
+        JSON-serialisable content.
+    indent : int or None
+        Indentation of the JSON text.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    return write_text(path, json.dumps(obj, indent=indent, default=_json_default, allow_nan=True) + "\n")
+
+
+def write_npz(path, **arrays):
+    """Write a compressed ``.npz`` atomically; object arrays are refused (it must load with ``allow_pickle=False``).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file (its name is kept as given, no ``.npz`` appended).
+    **arrays : numpy.ndarray
+        Named arrays.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    TypeError
+        If an array has dtype object.
+    """
+    import numpy as np
+
+    for k, v in arrays.items():
+        if np.asarray(v).dtype == object:
+            raise TypeError(f"array {k!r} has dtype object; refusing to write a pickled array")
+
+    def writer(tmp):
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+
+    return atomic_write(path, writer)
 
 
 def _resolved(p):

@@ -35,7 +35,7 @@ from ..constants import WATER_DENSITY
 from ..errors import ConfigError, ModelFileError
 from .checked import snapshot_set
 
-__all__ = ["time_directories", "polymesh_geometry", "read_polymesh", "iter_case"]
+__all__ = ["time_directories", "polymesh_geometry", "read_polymesh", "wall_patch", "read_time", "iter_case"]
 
 
 def _foamlib():
@@ -240,6 +240,84 @@ def _patch_values(field, name, cell_values, cells, where):
     return cell_values[cells]
 
 
+def wall_patch(mesh, patch=None, where="case"):
+    """The faces of one wall patch, ordered along the wall (see the module notes).
+
+    Parameters
+    ----------
+    mesh : dict
+        As :func:`read_polymesh` returns it.
+    patch : str, optional
+        The patch (default ``body`` if it is a wall, else the first wall patch).
+    where : str
+        The case, for messages.
+
+    Returns
+    -------
+    dict
+        ``name``; ``faces``, ``cells`` (F,) face and wall-cell indices in wall
+        order; ``z`` (F,) complex face centres [m]; ``arc`` (F,) arc length
+        from the first face [m]; ``theta`` (F,) ``2 pi arc / perimeter``.
+
+    Raises
+    ------
+    ModelFileError
+        If the patch does not exist (or there is no wall patch).
+    """
+    walls = [n for n, d in mesh["patches"].items() if d.get("type") == "wall"]
+    name = patch or ("body" if "body" in walls else (walls[0] if walls else None))
+    if name is None or name not in mesh["patches"]:
+        raise ModelFileError(f"{where!r}: no wall patch {patch!r}; patches: {', '.join(mesh['patches'])}")
+    info = mesh["patches"][name]
+    faces = np.arange(int(info["startFace"]), int(info["startFace"]) + int(info["nFaces"]))
+    wz = mesh["face_centres"][faces, 0] + 1j * mesh["face_centres"][faces, 1]
+    z_mid = mesh["points"][:, 2].min() + 0.5 * mesh["thickness"]
+    edges = np.array([[q for q in mesh["faces"][f] if mesh["points"][q, 2] < z_mid][:2] for f in faces], dtype=np.int64).reshape(-1, 2)
+    order, arc, theta = _wall_order(edges, wz)
+    return {"name": name, "faces": faces[order], "cells": mesh["owner"][faces[order]], "z": wz[order], "arc": arc, "theta": theta}
+
+
+def read_time(tdir, n_cells, wall, density=WATER_DENSITY):
+    """Velocity and pressure of one time directory, in the cells and on a wall patch.
+
+    Parameters
+    ----------
+    tdir : pathlib.Path
+        The time directory (with ``U`` and ``p``).
+    n_cells : int
+        Number of cells of the mesh.
+    wall : dict
+        As :func:`wall_patch` returns it.
+    density : float
+        Converts a kinematic pressure to Pa [kg/m^3].
+
+    Returns
+    -------
+    dict
+        ``u`` (n_cells, 3) [m/s], ``p`` (n_cells,) [Pa], ``wall_u`` (F, 3),
+        ``wall_p`` (F,) [Pa] and ``no_slip`` (bool).
+
+    Raises
+    ------
+    ModelFileError
+        A missing or malformed field, or one of the wrong length.
+    """
+    where, name, cells = str(tdir), wall["name"], wall["cells"]
+    U = _parse(tdir / "U", field=True)
+    P = _parse(tdir / "p", field=True)
+    u = np.asarray(U.internal_field, dtype=float)
+    p = np.asarray(P.internal_field, dtype=float)
+    u = np.broadcast_to(u, (n_cells, 3)) if u.ndim == 1 else u
+    p = np.full(n_cells, float(p)) if p.ndim == 0 else p
+    if u.shape != (n_cells, 3) or p.shape != (n_cells,):
+        raise ModelFileError(f"{where}: U has shape {u.shape} and p {p.shape} for {n_cells} cells")
+    scale = float(density) if P.dimensions == _foamlib().DimensionSet(length=2, time=-2) else 1.0
+    wu = _patch_values(U, name, u, cells, where)
+    wp = _patch_values(P, name, p, cells, where)
+    no_slip = dict(U.boundary_field[name]).get("type") == "noSlip" if name in U.boundary_field else False
+    return {"u": u, "p": scale * p, "wall_u": wu, "wall_p": scale * wp, "no_slip": bool(no_slip or not np.any(wu))}
+
+
 def iter_case(case, patch=None, density=WATER_DENSITY, include_zero=False, speed=None, alpha=None):
     """The snapshots of an OpenFOAM case, one time directory at a time.
 
@@ -275,45 +353,23 @@ def iter_case(case, patch=None, density=WATER_DENSITY, include_zero=False, speed
     if (speed is None) != (alpha is None):
         raise ConfigError("give the case's speed and alpha together")
     mesh = read_polymesh(case)
-    walls = [n for n, d in mesh["patches"].items() if d.get("type") == "wall"]
-    name = patch or ("body" if "body" in walls else (walls[0] if walls else None))
-    if name is None or name not in mesh["patches"]:
-        raise ModelFileError(f"{str(case)!r}: no wall patch {patch!r}; patches: {', '.join(mesh['patches'])}")
-    info = mesh["patches"][name]
-    faces = np.arange(int(info["startFace"]), int(info["startFace"]) + int(info["nFaces"]))
-    cells = mesh["owner"][faces]
-    wz = mesh["face_centres"][faces, 0] + 1j * mesh["face_centres"][faces, 1]
-    z_mid = mesh["points"][:, 2].min() + 0.5 * mesh["thickness"]
-    edges = np.array([[q for q in mesh["faces"][f] if mesh["points"][q, 2] < z_mid][:2] for f in faces], dtype=np.int64).reshape(-1, 2)
-    order, arc, theta = _wall_order(edges, wz)
-    cells, wz = cells[order], wz[order]
+    wall = wall_patch(mesh, patch, str(case))
     n_cells = mesh["cell_volumes"].size
     cc = mesh["cell_centres"]
     static = {
         "field_points": cc[:, 0] + 1j * cc[:, 1], "weights": mesh["cell_volumes"] / mesh["thickness"],
-        "probe_theta": theta, "probe_z": wz, "probe_arc": arc,
+        "probe_theta": wall["theta"], "probe_z": wall["z"], "probe_arc": wall["arc"],
     }
     if speed is not None:
         static.update(speed=np.array([float(speed)]), alpha=np.array([float(alpha)]))
 
     def read(t, tdir):
-        where = str(tdir)
-        U = _parse(tdir / "U", field=True)
-        P = _parse(tdir / "p", field=True)
-        u = np.asarray(U.internal_field, dtype=float)
-        p = np.asarray(P.internal_field, dtype=float)
-        u = np.broadcast_to(u, (n_cells, 3)) if u.ndim == 1 else u
-        p = np.full(n_cells, float(p)) if p.ndim == 0 else p
-        if u.shape != (n_cells, 3) or p.shape != (n_cells,):
-            raise ModelFileError(f"{where}: U has shape {u.shape} and p {p.shape} for {n_cells} cells")
-        scale = float(density) if P.dimensions == _foamlib().DimensionSet(length=2, time=-2) else 1.0
-        wu = _patch_values(U, name, u, cells, where)
-        wp = _patch_values(P, name, p, cells, where)
-        no_slip = dict(U.boundary_field[name]).get("type") == "noSlip" if name in U.boundary_field else False
+        r = read_time(tdir, n_cells, wall, density)
+        u, wu = r["u"], r["wall_u"]
         return snapshot_set(
-            where, u=u[None, :, 0], v=u[None, :, 1], p=scale * p[None], times=np.array([t]), probe_u=wu[None, :, 0],
-            probe_v=wu[None, :, 1], probe_p=scale * wp[None], **static,
-            attrs={"source": f"OpenFOAM case {case.name}", "patch": name, "no_slip": bool(no_slip or not np.any(wu)),
+            str(tdir), u=u[None, :, 0], v=u[None, :, 1], p=r["p"][None], times=np.array([t]), probe_u=wu[None, :, 0],
+            probe_v=wu[None, :, 1], probe_p=r["wall_p"][None], **static,
+            attrs={"source": f"OpenFOAM case {case.name}", "patch": wall["name"], "no_slip": r["no_slip"],
                    "density_kg_m3": float(density)},
         )
 

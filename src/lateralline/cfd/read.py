@@ -1,8 +1,8 @@
-"""Reading OpenFOAM results into plain arrays (fields read with foamlib).
+"""OpenFOAM results of our own cases as plain arrays, through the importer's reader (:mod:`lateralline.io.openfoam`).
 
-Cell centres and volumes come from ``postProcess -funcs
-'(writeCellCentres writeCellVolumes)'`` (run once if missing); velocity and
-kinematic pressure from the time directories, binary or ascii. Pressure is
+Cell centres and volumes are computed from ``constant/polyMesh`` as OpenFOAM
+does, velocity and kinematic pressure read from the time directories (binary
+or ascii, foamlib) by :func:`lateralline.io.openfoam.read_time`. Pressure is
 returned in Pa (``rho * p_kinematic``). The surface pressure is the value at
 the wall faces of the ``body`` patch (its ``zeroGradient`` condition makes it
 the wall-adjacent cell value), ordered like the mesh's wall polygon.
@@ -17,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from lateralline.errors import ConfigError, ModelFileError
-
+from ..constants import WATER_DENSITY
+from ..errors import ModelFileError
+from ..io.openfoam import _parse, read_polymesh, read_time, time_directories, wall_patch
 from .geometry import points_inside
 from .mesh import read_mesh_meta
-from .run import run_foam
 
-__all__ = ["CaseFields", "time_directories", "read_fields", "read_probes", "boundary_flux", "read_cell_geometry", "wall_values_at", "PointInterpolator"]
+__all__ = ["CaseFields", "read_fields", "read_probes", "boundary_flux", "read_cell_geometry", "wall_values_at", "PointInterpolator"]
 
 
 @dataclass(frozen=True)
@@ -66,93 +66,36 @@ class CaseFields:
     rho: float
 
 
-def time_directories(case_dir, include_zero=False):
-    """Numeric time directories of a case, sorted by time.
-
-    Parameters
-    ----------
-    case_dir : str or Path
-        The case.
-    include_zero : bool
-        Include the initial-condition directory ``0``.
-
-    Returns
-    -------
-    list of (float, Path)
-        Times and their directories.
-    """
-    out = []
-    for d in Path(case_dir).iterdir():
-        if d.is_dir() and re.fullmatch(r"[-+]?\d+(\.\d*)?([eE][-+]?\d+)?", d.name):
-            t = float(d.name)
-            if t != 0.0 or include_zero:
-                out.append((t, d))
-    return sorted(out)
-
-
-def _foamlib():
-    try:
-        import foamlib
-    except ImportError:
-        raise ConfigError("foamlib is not installed; install with: pip install 'lateralline[cfd]' (or pip install foamlib)") from None
-    return foamlib
-
-
-def _read(path):
-    if not path.is_file():
-        raise ModelFileError(f"OpenFOAM field file {str(path)!r} is missing")
-    fl = _foamlib()
-    try:
-        return fl.FoamFieldFile(path)
-    except Exception as exc:  # foamlib parse errors have several types
-        raise ModelFileError(f"cannot read OpenFOAM file {str(path)!r}: {exc}") from None
+_GEOMETRY = {}
 
 
 def _geometry(case):
-    """Cell centres, volumes, wall faces (cached per case in constant/lateralline_geometry.npz)."""
-    cache = case / "constant" / "lateralline_geometry.npz"
-    if cache.is_file() and (case / "constant" / "polyMesh" / "owner").is_file() and cache.stat().st_mtime >= (case / "constant" / "polyMesh" / "owner").stat().st_mtime:
-        with np.load(cache, allow_pickle=False) as z:
-            return {k: z[k] for k in z.files}
-    if not (case / "constant" / "polyMesh" / "owner").is_file():
+    """Cell centres, volumes and the wall faces ordered like the mesh's wall polygon (cached per mesh in this process)."""
+    owner = case / "constant" / "polyMesh" / "owner"
+    if not owner.is_file():
         raise ModelFileError(f"{case}: no mesh (constant/polyMesh/owner missing)")
-    times = time_directories(case, include_zero=True)
-    if not times:
-        (case / "0").mkdir(exist_ok=True)
-        times = time_directories(case, include_zero=True)
-    tdir = times[0][1]
-    if not (tdir / "C").is_file() or not (tdir / "V").is_file():
-        run_foam("postProcess", case, ["-funcs", "(writeCellCentres writeCellVolumes)", "-time", tdir.name],
-                 log_name="log.cellGeometry")
-    C = _read(tdir / "C")
-    V = _read(tdir / "V")
-    fl = _foamlib()
-    owner = np.asarray(fl.FoamFile(case / "constant" / "polyMesh" / "owner")[None], dtype=np.int64)
-    bnd = dict(fl.FoamFile(case / "constant" / "polyMesh" / "boundary")[None])
-    if "body" not in bnd:
+    key = (str(case.resolve()), owner.stat().st_mtime_ns)
+    if key in _GEOMETRY:
+        return _GEOMETRY[key]
+    mesh = read_polymesh(case)
+    if "body" not in mesh["patches"]:
         raise ModelFileError(f"{case}: mesh has no 'body' patch")
-    start, nf = int(bnd["body"]["startFace"]), int(bnd["body"]["nFaces"])
-    cc = np.asarray(C.internal_field, dtype=float)
-    wc = np.asarray(C.boundary_field["body"]["value"], dtype=float).reshape(-1, 3)
-    vol = np.asarray(V.internal_field, dtype=float)
-    for name in ("C", "Cx", "Cy", "Cz", "V"):
-        if tdir.name == "0":
-            (tdir / name).unlink(missing_ok=True)
-    geo = {"x": cc[:, 0], "y": cc[:, 1], "vol": vol, "wall_cells": owner[start:start + nf], "wall_x": wc[:, 0], "wall_y": wc[:, 1]}
+    wall = wall_patch(mesh, "body", str(case))
     meta = read_mesh_meta(case)
-    if meta.get("wall"):
+    if meta.get("wall"):  # the order of the mesh's wall polygon: face i between nodes i and i + 1
         from scipy.spatial import cKDTree
 
         nodes = np.asarray(meta["wall"], dtype=float)
         mid = 0.5 * (nodes + np.roll(nodes, -1, axis=0))
-        if len(mid) == nf:
-            d, idx = cKDTree(np.column_stack([geo["wall_x"], geo["wall_y"]])).query(mid)
-            if len(set(idx.tolist())) == nf:
-                for k in ("wall_cells", "wall_x", "wall_y"):
-                    geo[k] = geo[k][idx]
-    from .run import atomic_write_npz
-
-    atomic_write_npz(cache, **geo)
+        if len(mid) == len(wall["z"]):
+            _, idx = cKDTree(np.column_stack([wall["z"].real, wall["z"].imag])).query(mid)
+            if len(set(idx.tolist())) == len(idx):
+                wall = {**wall, **{k: wall[k][idx] for k in ("faces", "cells", "z")}}
+    cc = mesh["cell_centres"]
+    geo = {"x": cc[:, 0], "y": cc[:, 1], "area": mesh["cell_volumes"] / mesh["thickness"], "wall": wall,
+           "wall_nodes": np.asarray(meta.get("wall", np.zeros((0, 2))), dtype=float)}
+    _GEOMETRY.clear()  # one mesh at a time is enough (a sweep worker reads one case after another)
+    _GEOMETRY[key] = geo
     return geo
 
 
@@ -171,18 +114,16 @@ def read_cell_geometry(case_dir):
         (volume / span); ``wall_x``, ``wall_y`` (m,) wall face centres [m];
         ``wall_cells`` (m,) indices of the wall-adjacent cells.
     """
-    case = Path(case_dir)
-    geo = _geometry(case)
-    meta = read_mesh_meta(case)
-    return {"x": geo["x"], "y": geo["y"], "area": geo["vol"] / meta.get("thickness", 1.0), "wall_x": geo["wall_x"],
-            "wall_y": geo["wall_y"], "wall_cells": geo["wall_cells"]}
+    geo = _geometry(Path(case_dir))
+    w = geo["wall"]
+    return {"x": geo["x"], "y": geo["y"], "area": geo["area"], "wall_x": w["z"].real, "wall_y": w["z"].imag, "wall_cells": w["cells"]}
 
 
 def _rho(case, rho):
     if rho is not None:
         return float(rho)
     p = case / "constant" / "lateralline_case.json"
-    return float(json.loads(p.read_text())["rho"]) if p.is_file() else 1000.0
+    return float(json.loads(p.read_text())["rho"]) if p.is_file() else WATER_DENSITY
 
 
 def read_fields(case_dir, time=None, rho=None):
@@ -219,20 +160,11 @@ def read_fields(case_dir, time=None, rho=None):
             raise ModelFileError(f"{case}: no time {time!r}; available {times[0][0]:g} ... {times[-1][0]:g}")
         t, tdir = match[0]
     geo = _geometry(case)
-    meta = read_mesh_meta(case)
     r = _rho(case, rho)
-    U = np.asarray(_read(tdir / "U").internal_field, dtype=float)
-    p = np.asarray(_read(tdir / "p").internal_field, dtype=float)
-    n = len(geo["x"])
-    if U.ndim == 1:  # uniform
-        U = np.broadcast_to(U, (n, 3))
-    if p.ndim == 0:
-        p = np.full(n, float(p))
-    if U.shape[0] != n or p.shape[0] != n:
-        raise ModelFileError(f"{tdir}: fields have {U.shape[0]} / {p.shape[0]} values for {n} cells")
-    return CaseFields(time=t, x=geo["x"], y=geo["y"], area=geo["vol"] / meta.get("thickness", 1.0),
-                      u=U[:, 0].copy(), v=U[:, 1].copy(), p=r * p, wall_x=geo["wall_x"], wall_y=geo["wall_y"],
-                      wall_p=r * p[geo["wall_cells"]], wall_nodes=np.asarray(meta.get("wall", np.zeros((0, 2)))), rho=r)
+    w = geo["wall"]
+    f = read_time(tdir, len(geo["x"]), w, density=r)
+    return CaseFields(time=t, x=geo["x"], y=geo["y"], area=geo["area"], u=f["u"][:, 0].copy(), v=f["u"][:, 1].copy(),
+                      p=f["p"], wall_x=w["z"].real, wall_y=w["z"].imag, wall_p=f["wall_p"], wall_nodes=geo["wall_nodes"], rho=r)
 
 
 def read_probes(case_dir, name="surfaceProbes", field="p", rho=None):
@@ -301,7 +233,7 @@ def boundary_flux(case_dir, time=None):
     if not times:
         raise ModelFileError(f"{case}: no results")
     tdir = times[-1][1] if time is None else case / str(time)
-    phi = _read(tdir / "phi")
+    phi = _parse(tdir / "phi", field=True)
     out = {}
     for name, pf in phi.boundary_field.items():
         if pf.get("type") == "empty" or "value" not in pf:

@@ -1,4 +1,4 @@
-"""OpenFOAM machinery (lateralline.flow.cfd): meshes, cases, readers, sweeps, errors.
+"""OpenFOAM machinery (lateralline.cfd): meshes, cases, readers, sweeps, errors.
 
 The tests that run OpenFOAM use coarse ``quick`` meshes (hundreds to a few
 thousand cells) and short runs: seconds each. They skip, saying what to
@@ -20,12 +20,12 @@ import numpy as np
 import pytest
 
 from lateralline.errors import ConfigError, GeometryError, LateralLineError
-from lateralline.flow.cfd.analysis import limit_cycle, steady_convergence
-from lateralline.flow.cfd.case import Flow, SteadyRANS, TransientLaminar, vortex_perturbation, wind_axes
-from lateralline.flow.cfd.foamdict import write_foam_dict
-from lateralline.flow.cfd.geometry import (as_outline, circle_outline, joukowski_outline, naca4_outline,
+from lateralline.cfd.analysis import limit_cycle, steady_convergence
+from lateralline.cfd.case import Flow, SteadyRANS, TransientLaminar, vortex_perturbation, wind_axes
+from lateralline.cfd.foamdict import write_foam_dict
+from lateralline.cfd.geometry import (as_outline, circle_outline, joukowski_outline, naca4_outline,
                                            polygon_area, read_outline)
-from lateralline.flow.cfd.run import fatal_message, foam_env, parse_residuals, require_openfoam
+from lateralline.cfd.run import fatal_message, foam_env, parse_residuals, require_openfoam
 
 
 def _missing():
@@ -53,7 +53,7 @@ def one_line(exc):
 # ---------------------------------------------------------------- no OpenFOAM needed
 
 def test_import_does_not_need_optional_packages():
-    code = ("import sys, lateralline, lateralline.flow.cfd.sweep, lateralline.flow.cfd.solve, lateralline.flow.cfd.read; "
+    code = ("import sys, lateralline, lateralline.cfd.sweep, lateralline.cfd.solve, lateralline.cfd.read; "
             "bad = [m for m in ('gmsh', 'foamlib', 'dask', 'distributed') if m in sys.modules]; print(bad); "
             "sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -148,8 +148,8 @@ def test_foam_dictionary_syntax_reads_back(tmp_path):
 
 @needs_cfd
 def test_mesh_circle_area_and_quality(tmp_path):
-    from lateralline.flow.cfd.mesh import gmsh_mesh, read_mesh_meta, resolution
-    from lateralline.flow.cfd.read import read_cell_geometry
+    from lateralline.cfd.mesh import gmsh_mesh, read_mesh_meta, resolution
+    from lateralline.cfd.read import read_cell_geometry
 
     res = resolution("quick", "laminar")
     info = gmsh_mesh(tmp_path / "c", circle_outline(1.0, 400), 1.0, res=res, name="circle")
@@ -168,8 +168,8 @@ def test_mesh_circle_area_and_quality(tmp_path):
 
 @needs_cfd
 def test_blockmesh_ogrid_circle(tmp_path):
-    from lateralline.flow.cfd.ogrid import circle_ogrid_mesh
-    from lateralline.flow.cfd.read import read_cell_geometry
+    from lateralline.cfd.ogrid import circle_ogrid_mesh
+    from lateralline.cfd.read import read_cell_geometry
 
     info = circle_ogrid_mesh(tmp_path / "o", diameter=1.0, far_radius=10.0, n_around=64, first_layer=0.01)
     assert info.ok and info.generator == "blockMesh" and info.wall_faces == 64
@@ -183,7 +183,7 @@ def test_blockmesh_ogrid_circle(tmp_path):
 
 @needs_cfd
 def test_mesh_naca0012_keeps_sharp_trailing_edge(tmp_path):
-    from lateralline.flow.cfd.mesh import gmsh_mesh, read_mesh_meta, resolution
+    from lateralline.cfd.mesh import gmsh_mesh, read_mesh_meta, resolution
 
     info = gmsh_mesh(tmp_path / "n", naca4_outline("0012", 1.0), 1.0, sharp_te=True, res=resolution("quick"), name="NACA0012")
     assert info.ok and info.wall_faces == 48
@@ -194,7 +194,7 @@ def test_mesh_naca0012_keeps_sharp_trailing_edge(tmp_path):
 
 @needs_cfd
 def test_mesh_from_coordinate_file(tmp_path):
-    from lateralline.flow.cfd.mesh import gmsh_mesh, resolution
+    from lateralline.cfd.mesh import gmsh_mesh, resolution
 
     th = np.linspace(0, 2 * np.pi, 91)[:-1]
     f = tmp_path / "ellipse.dat"
@@ -207,7 +207,7 @@ def test_mesh_from_coordinate_file(tmp_path):
 
 @needs_cfd
 def test_self_intersecting_outline_cannot_be_meshed(tmp_path):
-    from lateralline.flow.cfd.mesh import gmsh_mesh, resolution
+    from lateralline.cfd.mesh import gmsh_mesh, resolution
 
     th = np.linspace(0, 2 * np.pi, 200, endpoint=False)
     eight = np.column_stack([np.sin(th), np.sin(th) * np.cos(th)])
@@ -220,9 +220,9 @@ def test_self_intersecting_outline_cannot_be_meshed(tmp_path):
 
 @needs_cfd
 def test_steady_laminar_cylinder_re20_drag_and_mass(tmp_path):
-    from lateralline.flow.cfd.mesh import resolution
-    from lateralline.flow.cfd.read import PointInterpolator, boundary_flux, read_fields
-    from lateralline.flow.cfd.solve import solve_steady
+    from lateralline.cfd.mesh import resolution
+    from lateralline.cfd.read import PointInterpolator, boundary_flux, read_fields
+    from lateralline.cfd.solve import solve_steady
 
     flow = Flow(1.0, 0.0, nu=0.05, rho=1000.0)  # Re = 20: steady, attached wake bubble
     res = resolution("quick", "laminar", far_radius=30.0, n_wall=64)
@@ -251,9 +251,9 @@ def test_steady_laminar_cylinder_re20_drag_and_mass(tmp_path):
 
 @needs_cfd
 def test_transient_cylinder_sheds_and_probes_agree(tmp_path):
-    from lateralline.flow.cfd.mesh import gmsh_mesh, resolution
-    from lateralline.flow.cfd.read import read_fields, read_probes
-    from lateralline.flow.cfd.solve import solve_transient
+    from lateralline.cfd.mesh import gmsh_mesh, resolution
+    from lateralline.cfd.read import read_fields, read_probes
+    from lateralline.cfd.solve import solve_transient
 
     case = tmp_path / "cyl"
     res = resolution("quick", "laminar", wake_length=6.0, wake_size=0.25, wake_half_width=1.0)
@@ -272,14 +272,16 @@ def test_transient_cylinder_sheds_and_probes_agree(tmp_path):
     assert p.shape == (len(t), 8) and np.all(np.diff(t) > 0) and pts.shape == (8, 3)
     f = read_fields(case)
     assert t[-1] == pytest.approx(f.time)
-    nearest = [int(np.argmin(np.hypot(f.wall_x - x, f.wall_y - y))) for x, y in probes]
-    assert p[-1] == pytest.approx(f.wall_p[nearest], abs=1e-9)  # both are the wall-face values
+    for k, (x, y) in enumerate(probes):  # both are wall-face values: a probe on a wall node may take either face's
+        d = np.hypot(f.wall_x - x, f.wall_y - y)
+        ties = np.flatnonzero(d <= d.min() * (1 + 1e-6) + 1e-12)
+        assert np.min(np.abs(f.wall_p[ties] - p[-1, k])) < 1e-9
 
 
 @needs_cfd
 def test_steady_run_stops_when_forces_settle(tmp_path):
-    from lateralline.flow.cfd.mesh import resolution
-    from lateralline.flow.cfd.solve import solve_steady
+    from lateralline.cfd.mesh import resolution
+    from lateralline.cfd.solve import solve_steady
 
     xy, _, _ = joukowski_outline()
     solver = SteadyRANS(iterations=5000, min_iterations=200, stop_window=100, stop_tol=1e-3, residual_p=1e-12,
@@ -293,8 +295,8 @@ def test_steady_run_stops_when_forces_settle(tmp_path):
 # ---------------------------------------------------------------- sweeps
 
 def _foil_cases(alphas=(-4.0, 0.0, 4.0), iterations=150):
-    from lateralline.flow.cfd.mesh import resolution
-    from lateralline.flow.cfd.sweep import Body, library_cases
+    from lateralline.cfd.mesh import resolution
+    from lateralline.cfd.sweep import Body, library_cases
 
     xy, _, _ = joukowski_outline()
     gx, gy = np.meshgrid(np.linspace(-0.192, 0.192, 9), np.linspace(-0.096, 0.096, 5))
@@ -305,7 +307,7 @@ def _foil_cases(alphas=(-4.0, 0.0, 4.0), iterations=150):
 
 @needs_cfd
 def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
-    from lateralline.flow.cfd.sweep import load_library, run_sweep
+    from lateralline.cfd.sweep import load_library, run_sweep
 
     cases = _foil_cases()
     seen = []
@@ -336,7 +338,7 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
 
 @needs_cfd
 def test_two_worker_dask_cluster_runs_a_sweep(tmp_path):
-    from lateralline.flow.cfd.sweep import load_library, run_sweep
+    from lateralline.cfd.sweep import load_library, run_sweep
 
     states = []
     r = run_sweep(_foil_cases((0.0, 4.0)), tmp_path, n_workers=2, progress=states.append)
@@ -352,7 +354,7 @@ def test_two_worker_dask_cluster_runs_a_sweep(tmp_path):
 def test_failed_case_is_retried_once_and_reported(tmp_path):
     from dataclasses import replace
 
-    from lateralline.flow.cfd.sweep import run_sweep
+    from lateralline.cfd.sweep import run_sweep
 
     good, bad = _foil_cases((0.0, 4.0))
     bad = replace(bad, timeout=1e-3)  # the solver is killed at once
@@ -365,7 +367,7 @@ def test_failed_case_is_retried_once_and_reported(tmp_path):
 
 @needs_cfd
 def test_scheduler_that_does_not_answer(tmp_path):
-    from lateralline.flow.cfd.sweep import run_sweep
+    from lateralline.cfd.sweep import run_sweep
 
     t0 = time.perf_counter()
     with pytest.raises(ConfigError) as e:
@@ -375,7 +377,7 @@ def test_scheduler_that_does_not_answer(tmp_path):
 
 
 def test_unwritable_output_directory(tmp_path):
-    from lateralline.flow.cfd.sweep import run_sweep
+    from lateralline.cfd.sweep import run_sweep
 
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")
@@ -386,9 +388,9 @@ def test_unwritable_output_directory(tmp_path):
 
 @needs_cfd
 def test_full_disk_stops_with_one_line_and_keeps_finished_cases(tmp_path, monkeypatch):
-    import lateralline.flow.cfd.sweep as sweep
+    import lateralline.cfd.sweep as sweep
 
-    real = sweep.atomic_write_npz
+    real = sweep.write_npz
     calls = []
 
     def flaky(path, **arrays):
@@ -397,7 +399,7 @@ def test_full_disk_stops_with_one_line_and_keeps_finished_cases(tmp_path, monkey
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return real(path, **arrays)
 
-    monkeypatch.setattr(sweep, "atomic_write_npz", flaky)
+    monkeypatch.setattr(sweep, "write_npz", flaky)
     cases = _foil_cases((0.0, 4.0))
     with pytest.raises(ConfigError) as e:
         sweep.run_sweep(cases, tmp_path, scheduler="serial", progress=False)

@@ -25,7 +25,7 @@ from lateralline.errors import ConfigError, ModelFileError
 
 from .foamdict import nonuniform_field, write_foam_dict
 from .mesh import read_mesh_meta
-from .run import atomic_write_json
+from ..io.files import write_json
 
 CASE_META = "lateralline_case.json"
 
@@ -303,8 +303,8 @@ def write_case(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity
     Parameters
     ----------
     case_dir : str or Path
-        The case, meshed by :func:`~lateralline.flow.cfd.mesh.gmsh_mesh` or
-        :func:`~lateralline.flow.cfd.mesh.circle_ogrid_mesh`.
+        The case, meshed by :func:`~lateralline.cfd.mesh.gmsh_mesh` or
+        :func:`~lateralline.cfd.mesh.circle_ogrid_mesh`.
     flow : Flow
         Free stream and fluid.
     solver : SteadyRANS or TransientLaminar
@@ -340,7 +340,7 @@ def write_case(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity
         m = re.search(r"non-orthogonality Max:\s*([-+\deE.]+)", log.read_text()) if log.is_file() else None
         non_orthogonality = float(m.group(1)) if m else 45.0
     write_control_dict(case, flow, solver, probes=probes, cof_r=cof_r)
-    atomic_write_json(case / "constant" / CASE_META, {"speed": flow.speed, "alpha_deg": flow.alpha_deg, "nu": flow.nu,
+    write_json(case / "constant" / CASE_META, {"speed": flow.speed, "alpha_deg": flow.alpha_deg, "nu": flow.nu,
                                                        "rho": flow.rho, "turbulence_intensity": flow.turbulence_intensity,
                                                        "viscosity_ratio": flow.viscosity_ratio,
                                                        "application": solver.application})

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .run import atomic_write_text
+from ..io.files import write_text
 
 __all__ = ["Raw", "format_value", "format_dict", "write_foam_dict", "nonuniform_field"]
 
@@ -115,9 +115,9 @@ def write_foam_dict(path, obj_name, entries, cls="dictionary", location=None):
     if location is not None:
         head["location"] = f'"{location}"'
     head["object"] = obj_name
-    text = ("// written by lateralline.flow.cfd\nFoamFile\n{\n" + format_dict(head, 1) + "}\n\n" + format_dict(entries)
+    text = ("// written by lateralline.cfd\nFoamFile\n{\n" + format_dict(head, 1) + "}\n\n" + format_dict(entries)
             + "\n// end\n")
-    atomic_write_text(path, text)
+    write_text(path, text)
 
 
 def nonuniform_field(values):

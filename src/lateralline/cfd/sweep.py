@@ -34,7 +34,8 @@ from lateralline.errors import ConfigError, LateralLineError, ModelFileError
 
 from .case import Flow, SteadyRANS
 from .mesh import Resolution, gmsh_mesh, resolution
-from .run import atomic_write_json, atomic_write_npz, require_openfoam
+from ..io.files import write_json, write_npz
+from .run import require_openfoam
 
 __all__ = ["Body", "CaseSpec", "library_cases", "run_sweep", "load_library"]
 
@@ -203,14 +204,14 @@ def run_case(spec, out_dir, mesh_dir, attempt=1):
             arrays.update(field_u=ip(f.u), field_v=ip(f.v), field_p=ip(f.p, f.wall_p))
         if spec.surface_points is not None:
             arrays["surface_p"] = wall_values_at(f.wall_nodes, f.wall_p, spec.surface_points)
-        atomic_write_npz(cdir / "result.npz", **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
+        write_npz(cdir / "result.npz", **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
         record = {"name": spec.name, "speed": spec.flow.speed, "alpha_deg": spec.flow.alpha_deg, "nu": spec.flow.nu,
                   "rho": spec.flow.rho, "reynolds": spec.flow.reynolds(spec.body.length), **res.as_dict(),
                   "attempt": attempt, "finished_at": time.time(), "host": socket.gethostname(), "pid": os.getpid(),
                   "result": "result.npz"}
         if not spec.keep_case:
             shutil.rmtree(work, ignore_errors=True)
-        atomic_write_json(cdir / "done.json", record)
+        write_json(cdir / "done.json", record)
         return {"status": "done", "name": spec.name, "record": record}
     except OSError as exc:
         status = "fatal-io" if exc.errno in _FATAL_IO else "failed"
@@ -328,7 +329,7 @@ def run_sweep(cases, out_dir, scheduler=None, n_workers=None, progress=True, con
                         info = gmsh_mesh(mdir, c.body.outline, c.body.length, c.body.sharp_te, c.res, name=c.body.name)
                     except OSError as exc:
                         raise ConfigError(f"cannot write the mesh under {str(mdir)!r}: {exc.strerror or exc}") from None
-                    atomic_write_json(mdir / "mesh.json", {**asdict(info), "body": c.body.name})
+                    write_json(mdir / "mesh.json", {**asdict(info), "body": c.body.name})
                 meshes[key] = mdir
         mesh_of = {c.name: meshes[c.body.key(c.res)] for c in todo}
         attempts = {c.name: 1 for c in todo}
@@ -352,7 +353,7 @@ def run_sweep(cases, out_dir, scheduler=None, n_workers=None, progress=True, con
             failed[name] = r["error"]
             state["failed"] += 1
             state["last"] = f"{name}: failed twice: {r['error']}"
-            atomic_write_json(out / "cases" / name / "failed.json", {"name": name, "error": r["error"], "at": time.time()})
+            write_json(out / "cases" / name / "failed.json", {"name": name, "error": r["error"], "at": time.time()})
             return None
 
         if scheduler == "serial":

@@ -31,7 +31,7 @@ class SteadyResult:
     Parameters
     ----------
     converged : bool
-        See :func:`~lateralline.flow.cfd.analysis.steady_convergence`.
+        See :func:`~lateralline.cfd.analysis.steady_convergence`.
     reason : str
         One-line reason.
     cl, cd, cm : float
@@ -203,7 +203,7 @@ def solve_transient(case_dir, flow, solver, probes=None, cof_r=None, initial_vel
     dict
         ``wall_time`` [s], ``cpu_time`` (solver CPU seconds), ``steps``, ``max_courant`` (largest Courant
         number in the log), force history ``coeffs`` and, if possible,
-        ``limit_cycle`` (:class:`~lateralline.flow.cfd.analysis.LimitCycle`)
+        ``limit_cycle`` (:class:`~lateralline.cfd.analysis.LimitCycle`)
         or ``limit_cycle_error``.
     """
     t0 = time.perf_counter()

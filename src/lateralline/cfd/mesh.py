@@ -7,7 +7,7 @@ Two generators:
   body's centroid) with a quad-dominant mesh, quad boundary-layer cells on the
   body (first cell height, growth ratio, total thickness), an optional wake
   refinement box, and extrudes it one cell in z; ``gmshToFoam`` converts it.
-- :func:`~lateralline.flow.cfd.ogrid.circle_ogrid_mesh`: a structured
+- :func:`~lateralline.cfd.ogrid.circle_ogrid_mesh`: a structured
   ``blockMesh`` O-grid for a circle.
 
 Both leave patches ``body`` (``wall``), ``farfield`` (``patch``) and
@@ -29,7 +29,8 @@ from lateralline.errors import ConfigError, GeometryError
 
 from .foamdict import write_foam_dict
 from .geometry import as_outline, polygon_area, polygon_centroid, resample_outline
-from .run import OpenFOAMError, atomic_write_json, atomic_write_text, run_foam
+from ..io.files import write_json, write_text
+from .run import OpenFOAMError, run_foam
 
 __all__ = ["Resolution", "resolution", "MeshInfo", "gmsh_mesh", "check_mesh", "read_mesh_meta"]
 
@@ -260,11 +261,11 @@ def _set_patch_types(case, types):
         group = f"\n        inGroups        List<word> 1({typ});" if typ in ("wall", "empty") else ""
         body = f"\n        type            {typ};" + group + body
         text = text[: m.start(2)] + body + text[m.end(2):]
-    atomic_write_text(bfile, text)
+    write_text(bfile, text)
 
 
 def _finish(case, meta, require_ok):
-    atomic_write_json(Path(case) / "constant" / META, meta)
+    write_json(Path(case) / "constant" / META, meta)
     info = check_mesh(case, meta)
     if require_ok and not info.ok:
         raise GeometryError(f"mesh of {meta.get('name', 'body')} fails checkMesh: {'; '.join(info.failures) or 'see log.checkMesh'}")

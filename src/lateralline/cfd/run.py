@@ -7,17 +7,16 @@ line saying how to install it.
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from lateralline.errors import ConfigError, LateralLineError
+from lateralline.io.files import write_text
 
 __all__ = [
     "OpenFOAMError",
@@ -26,9 +25,6 @@ __all__ = [
     "require_openfoam",
     "run_foam",
     "request_stop",
-    "atomic_write_text",
-    "atomic_write_json",
-    "atomic_write_npz",
     "parse_residuals",
     "fatal_message",
 ]
@@ -124,7 +120,7 @@ def request_stop(case_dir):
 
     cd = Path(case_dir) / "system" / "controlDict"
     text = cd.read_text()
-    atomic_write_text(cd, re.sub(r"\bstopAt\s+\w+;", "stopAt          writeNow;", text, count=1))
+    write_text(cd, re.sub(r"\bstopAt\s+\w+;", "stopAt          writeNow;", text, count=1))
     # OpenFOAM ignores changes within fileModificationSkew (10 s) of the time it last read the file: date it ahead
     future = time.time() + 30.0
     os.utime(cd, (future, future))
@@ -225,75 +221,6 @@ def _die_with_parent():
     """In the child: SIGKILL when the parent dies, so a killed sweep worker leaves no solver running (Linux)."""
     if _PRCTL is not None:
         _PRCTL(1, 9)  # prctl(PR_SET_PDEATHSIG, SIGKILL)
-
-
-def _atomic(path, write):
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent))
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600 files
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
-def atomic_write_text(path, text):
-    """Write a text file atomically (temporary file in the same directory, then rename).
-
-    Parameters
-    ----------
-    path : str or Path
-        Destination.
-    text : str
-        Content.
-    """
-    _atomic(path, lambda fh: fh.write(text.encode()))
-
-
-def atomic_write_json(path, obj):
-    """Write JSON atomically.
-
-    Parameters
-    ----------
-    path : str or Path
-        Destination.
-    obj : object
-        JSON-serialisable content (numpy scalars and arrays are converted).
-    """
-    def conv(o):
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        if isinstance(o, np.generic):
-            return o.item()
-        if isinstance(o, Path):
-            return str(o)
-        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-    atomic_write_text(path, json.dumps(obj, indent=1, default=conv, allow_nan=True) + "\n")
-
-
-def atomic_write_npz(path, **arrays):
-    """Write a compressed ``.npz`` atomically (no object arrays: it must load with ``allow_pickle=False``).
-
-    Parameters
-    ----------
-    path : str or Path
-        Destination (should end in ``.npz``).
-    **arrays : ndarray
-        Named arrays.
-    """
-    for k, v in arrays.items():
-        if np.asarray(v).dtype == object:
-            raise TypeError(f"array {k!r} has dtype object; refusing to write a pickled array")
-    _atomic(path, lambda fh: np.savez_compressed(fh, **arrays))
 
 
 _RES = re.compile(r"Solving for (\w+), Initial residual = ([-+\deE.naifNAIF]+), Final residual = ([-+\deE.naifNAIF]+), No Iterations (\d+)")
