@@ -4,5 +4,6 @@ from .app import app, config_app, main
 from . import studies  # noqa: E402,F401  (registers the study commands, in the order --help lists them)
 from . import live  # noqa: E402,F401  (then the live-stage commands)
 from . import data  # noqa: E402,F401  (then lateralline import)
+from . import cfd  # noqa: E402,F401  (then lateralline cfd)
 
 __all__ = ["app", "config_app", "main"]

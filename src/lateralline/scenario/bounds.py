@@ -86,6 +86,8 @@ BOUNDS = {
     ("body", "n_panels"): Bound(8, 20000, noun="number of panels"),
     ("fluid", "density_kg_m3"): Bound(0.01, 25000.0, unit="kg/m^3", noun="density",
                                       why="from a rarefied gas to denser than mercury; the pressures scale with it"),
+    ("fluid", "kinematic_viscosity_m2_s"): Bound(1e-8, 1e-2, unit="m^2/s", noun="kinematic viscosity",
+                                                 why="from liquid metals to heavy oils (water: 1e-6)"),
     ("library", "speed_min_m_s"): Bound(**_POS, hi=100.0, unit="m/s", noun="speed"),
     ("library", "speed_max_m_s"): Bound(**_POS, hi=100.0, unit="m/s", noun="speed"),
     ("library", "speed_step_m_s"): Bound(**_POS, hi=100.0, unit="m/s", noun="speed step"),

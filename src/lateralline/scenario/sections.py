@@ -33,6 +33,7 @@ class FluidSection:
     """The fluid."""
 
     density_kg_m3: float = 1000.0  #: density [kg/m^3]
+    kinematic_viscosity_m2_s: float = 1.0e-6  #: kinematic viscosity [m^2/s] (water at 20 C); used by the viscous (OpenFOAM) snapshots of `lateralline cfd`
 
 
 @dataclass(frozen=True)
@@ -226,7 +227,7 @@ class Scenario:
         circulation [m^2/s]; for ``"contour"`` the contour (file, NACA code or
         built-in name) and number of panels.
     fluid : FluidSection
-        Fluid density [kg/m^3].
+        Fluid density [kg/m^3] and kinematic viscosity [m^2/s].
     library : LibrarySection
         The snapshot library's flow conditions: speed range and step [m/s],
         angle-of-attack range and step [deg], spacing of the probe ring [deg].

@@ -1,0 +1,78 @@
+"""The viscous-snapshot command: ``lateralline cfd`` (the scenario's library with OpenFOAM, on Dask)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+
+from ..errors import ConfigError
+from .app import ForceOpt, ScenarioArg, SetOpt, _friendly, app, scenario_inputs
+
+__all__ = []
+
+
+@app.command("cfd")
+@_friendly
+def cfd(
+    scenario: ScenarioArg,
+    out: Path = typer.Option(..., "--out", help="Sweep directory: finished cases are kept there; DIR/library.nc is the result."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
+                                            help="A running Dask scheduler (tcp://host:8786); default: a local cluster."),
+    workers: Optional[int] = typer.Option(None, "--workers", metavar="N", help="Workers of the local cluster (default: one per core)."),
+    quick: bool = typer.Option(False, "--quick", help="Coarse mesh and short runs (tests, trials): not for results."),
+    set_: SetOpt = [],
+    force: ForceOpt = False,
+):
+    """Run every (Q, alpha) case of the scenario's library with OpenFOAM (simpleFoam, k-omega SST), resumably.
+
+    Each case is a task on dask.distributed. An interrupted sweep resumes
+    where it stopped, a failed case is retried once and reported. At the end
+    DIR/library.nc holds the converged cases as a snapshot file (u, v, p on
+    the field grid, surface pressure at the sensors and the probe ring, flow
+    parameters; `lateralline import` and library.file read it) and
+    DIR/cases.json every case's forces and convergence. Needs OpenFOAM
+    (apt-get install -y openfoam) and pip install 'lateralline[cfd]'.
+    """
+    from ..bodies import make_body
+    from ..cfd.library import run_library
+    from ..flow.snapshots import parameter_grid
+    from ..io.files import check_not_input, write_json
+    from ..io.snapshot_file import save_snapshots
+    from ..offline import build_grid, build_layout, load_scenario
+
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers {workers} must be at least 1")
+    if workers is not None and scheduler is not None:
+        raise ConfigError("--workers is for the local cluster; the cluster at --scheduler has its own workers")
+    sc = load_scenario(scenario, set_)
+    check_not_input(out, scenario_inputs(scenario, sc))
+    body = make_body(sc.body)
+    lib = sc.library
+    speed, alpha = parameter_grid(lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg,
+                                  lib.alpha_max_deg, lib.alpha_step_deg)
+    speeds = np.unique(np.round(speed, 9))
+    alphas = np.unique(np.round(np.degrees(alpha), 9))
+    ring = np.radians(np.arange(0.0, 360.0 - 1e-9, lib.probe_step_deg))
+    probes = np.concatenate([build_layout(sc, body).theta, ring])
+    typer.echo(f"cfd: {len(speeds) * len(alphas)} cases ({len(speeds)} speeds x {len(alphas)} angles) of {body.name} "
+               f"in {out}{' (quick mesh)' if quick else ''}", err=True)
+    snaps, summary = run_library(body, build_grid(sc), speeds, alphas, probes, out, nu=sc.fluid.kinematic_viscosity_m2_s,
+                                 rho=sc.fluid.density_kg_m3, quick=quick, scheduler=scheduler, n_workers=workers,
+                                 force=force)
+    write_json(out / "cases.json", {"wall_time_s": summary["wall_time"], "failed": summary["failed"],
+                                     "cases": summary["table"]})
+    path = out / "library.nc"
+    save_snapshots(snaps, path, dtype="float32")
+    n_nc = len(summary["not_converged"])
+    typer.echo(f"wrote {snaps.u.shape[0]} converged snapshots to {path} ({len(summary['ran'])} cases run now, "
+               f"{len(summary['skipped'])} kept from before, {n_nc} not converged (left out), "
+               f"{len(summary['failed'])} failed; {summary['wall_time']:.0f} s)")
+    if summary["failed"]:
+        for name, err in summary["failed"].items():
+            typer.echo(f"error: case {name} failed twice: {err}", err=True)
+        typer.echo(f"error: {len(summary['failed'])} cases failed; rerun the same command to retry them (finished cases are kept)",
+                   err=True)
+        raise typer.Exit(1)
