@@ -25,22 +25,10 @@ from lateralline.cfd.case import Flow, SteadyRANS, TransientLaminar, vortex_pert
 from lateralline.cfd.foamdict import write_foam_dict
 from lateralline.cfd.geometry import (as_outline, circle_outline, joukowski_outline, naca4_outline,
                                            polygon_area, read_outline)
-from lateralline.cfd.run import fatal_message, foam_env, parse_residuals, require_openfoam
+from lateralline.cfd.run import fatal_message, foam_env, missing_requirements, parse_residuals, require_openfoam
 
 
-def _missing():
-    out = []
-    if shutil.which("simpleFoam") is None or shutil.which("gmshToFoam") is None:
-        out.append("OpenFOAM (apt-get install -y openfoam)")
-    for mod, pip in (("gmsh", "gmsh"), ("foamlib", "foamlib"), ("distributed", "dask[distributed]")):
-        try:
-            __import__(mod)
-        except ImportError:
-            out.append(f"{mod} (pip install '{pip}', or pip install 'lateralline[cfd]')")
-    return out
-
-
-MISSING = _missing()
+MISSING = missing_requirements()
 needs_cfd = pytest.mark.skipif(bool(MISSING), reason="needs " + "; ".join(MISSING))
 
 

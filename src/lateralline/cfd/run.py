@@ -27,6 +27,7 @@ __all__ = [
     "request_stop",
     "parse_residuals",
     "fatal_message",
+    "missing_requirements",
 ]
 
 INSTALL_HINT = "install with: apt-get install -y openfoam"
@@ -81,6 +82,28 @@ def require_openfoam(tools=("blockMesh", "simpleFoam", "pimpleFoam", "checkMesh"
     etc = Path(env.get("FOAM_ETC", ""))
     if not (etc / "controlDict").is_file():
         raise ConfigError(f"OpenFOAM etc directory {str(etc)!r} (FOAM_ETC) has no controlDict; {INSTALL_HINT}")
+
+
+def missing_requirements():
+    """What a CFD run needs and this machine lacks, each with how to install it.
+
+    Returns
+    -------
+    list of str
+        E.g. ``"OpenFOAM (apt-get install -y openfoam)"``; empty when
+        OpenFOAM, gmsh, foamlib and dask.distributed are all there.
+    """
+    import importlib.util
+
+    out = []
+    try:
+        require_openfoam()
+    except ConfigError:
+        out.append("OpenFOAM (apt-get install -y openfoam)")
+    for mod, pip in (("gmsh", "gmsh"), ("foamlib", "foamlib"), ("distributed", "dask[distributed]")):
+        if importlib.util.find_spec(mod) is None:
+            out.append(f"{mod} (pip install '{pip}', or pip install 'lateralline[cfd]')")
+    return out
 
 
 def fatal_message(text):
