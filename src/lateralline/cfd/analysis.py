@@ -12,7 +12,29 @@ from lateralline.errors import ModelFileError
 
 from .run import parse_residuals
 
-__all__ = ["read_force_coeffs", "SteadyConvergence", "steady_convergence", "LimitCycle", "limit_cycle"]
+__all__ = ["stitch_restarts", "read_force_coeffs", "SteadyConvergence", "steady_convergence", "LimitCycle", "limit_cycle"]
+
+
+def stitch_restarts(chunks):
+    """One time series from the files of a function object's restarts.
+
+    Parameters
+    ----------
+    chunks : list of (float, float, ndarray)
+        Per file: its first time, its modification time and its rows
+        ``(time, values...)``.
+
+    Returns
+    -------
+    ndarray, shape (T, k)
+        The rows by time; a restart supersedes what was written from its
+        start time on.
+    """
+    chunks = sorted(chunks, key=lambda c: (c[0], c[1]))
+    data = chunks[0][2]
+    for start, _, d in chunks[1:]:
+        data = np.vstack([data[data[:, 0] < start], d])
+    return data
 
 
 def read_force_coeffs(case_dir, name="forceCoeffs"):
@@ -55,10 +77,7 @@ def read_force_coeffs(case_dir, name="forceCoeffs"):
         chunks.append((data[0, 0], f.stat().st_mtime, data))
     if not chunks:
         raise ModelFileError(f"{case_dir}: force-coefficient files are empty")
-    chunks.sort(key=lambda c: (c[0], c[1]))
-    data = chunks[0][2]
-    for start, _, d in chunks[1:]:  # a restart supersedes what was written from its start time on
-        data = np.vstack([data[data[:, 0] < start], d])
+    data = stitch_restarts(chunks)
     out = {("time" if c == "Time" else c): data[:, i] for i, c in enumerate(cols[: data.shape[1]])}
     if "CmPitch" in out:
         out["Cm"] = out["CmPitch"]

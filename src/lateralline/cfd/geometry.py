@@ -13,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
+from lateralline.bodies.contour import _find_crossing
 from lateralline.errors import GeometryError
 
 __all__ = [
     "as_outline",
     "polygon_area",
     "polygon_centroid",
-    "find_self_intersection",
     "resample_outline",
     "circle_outline",
     "joukowski_outline",
@@ -66,44 +66,6 @@ def polygon_centroid(xy):
     return np.array([((x + xn) * cr).sum(), ((y + yn) * cr).sum()]) / (6.0 * a)
 
 
-def find_self_intersection(xy, block=256):
-    """First pair of non-adjacent crossing edges of a closed polygon.
-
-    Parameters
-    ----------
-    xy : ndarray, shape (N, 2)
-        Vertices, closing point not repeated; edge ``i`` joins vertex ``i`` to
-        ``i + 1`` (mod N).
-    block : int
-        Rows of the pairwise test done at once (memory ``block * N``).
-
-    Returns
-    -------
-    tuple of int or None
-        ``(i, j)`` with ``i < j`` for the first crossing edges, or None.
-    """
-    n = len(xy)
-    a = xy[:, 0] + 1j * xy[:, 1]
-    d = np.roll(a, -1) - a
-
-    def cross(u, v):
-        return u.real * v.imag - u.imag * v.real
-
-    j = np.arange(n)
-    for i0 in range(0, n, block):
-        i = np.arange(i0, min(i0 + block, n))[:, None]
-        d1 = cross(d[i], a[j] - a[i])
-        d2 = cross(d[i], a[j] + d[j] - a[i])
-        d3 = cross(d[j], a[i] - a[j])
-        d4 = cross(d[j], a[i] + d[i] - a[j])
-        hit = (d1 * d2 <= 0) & (d3 * d4 <= 0) & ~((d1 == 0) & (d2 == 0))
-        hit &= (j > i + 1) & ~((i == 0) & (j == n - 1))
-        if hit.any():
-            r, c = np.argwhere(hit)[0]
-            return int(i[r, 0]), int(c)
-    return None
-
-
 def as_outline(outline, name="outline"):
     """Check an outline and return it as a counter-clockwise ``(N, 2)`` array.
 
@@ -142,7 +104,7 @@ def as_outline(outline, name="outline"):
         arr = arr[:-1]
     if len(arr) < 3:
         raise GeometryError(f"{name}: outline needs at least 3 distinct points, got {len(arr)}")
-    hit = find_self_intersection(arr)
+    hit = _find_crossing(arr[:, 0] + 1j * arr[:, 1])
     if hit is not None:
         i, j = hit
         raise GeometryError(

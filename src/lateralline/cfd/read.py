@@ -20,6 +20,7 @@ import numpy as np
 from ..constants import WATER_DENSITY
 from ..errors import ModelFileError
 from ..io.openfoam import _parse, read_polymesh, read_time, time_directories, wall_patch
+from .analysis import stitch_restarts
 from .geometry import points_inside
 from .mesh import read_mesh_meta
 
@@ -204,10 +205,7 @@ def read_probes(case_dir, name="surfaceProbes", field="p", rho=None):
             chunks.append((data[0, 0], f.stat().st_mtime, data))
     if not chunks:
         raise ModelFileError(f"{case}: probe output postProcessing/{name} is empty")
-    chunks.sort(key=lambda c: (c[0], c[1]))
-    data = chunks[0][2]
-    for start, _, d in chunks[1:]:  # a restart supersedes what was written from its start time on
-        data = np.vstack([data[data[:, 0] < start], d])
+    data = stitch_restarts(chunks)
     ts, vals = [data[:, 0]], [data[:, 1:]]
     scale = _rho(case, rho) if field == "p" else 1.0
     return np.concatenate(ts), pts, scale * np.vstack(vals)

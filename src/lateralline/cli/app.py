@@ -27,7 +27,7 @@ import numpy as np
 import typer
 
 from ..errors import ConfigError, LateralLineError
-from ..io.files import output_directory, write_bytes, write_text
+from ..io.files import _json_default, output_directory, write_bytes, write_text
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, help="POD-based flow sensing from body pressure sensors.")
 config_app = typer.Typer(no_args_is_help=True, help="Inspect scenarios.")
@@ -196,16 +196,6 @@ def _at_times(times, wanted):
         k = int(np.argmin(np.abs(times - t)))
         if abs(times[k] - t) < 1e-9:
             yield t, k
-
-
-def _json_default(value):
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, tuple):
-        return list(value)
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
 def main():
