@@ -11,10 +11,13 @@ Writes docs/img/cfd_viscous_vs_potential.png and docs/img/cfd_cylinder_wake.png.
 from __future__ import annotations
 
 import argparse
+import io
 import json
 from pathlib import Path
 
 import numpy as np
+
+from lateralline.io.files import write_bytes
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "src" / "lateralline" / "data"
@@ -100,8 +103,15 @@ def foil_figure(plt, args):
         row[2].legend(fontsize=8)
         row[2].grid(alpha=0.3)
     out = ROOT / "docs" / "img" / "cfd_viscous_vs_potential.png"
-    fig.savefig(out, dpi=100, bbox_inches="tight")
+    _save(fig, out)
     print(f"wrote {out}")
+
+
+def _save(fig, out):
+    """Render the PNG in memory, then write it atomically."""
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=100, bbox_inches="tight", format="png")
+    write_bytes(out, buf.getvalue())
 
 
 def cylinder_figure(plt):
@@ -121,7 +131,7 @@ def cylinder_figure(plt):
         axs[1].legend()
         axs[1].grid(alpha=0.3)
         out = ROOT / "docs" / "img" / "cfd_cylinder_wake.png"
-        fig.savefig(out, dpi=100, bbox_inches="tight")
+        _save(fig, out)
         print(f"wrote {out}")
 
 

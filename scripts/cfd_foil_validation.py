@@ -34,7 +34,7 @@ import numpy as np
 from lateralline.cfd.case import SteadyRANS
 from lateralline.cfd.geometry import joukowski_outline
 from lateralline.cfd.mesh import resolution
-from lateralline.io.files import write_json, write_text
+from lateralline.io.files import write_bytes, write_json, write_text
 from lateralline.cfd.sweep import Body, library_cases, load_library, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -61,7 +61,7 @@ def inviscid(a, eps, alpha_deg, theta):
 
 def _xfoil(coords, cmds_extra, tmp):
     """Run XFOIL on unit-chord coordinates; returns {alpha: (CL, CD, xtr_top, xtr_bot, CM)} and {alpha: (x, cp)}."""
-    (tmp / "foil.dat").write_text("joukowski\n" + "".join(f"{x:.8f} {y:.8f}\n" for x, y in coords))
+    write_text(tmp / "foil.dat", "joukowski\n" + "".join(f"{x:.8f} {y:.8f}\n" for x, y in coords))
     steps = np.arange(0.0, max(ALPHAS) + 1e-9, 0.5)
     cmds = ["PLOP", "G", "", "LOAD foil.dat", "PPAR", "N 300", "", "", "OPER", f"VISC {RE:.0f}", "ITER 300", *cmds_extra,
             "PACC", "polar.txt", ""]
@@ -75,7 +75,7 @@ def _xfoil(coords, cmds_extra, tmp):
     (tmp / "polar.txt").unlink(missing_ok=True)
     stub = tmp / "libnofpe.so"
     if not stub.is_file():  # XFOIL traps floating-point exceptions (also in harmless places): disable that
-        (tmp / "nofpe.c").write_text("void _gfortran_set_fpe(int val) { (void)val; }\n")
+        write_text(tmp / "nofpe.c", "void _gfortran_set_fpe(int val) { (void)val; }\n")
         subprocess.run(["cc", "-shared", "-fPIC", "-o", str(stub), str(tmp / "nofpe.c")], check=True)
     r = subprocess.run(["xfoil"], input="\n".join(cmds) + "\n", text=True, cwd=tmp, capture_output=True, timeout=300,
                        env={**os.environ, "LD_PRELOAD": str(stub)})
@@ -210,7 +210,9 @@ def main(argv=None):
     axs[0].legend(fontsize=8)
     fig.tight_layout()
     (ROOT / "docs" / "img").mkdir(parents=True, exist_ok=True)
-    fig.savefig(ROOT / "docs" / "img" / "cfd_foil_cp.png", dpi=110)
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=110, format="png")
+    write_bytes(ROOT / "docs" / "img" / "cfd_foil_cp.png", buf.getvalue())
     print(f"wrote docs/data/cfd_foil_validation.{{json,csv}} and docs/img/cfd_foil_cp.png; CFD {t_cfd:.0f} s")
 
 

@@ -34,7 +34,7 @@ from lateralline.errors import ConfigError, LateralLineError, ModelFileError
 
 from .case import Flow, SteadyRANS
 from .mesh import Resolution, gmsh_mesh, resolution
-from ..io.files import write_json, write_npz
+from ..io.files import write_bytes, write_json, write_npz
 from .run import require_openfoam
 
 __all__ = ["Body", "CaseSpec", "library_cases", "run_sweep", "load_library"]
@@ -227,7 +227,7 @@ def _check_writable(out):
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / f".write_test_{os.getpid()}"
-        probe.write_bytes(b"ok")
+        write_bytes(probe, b"ok")
         probe.unlink()
     except OSError as exc:
         raise ConfigError(f"output directory {str(out)!r} is not writable: {exc.strerror or exc}") from None
