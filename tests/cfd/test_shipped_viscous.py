@@ -78,3 +78,21 @@ def test_naca_surface_points_on_the_naca_formula():
     s = lib["surface_theta"].astype(float)
     assert s[0] == 0 and np.all(np.diff(s) > 0) and s[-1] < 2 * np.pi
     assert y[1] > 0 and x[0] == pytest.approx(1.0, abs=1e-6)  # from the trailing edge over the upper side first
+
+
+@pytest.mark.parametrize("name", sorted(FILES))
+def test_shipped_library_as_a_snapshot_file(name, tmp_path):
+    from lateralline.cfd.library import shipped_library
+    from lateralline.io.readers import read_snapshots
+    from lateralline.io.snapshot_file import save_snapshots
+
+    lib, _ = _load(name)
+    s = shipped_library(name)
+    assert s.u.shape[0] == int(lib["converged"].sum()) and s.is_structured
+    save_snapshots(s, tmp_path / "lib.nc", dtype="float32")
+    t = read_snapshots(tmp_path / "lib.nc")
+    np.testing.assert_allclose(t.speed, lib["speed"][lib["converged"]], rtol=1e-6)
+    np.testing.assert_allclose(t.probe_p, lib["surface_p"][lib["converged"]], rtol=1e-6)
+    # the mask removes exactly the points inside the body (NaN there in every case)
+    inside = np.all(np.isnan(lib["u"]), axis=0)
+    assert np.array_equal(~t.mask, inside)

@@ -28,7 +28,7 @@ from .case import SteadyRANS
 from .mesh import resolution
 from .sweep import Body, library_cases, load_library, run_sweep
 
-__all__ = ["cfd_body", "library_settings", "run_library", "library_snapshots"]
+__all__ = ["cfd_body", "library_settings", "run_library", "library_snapshots", "shipped_library"]
 
 #: kind stored in the marker of a sweep directory (``lateralline cfd --out``)
 KIND = "cfd"
@@ -240,3 +240,48 @@ def library_snapshots(out_dir, names, body, grid, probe_theta, rho=1000.0):
                         probe_theta=np.asarray(probe_theta, dtype=float), probe_p=probe_p,
                         probe_z=np.asarray(body.surface_point(np.asarray(probe_theta, float)), complex), attrs=attrs)
     return snaps, table
+
+
+def shipped_library(name="joukowski", converged_only=True):
+    """A shipped viscous library (``lateralline/data/<name>_viscous_library.npz``) as a snapshot set.
+
+    Parameters
+    ----------
+    name : {"joukowski", "naca0012"}
+        The default Joukowski robot or the NACA 0012 of the same chord.
+    converged_only : bool
+        Leave out the cases marked not converged (default; their fields are a
+        solver's last iterate, not a flow).
+
+    Returns
+    -------
+    SnapshotSet
+        ``speed`` [m/s], ``alpha`` [rad]; ``u``, ``v``, ``p`` [Pa] on the
+        file's field grid (points inside the body or NaN in any case masked);
+        ``probe_theta`` the file's ``surface_theta`` (its ``meta`` says what it
+        is) with ``probe_p`` = ``surface_p`` [Pa] and ``probe_z``; attribute
+        ``meta`` (the file's JSON). ``lateralline.io.save_snapshots`` writes
+        it in our netCDF layout.
+
+    Raises
+    ------
+    ConfigError
+        If there is no such shipped library.
+    """
+    path = Path(__file__).resolve().parent.parent / "data" / f"{name}_viscous_library.npz"
+    if not path.is_file():
+        raise ConfigError(f"no shipped viscous library {name!r}; there are: joukowski, naca0012")
+    with np.load(path, allow_pickle=False) as z:
+        f = {k: z[k] for k in z.files}
+    use = f["converged"] if converged_only else np.ones(f["speed"].size, bool)
+    u, v, p = (f[k][use].astype(float).reshape(int(use.sum()), -1) for k in ("u", "v", "p"))
+    mask = np.all(np.isfinite(u) & np.isfinite(v) & np.isfinite(p), axis=0)
+    meta = json.loads(str(f["meta"]))
+    return SnapshotSet(speed=f["speed"][use].astype(float), alpha=np.radians(f["alpha_deg"][use].astype(float)),
+                       x=f["x"].astype(float), y=f["y"].astype(float), mask=mask.reshape(f["y"].size, f["x"].size),
+                       u=u[:, mask], v=v[:, mask], p=p[:, mask], probe_theta=f["surface_theta"].astype(float),
+                       probe_p=f["surface_p"][use].astype(float),
+                       probe_z=f["surface_x"].astype(float) + 1j * f["surface_y"].astype(float),
+                       attrs={"source": f"lateralline shipped viscous library {path.name}", "body": name, "no_slip": True,
+                              "density_kg_m3": float(meta.get("fluid", {}).get("rho_kg_m3", 1000.0)),
+                              "meta": json.dumps(meta)})
