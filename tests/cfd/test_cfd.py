@@ -181,6 +181,19 @@ def test_mesh_naca0012_keeps_sharp_trailing_edge(tmp_path):
 
 
 @needs_cfd
+def test_wake_box_of_an_off_axis_body(tmp_path):
+    """The wake refinement's expression takes any centre (here y = -1e-18 and x < 0: exponents and signs)."""
+    from lateralline.cfd.mesh import gmsh_mesh, resolution
+
+    xy, _, _ = joukowski_outline(0.192, 0.038, n=200)
+    xy = xy + [-0.3, -1e-18]
+    info = gmsh_mesh(tmp_path / "w", xy, 0.192, sharp_te=True, res=resolution("quick", wake_length=1.0, wake_size=0.05),
+                     name="off-axis")
+    plain = gmsh_mesh(tmp_path / "p", xy, 0.192, sharp_te=True, res=resolution("quick"), name="no wake box")
+    assert info.ok and info.cells > 1.2 * plain.cells  # the wake box adds cells
+
+
+@needs_cfd
 def test_mesh_from_coordinate_file(tmp_path):
     from lateralline.cfd.mesh import gmsh_mesh, resolution
 

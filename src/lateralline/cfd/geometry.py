@@ -255,7 +255,7 @@ def joukowski_outline(chord=0.192, thickness=0.038, n=400):
 
 
 def naca4_outline(code="0012", chord=1.0, n_side=201, closed_te=True):
-    """NACA 4-digit section, leading edge at the origin, cosine spacing in x.
+    """NACA 4-digit section (:func:`lateralline.bodies.naca4`) as a mesher's outline, leading edge at the origin.
 
     Parameters
     ----------
@@ -264,7 +264,7 @@ def naca4_outline(code="0012", chord=1.0, n_side=201, closed_te=True):
     chord : float
         Chord [m].
     n_side : int
-        Points per surface.
+        Points per surface (cosine spacing in x).
     closed_te : bool
         Use the x^4 coefficient -0.1036 (sharp, closed trailing edge) instead
         of the standard -0.1015 (small blunt trailing edge).
@@ -273,29 +273,15 @@ def naca4_outline(code="0012", chord=1.0, n_side=201, closed_te=True):
     -------
     ndarray, shape (2 n_side - 2, 2)
         Counter-clockwise vertices [m] from the trailing edge over the upper
-        surface.
+        surface (closing point not repeated; ``2 n_side - 1`` with an open
+        trailing edge).
     """
-    m = re.fullmatch(r"\s*(?:naca)?\s*(\d{4})\s*", str(code), re.IGNORECASE)
-    if not m:
-        raise GeometryError(f"{code!r} is not a NACA 4-digit designation such as NACA0012")
-    d = m.group(1)
-    mc, p, t = int(d[0]) / 100.0, int(d[1]) / 10.0, int(d[2:]) / 100.0
-    if t <= 0 or (mc > 0 and p == 0):
-        raise GeometryError(f"NACA {d}: zero thickness or camber without a camber position")
-    x = 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, int(n_side))))
-    a4 = -0.1036 if closed_te else -0.1015
-    yt = 5.0 * t * (0.2969 * np.sqrt(x) - 0.1260 * x - 0.3516 * x**2 + 0.2843 * x**3 + a4 * x**4)
-    if mc > 0:
-        fore = x < p
-        yc = np.where(fore, mc / p**2 * (2 * p * x - x**2), mc / (1 - p) ** 2 * ((1 - 2 * p) + 2 * p * x - x**2))
-        dyc = np.where(fore, 2 * mc / p**2 * (p - x), 2 * mc / (1 - p) ** 2 * (p - x))
-    else:
-        yc = dyc = np.zeros_like(x)
-    th = np.arctan(dyc)
-    up = np.column_stack([x - yt * np.sin(th), yc + yt * np.cos(th)])
-    lo = np.column_stack([x + yt * np.sin(th), yc - yt * np.cos(th)])
-    pts = np.vstack([up[::-1], lo[1:-1] if closed_te else lo[1:]])
-    return chord * pts
+    from lateralline.bodies.contour import naca4
+
+    z = np.asarray(naca4(code, closed_te=closed_te, n_side=int(n_side)).points, dtype=complex) * float(chord)
+    if closed_te and abs(z[-1] - z[0]) <= 1e-12 * float(chord):
+        z = z[:-1]
+    return np.column_stack([z.real, z.imag])
 
 
 def read_outline(path):

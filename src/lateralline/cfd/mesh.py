@@ -393,10 +393,11 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
             x0, x1 = float(centre[0]), float(wall[:, 0].max()) + res.wake_length * L
             hw, yc = res.wake_half_width * L, float(centre[1])
             pos = lambda a: f"(({a}) + Fabs({a})) / 2"  # noqa: E731
-            dx = f"{pos(f'{x0!r} - x')} + {pos(f'x - {x1!r}')}"
-            dy = pos(f"Fabs(y - {yc!r}) - {hw!r}")
+            num = lambda v: f"({float(v):.15f})"  # noqa: E731  (MathEval parses neither 1e-18 nor "y - -0.1")
+            dx = f"{pos(f'{num(x0)} - x')} + {pos(f'x - {num(x1)}')}"
+            dy = pos(f"Fabs(y - {num(yc)}) - {num(hw)}")
             box = fld.add("MathEval")
-            fld.setString(box, "F", f"{res.wake_size * L!r} + 0.1 * Sqrt(({dx})^2 + ({dy})^2)")
+            fld.setString(box, "F", f"{num(res.wake_size * L)} + 0.1 * Sqrt(({dx})^2 + ({dy})^2)")
             sizes.append(box)
         mn = fld.add("Min")
         fld.setNumbers(mn, "FieldsList", sizes)
