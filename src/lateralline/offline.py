@@ -199,8 +199,9 @@ def build_pod(sc: Scenario, snapshots: SnapshotSet, formulation=None) -> POD:
     Parameters
     ----------
     sc : Scenario
-        Uses the ``pod`` section (formulation, ``subtract_mean``, method) and
-        checks ``pod.n_modes`` against the modes available.
+        Uses the ``pod`` section (formulation, ``subtract_mean``, method;
+        the truncated methods compute ``max(n_modes, max_modes_report)``
+        modes) and checks ``pod.n_modes`` against the modes available.
     snapshots : SnapshotSet
         The training library.
     formulation : {"components", "speed"}, optional
@@ -216,7 +217,9 @@ def build_pod(sc: Scenario, snapshots: SnapshotSet, formulation=None) -> POD:
     ConfigError
         If ``pod.n_modes`` is not between 1 and the number of modes computed.
     """
-    pod = POD(formulation or sc.pod.formulation, subtract_mean=sc.pod.subtract_mean, method=sc.pod.method).fit(snapshots)
+    # the modes the studies use: the truncated methods compute these, the exact ones (auto's choice here) all
+    rank = max(sc.pod.n_modes, sc.pod.max_modes_report)
+    pod = POD(formulation or sc.pod.formulation, subtract_mean=sc.pod.subtract_mean, method=sc.pod.method, rank=rank).fit(snapshots)
     if not 1 <= sc.pod.n_modes <= pod.n_available:
         raise ConfigError(
             f"pod.n_modes must be between 1 and {pod.n_available}, got {sc.pod.n_modes} "
@@ -381,7 +384,7 @@ def parameter_bins(sc: Scenario):
     return a_edges, q_edges
 
 
-def build_reduced_model(sc: Scenario, formulation=None):
+def build_reduced_model(sc: Scenario, formulation=None, model: OfflineModel | None = None):
     """Body, sensors, snapshot library and fitted POD of a scenario (the part of the offline stage the POD study needs).
 
     Parameters
@@ -390,6 +393,11 @@ def build_reduced_model(sc: Scenario, formulation=None):
         All settings (resolved if it is not yet).
     formulation : {"components", "speed"}, optional
         Replaces ``sc.pod.formulation`` when given.
+    model : OfflineModel, optional
+        Built by :func:`build_model` for a scenario with the same body,
+        sensors, field and library sections (the caller's promise): its body,
+        layout and library are reused, and its POD if of the formulation
+        asked for (else one is fitted on its library).
 
     Returns
     -------
@@ -399,6 +407,10 @@ def build_reduced_model(sc: Scenario, formulation=None):
     pod : POD
     """
     sc = resolve_scenario(sc)
+    if model is not None:
+        want = formulation or sc.pod.formulation
+        pod = model.pod if model.pod.formulation == want else build_pod(sc, model.snapshots, want)
+        return model.body, model.layout, model.snapshots, pod
     body = make_body(sc.body)
     layout = build_layout(sc, body)
     snaps = build_library(sc, body, layout)

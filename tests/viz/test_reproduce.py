@@ -2,7 +2,11 @@
 
 import base64
 import json
+import math
+import os
 import re
+import subprocess
+import sys
 
 import pytest
 from typer.testing import CliRunner
@@ -59,3 +63,77 @@ def test_quick_reproduction_results(quick):
     for name in ("estimate_circle.nc", "estimate_joukowski.nc", "control_components.nc"):
         assert (out / name).stat().st_size > 0
     assert not list(out.glob("*.part"))
+
+
+def test_parallel_report_equals_a_serial_run(quick):
+    """The CLI ran the study groups in worker processes (on two or more cores); in one process the numbers are the same.
+
+    The serial run is made in a fresh interpreter with one BLAS thread, as each worker has: the thread count of a
+    BLAS changes the last bits of its sums, which the networks' training then amplifies.
+    """
+    from lateralline.viz.reproduce import default_workers
+
+    code = ("import json, sys; from lateralline.cli.app import _json_default; from lateralline.viz.reproduce import run_reproduction; "
+            "print(json.dumps(run_reproduction(quick=True, workers={w}).results, default=_json_default))")
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+    def numbers(workers):
+        res = subprocess.run([sys.executable, "-c", code.format(w=workers)], capture_output=True, text=True, env=env, check=True)
+        return json.loads(res.stdout.splitlines()[-1])
+
+    out, _ = quick
+    parallel = json.loads((out / "results.json").read_text()) if default_workers() >= 2 else numbers(2)
+    serial = numbers(1)
+    assert parallel.pop("seconds").keys() == serial.pop("seconds").keys()
+    # every table, error and closed-loop figure; they come out bit-identical, the 1e-9 only absorbs the last-bit
+    # jitter a BLAS kernel can have with another memory alignment (a study computed on another model or with other
+    # settings differs by far more)
+    assert _same_numbers(parallel, serial)
+
+
+def _same_numbers(a, b):
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_same_numbers(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return isinstance(b, list) and len(a) == len(b) and all(_same_numbers(x, y) for x, y in zip(a, b))
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-300) or (math.isnan(a) and math.isnan(b))
+    return a == b
+
+
+def test_a_worker_that_dies_is_one_clear_line(monkeypatch, tmp_path):
+    """A worker killed (a signal, the kernel's OOM killer) breaks the pool: the CLI says which studies, in one line, exit 2."""
+    import concurrent.futures
+    from concurrent.futures.process import BrokenProcessPool
+
+    class DeadPool:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def submit(self, fn, *args):
+            fut = concurrent.futures.Future()
+            fut.set_exception(BrokenProcessPool("A process in the process pool was terminated abruptly"))
+            return fut
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", DeadPool)
+    res = CliRunner().invoke(app, ["reproduce", "--quick", "--workers", "2", "--out", str(tmp_path / "rep")])
+    assert res.exit_code == 2
+    lines = [line for line in res.output.splitlines() if line.startswith("error")]
+    assert len(lines) == 1 and "worker process" in lines[0] and "--workers 1" in lines[0], res.output
+    assert not (tmp_path / "rep").exists()
+
+
+def test_workers_must_be_a_whole_number():
+    from lateralline.errors import ConfigError
+    from lateralline.viz.reproduce import run_reproduction
+
+    for bad in (0, 1.5, True):
+        with pytest.raises(ConfigError, match="workers"):
+            run_reproduction(quick=True, workers=bad)
+    assert CliRunner().invoke(app, ["reproduce", "--quick", "--workers", "0", "--out", "x"]).exit_code != 0

@@ -5,6 +5,7 @@ from .model_file import load_model, save_model
 from .netcdf import load_mapping, save_mapping
 from .readers import FORMATS, import_snapshots, read_snapshots
 from .snapshot_file import load_snapshots, save_snapshots, snapshots_dataset
+from .store import open_snapshots_lazy, save_snapshot_bands
 from .results import control_dataset, estimation_dataset, placement_dataset
 from .stream import parse_sample, read_samples
 
@@ -13,4 +14,5 @@ __all__ = [
     "load_model", "save_model",
     "load_mapping", "load_snapshots", "save_mapping", "save_snapshots", "snapshots_dataset", "FORMATS", "read_snapshots", "import_snapshots",
     "control_dataset", "estimation_dataset", "placement_dataset", "parse_sample", "read_samples",
+    "open_snapshots_lazy", "save_snapshot_bands",
 ]

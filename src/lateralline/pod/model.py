@@ -24,9 +24,11 @@ velocity), the modes are orthonormal under it, and the coefficients are the
 projections in it.  Without weights and scales the model is the plain
 Euclidean one, number for number.
 
-The decomposition is a thin SVD of the D x M snapshot matrix (or, with
-``method="snapshots"``, an eigendecomposition of the M x M Gram matrix); the
-D x D correlation matrix of the thesis' eq. 2.1 is never formed.  Modes are
+The decomposition is a thin SVD of the D x M snapshot matrix, by one of the
+methods of :mod:`~lateralline.pod.decompose` (exact, method of snapshots,
+randomized, incremental, or on a dask cluster; ``"auto"`` picks the exact SVD
+for every built-in scenario); the D x D correlation matrix of the thesis'
+eq. 2.1 is never formed.  Modes are
 orthonormal in the Euclidean inner product, so coefficients (eq. 2.2) carry
 the units of velocity times sqrt(number of vector entries).
 """
@@ -39,7 +41,7 @@ from scipy.interpolate import CubicSpline
 from ..errors import ConfigError, GeometryError, RequiresFit
 from ..flow.scattered import interpolate_scattered
 from ..flow.snapshots import SnapshotSet
-from .decompose import METHODS, thin_pod
+from .decompose import METHODS, decompose
 
 __all__ = ["FORMULATIONS", "CHANNELS", "POD", "percent_error", "select_n_modes"]
 
@@ -82,8 +84,10 @@ class POD(RequiresFit):
         What the snapshot vector holds (see module docstring).
     subtract_mean : bool
         Subtract the snapshot mean before the decomposition (the thesis does not).
-    method : {"svd", "snapshots"}
-        See :func:`thin_pod`.
+    method : str
+        One of :data:`~lateralline.pod.decompose.METHODS` (see
+        :func:`~lateralline.pod.decompose.decompose`); ``"auto"``: the exact
+        SVD up to 2**24 matrix entries, then by shape and ``rank``.
     weighted : bool
         Use the snapshot set's quadrature ``weights`` (if it has any) as the
         inner product.
@@ -92,6 +96,12 @@ class POD(RequiresFit):
         (e.g. ``(1, 1, rho * U)`` for ``"joint"``: pressure over a velocity
         scale).  Default: 1 for velocity, and for ``"joint"`` the pressure's
         RMS fluctuation over the velocity's.
+    rank : int, optional
+        Leading modes wanted: the truncated methods compute this many, the exact ones all.
+    seed : int
+        Seed of the randomized methods.
+    scheduler : str or distributed.Client, optional
+        ``"dask"`` only: the cluster (default: a local one).
 
     Attributes
     ----------
@@ -117,9 +127,12 @@ class POD(RequiresFit):
         The field points the modes live on [m].
     no_slip_ : bool
         The training data are viscous with zero wall velocity (``attrs["no_slip"]``).
+    method_ : str
+        The decomposition used (``"auto"`` resolved).
     """
 
-    def __init__(self, formulation="components", *, subtract_mean=False, method="svd", weighted=True, channel_scales=None):
+    def __init__(self, formulation="components", *, subtract_mean=False, method="auto", weighted=True, channel_scales=None,
+                 rank=None, seed=0, scheduler=None):
         if formulation not in FORMULATIONS:
             raise ConfigError(f"unknown POD formulation {formulation!r}; use one of {FORMULATIONS}")
         if method not in METHODS:
@@ -127,6 +140,9 @@ class POD(RequiresFit):
         self.formulation = formulation
         self.subtract_mean = bool(subtract_mean)
         self.method = method
+        self.rank = rank
+        self.seed = seed
+        self.scheduler = scheduler
         self.weighted = bool(weighted)
         if channel_scales is not None:
             channel_scales = np.asarray(channel_scales, dtype=float).ravel()
@@ -165,7 +181,8 @@ class POD(RequiresFit):
         ConfigError
             If ``"joint"`` is given no pressure.
         """
-        u, v = np.asarray(u), np.asarray(v)
+        # dask arrays (a snapshot store opened lazily) stay lazy: numpy's functions dispatch to them
+        u, v = (a if hasattr(a, "__array_function__") else np.asarray(a) for a in (u, v))
         if self.formulation == "speed":
             return np.hypot(u, v)
         if self.formulation == "joint":
@@ -202,14 +219,16 @@ class POD(RequiresFit):
             raise ConfigError("the joint (u, v, p) POD needs the probe pressure 'probe_p' of the snapshot set")
         xp = self.field_vectors(snapshots.probe_u, snapshots.probe_v,
                                 snapshots.probe_p if snapshots.probe_p is not None else np.zeros_like(snapshots.probe_u))
-        self.mean_ = x.mean(axis=0) if self.subtract_mean else np.zeros(x.shape[1])
+        self.mean_ = np.asarray(x.mean(axis=0)) if self.subtract_mean else np.zeros(x.shape[1])
         self.probe_mean_ = xp.mean(axis=0) if self.subtract_mean else np.zeros(xp.shape[1])
         self.metric_ = self._metric(snapshots, x)
-        if self.metric_ is None:
-            modes, s, right = thin_pod((x - self.mean_).T, self.method)
-        else:
-            root = np.sqrt(self.metric_)
-            modes, s, right = thin_pod(((x - self.mean_) * root).T, self.method)
+        centred = x - self.mean_ if self.subtract_mean else x  # no copy of a large matrix when nothing is subtracted
+        root = None if self.metric_ is None else np.sqrt(self.metric_)
+        dec = decompose((centred if root is None else centred * root).T, self.method, rank=self.rank, seed=self.seed,
+                        scheduler=self.scheduler)
+        modes, s, right = dec.modes, dec.singular_values, dec.right
+        self.method_ = dec.method
+        if root is not None:
             with np.errstate(divide="ignore"):
                 modes = modes / np.where(root > 0, root, np.inf)[:, None]
             void = root == 0  # points without weight: the modes extended to them through the right vectors
@@ -223,7 +242,7 @@ class POD(RequiresFit):
         self.modes_ = modes * sign
         self.singular_values_ = s
         self.coefficients_ = coeffs * sign
-        total = np.sum(s**2)
+        total = dec.total_energy  # of every mode, also those a truncated method leaves out
         self.energy_fraction_ = s**2 / total if total > 0 else np.zeros_like(s)
         # extension to probes through the right singular vectors: exact for data in the span
         with np.errstate(divide="ignore", invalid="ignore"):
