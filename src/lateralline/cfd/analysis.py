@@ -43,9 +43,10 @@ def read_force_coeffs(case_dir, name="forceCoeffs"):
     Parameters
     ----------
     case_dir : str or Path
-        The case.
+        The case; its ``postProcessing/<name>/<start time>/coefficient.dat``
+        files are read (one per restart).
     name : str
-        Function-object name.
+        Name of the ``forceCoeffs`` function object in ``system/controlDict``.
 
     Returns
     -------

@@ -174,9 +174,11 @@ def read_probes(case_dir, name="surfaceProbes", field="p", rho=None):
     Parameters
     ----------
     case_dir : str or Path
-        The case.
+        The case; its ``postProcessing/<name>/<start time>/<field>`` files are
+        read (one per restart).
     name : str
-        Function-object name.
+        Name of the ``probes`` or ``patchProbes`` function object in
+        ``system/controlDict``.
     field : str
         Field name (``p`` is converted to Pa).
     rho : float, optional

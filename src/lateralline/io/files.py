@@ -224,7 +224,7 @@ def write_npz(path, **arrays):
     Returns
     -------
     pathlib.Path
-        ``path``.
+        ``path``, holding the arrays under their keyword names.
 
     Raises
     ------
