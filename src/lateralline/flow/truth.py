@@ -59,6 +59,24 @@ class TrueFlow:
         w = combine_basis(self._field, speed, alpha, self.circulation)
         return w.real, -w.imag
 
+    def pressure_field(self, speed, alpha, density=WATER_DENSITY):
+        """Quasi-steady Bernoulli gauge pressure at the field points.
+
+        Parameters
+        ----------
+        speed, alpha : float
+            Flow condition: free-stream speed Q [m/s] and angle of attack [rad].
+        density : float
+            Fluid density [kg/m^3].
+
+        Returns
+        -------
+        numpy.ndarray, shape (P,)
+            ``p - p_inf`` [Pa].
+        """
+        u, v = self.field(speed, alpha)
+        return gauge_pressure(np.hypot(u, v), speed, density)
+
     def sensor_pressure(self, speed, alpha, density=WATER_DENSITY):
         """Quasi-steady Bernoulli gauge pressure at the sensors.
 

@@ -7,10 +7,12 @@ from .readers import FORMATS, import_snapshots, read_snapshots
 from .snapshot_file import load_snapshots, save_snapshots, snapshots_dataset
 from .results import control_dataset, estimation_dataset, placement_dataset
 from .stream import parse_sample, read_samples
+from .viscous import SHIPPED_LIBRARIES, library_path, read_truth_library
 
 __all__ = [
     "atomic_write", "write_text", "write_bytes", "write_netcdf", "check_not_input", "check_output_file", "output_directory",
     "load_model", "save_model",
     "load_mapping", "load_snapshots", "save_mapping", "save_snapshots", "snapshots_dataset", "FORMATS", "read_snapshots", "import_snapshots",
     "control_dataset", "estimation_dataset", "placement_dataset", "parse_sample", "read_samples",
+    "SHIPPED_LIBRARIES", "library_path", "read_truth_library",
 ]
