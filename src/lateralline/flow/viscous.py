@@ -36,36 +36,49 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ConfigError, GeometryError
+from ..errors import ConfigError
+from ..scenario import check_in_range
 from .snapshots import SnapshotSet
 
-__all__ = ["ViscousTruth", "leave_out_errors", "subset", "wall_distance"]
+__all__ = ["ViscousTruth", "leave_out_errors", "subset", "wall_projection"]
 
 #: Library speeds closer than this are one node [m/s].
 _SPEED_TOL = 1e-6
 _ALPHA_TOL = 1e-9
 
 
-def wall_distance(wall_z, points):
-    """Distance from each point to the closed polyline through the wall points [m].
+def wall_projection(wall_z, wall_theta, points):
+    """Nearest point of the closed wall polyline to each point: its surface parameter and distance.
 
     Parameters
     ----------
     wall_z : numpy.ndarray of complex, shape (S,)
         The wall, in order around the body [m].
+    wall_theta : numpy.ndarray, shape (S,)
+        Surface parameter of each wall point [rad], increasing around the wall.
     points : array_like of complex, shape (N,)
         [m]
 
     Returns
     -------
-    numpy.ndarray, shape (N,)
+    theta : numpy.ndarray, shape (N,)
+        Surface parameter of the nearest wall point, linear along its segment [rad].
+    distance : numpy.ndarray, shape (N,)
+        [m]
     """
     a = np.asarray(wall_z, dtype=complex)
     b = np.roll(a, -1)
+    th_a = np.asarray(wall_theta, dtype=float)
+    th_b = np.roll(th_a, -1)
+    th_b = np.where(th_b < th_a, th_b + 2.0 * np.pi, th_b)  # the segment closing the wall
     z = np.atleast_1d(np.asarray(points, dtype=complex))[:, None]
     d = b - a
     t = np.clip(((z - a) * np.conj(d)).real / np.maximum(np.abs(d) ** 2, 1e-300), 0.0, 1.0)
-    return np.min(np.abs(z - (a + t * d)), axis=1)
+    dist = np.abs(z - (a + t * d))
+    k = np.argmin(dist, axis=1)
+    rows = np.arange(z.shape[0])
+    theta = th_a[k] + t[rows, k] * (th_b[k] - th_a[k])
+    return np.mod(theta, 2.0 * np.pi), dist[rows, k]
 
 
 class ViscousTruth:
@@ -155,11 +168,38 @@ class ViscousTruth:
         a = self._nodes[k][1]
         return float(a[0]), float(a[-1])
 
-    def coverage_error(self, speed, alpha_min, alpha_max):
-        """Why (Q, alpha) for alpha in [alpha_min, alpha_max] is outside the library, or None if it is covered.
+    def check_covers(self, speed, alpha_min, alpha_max, what="the flow"):
+        """Refuse (Q, alpha) for alpha in [alpha_min, alpha_max] outside the library (the scenario's range check).
 
         Covered means: Q within the library speeds, and at both bracketing
         library speeds the converged angles span ``[alpha_min, alpha_max]``.
+
+        Parameters
+        ----------
+        speed : float
+            [m/s]
+        alpha_min, alpha_max : float
+            [rad]
+        what : str
+            What visits the angles, for the message (``"the motion"``, ``"control.alpha0_deg"``).
+
+        Raises
+        ------
+        ConfigError
+            Naming the setting, its value and what the library covers.
+        """
+        s = self.speeds
+        lo, hi = -np.inf, np.inf
+        if s[0] - _SPEED_TOL <= speed <= s[-1] + _SPEED_TOL:
+            for k in self._bracket(speed)[0]:
+                a = self._nodes[k][1]
+                lo, hi = max(lo, a[0]), min(hi, a[-1])
+        check_in_range(speed, np.degrees(alpha_min), np.degrees(alpha_max), what, (s[0], s[-1]),
+                       (np.degrees(lo), np.degrees(hi)), source="the truth library's converged cases",
+                       speed_hint="choose a speed the truth library covers", alpha_hint="choose angles the truth library covers")
+
+    def coverage_error(self, speed, alpha_min, alpha_max):
+        """The message of :meth:`check_covers`, or None if (Q, [alpha_min, alpha_max]) is covered.
 
         Parameters
         ----------
@@ -172,14 +212,10 @@ class ViscousTruth:
         -------
         str or None
         """
-        s = self.speeds
-        if not s[0] - _SPEED_TOL <= speed <= s[-1] + _SPEED_TOL:
-            return f"Q = {speed:g} m/s is outside the library's speeds {s[0]:g} to {s[-1]:g} m/s"
-        for k in self._bracket(speed)[0]:
-            a = self._nodes[k][1]
-            if alpha_min < a[0] - _ALPHA_TOL or alpha_max > a[-1] + _ALPHA_TOL:
-                return (f"alpha from {np.degrees(alpha_min):g} to {np.degrees(alpha_max):g} deg at Q = {speed:g} m/s: the library's "
-                        f"converged cases at Q = {s[k]:g} m/s span only {np.degrees(a[0]):g} to {np.degrees(a[-1]):g} deg")
+        try:
+            self.check_covers(speed, alpha_min, alpha_max)
+        except ConfigError as exc:
+            return str(exc)
         return None
 
     def _bracket(self, speed):
@@ -212,9 +248,7 @@ class ViscousTruth:
         ConfigError
             If (Q, alpha) is outside the library's converged coverage.
         """
-        why = self.coverage_error(speed, alpha, alpha)
-        if why is not None:
-            raise ConfigError(f"the viscous truth does not cover this flow: {why}")
+        self.check_covers(speed, alpha, alpha)
         w = np.zeros(self._q.size)
         for k, tq in zip(*self._bracket(speed)):
             idx, a = self._nodes[k]
@@ -303,32 +337,6 @@ class ViscousTruth:
         """Gauge pressure at the sensors [Pa], shape (N,) (as :meth:`TrueFlow.sensor_pressure`)."""
         return self.wall_pressure(speed, alpha, self.sensor_theta, density)
 
-    def check_sensors(self, z, tolerance):
-        """Refuse sensors that are not on the library's wall.
-
-        Parameters
-        ----------
-        z : array_like of complex, shape (N,)
-            Sensor positions [m].
-        tolerance : float
-            Largest distance to the wall polyline [m].
-
-        Raises
-        ------
-        GeometryError
-            Naming the first sensor off the wall and its distance.
-        """
-        wall = self.library.probe_z
-        if wall is None:
-            return
-        d = wall_distance(wall, z)
-        bad = np.flatnonzero(d > tolerance)
-        if bad.size:
-            k = int(bad[0])
-            zk = np.atleast_1d(z)[k]
-            raise GeometryError(f"sensor {k + 1} at ({zk.real:.4g}, {zk.imag:.4g}) m is {d[k] * 1e3:.3g} mm off the truth library's wall "
-                                f"(tolerance {tolerance * 1e3:.3g} mm): the library is of another body or frame")
-
 
 def leave_out_errors(library: SnapshotSet, groups, density=None, reference=None):
     """Interpolation error of the truth at held-out cases: rebuild without each group, compare at its cases.
@@ -361,7 +369,7 @@ def leave_out_errors(library: SnapshotSet, groups, density=None, reference=None)
         rho = truth.density
         for i in group:
             q, a = float(library.speed[i]), float(library.alpha[i])
-            why = truth.coverage_error(q, a, a)
+            why = truth.coverage_error(q, a, a)  # the rest must cover it: the truth never extrapolates
             row = {"speed": q, "alpha_deg": float(np.degrees(a)), "skipped": why}
             if why is None:
                 dyn = 0.5 * rho * q * q

@@ -90,8 +90,8 @@ def _read_cfd_npz(path, data, converged_only):
     ok = np.asarray(data.get("converged", np.ones(m, bool)), dtype=bool)
     if ok.shape != (m,):
         raise ModelFileError(f"{where}: variable 'converged' has shape {ok.shape}, expected ({m},)")
-    speed = np.asarray(data["speed"], dtype=float)
-    alpha_deg = np.asarray(data["alpha_deg"], dtype=float)
+    speed = np.round(np.asarray(data["speed"], dtype=float), 6)  # undo the float32 storage (0.2 is not 0.2000000029)
+    alpha_deg = np.round(np.asarray(data["alpha_deg"], dtype=float), 6)
     names = [f"Q{q:.3f}_a{a:+05.1f}" for q, a in zip(speed, alpha_deg)]
     keep = ok if converged_only else np.ones(m, bool)
     if not keep.any():

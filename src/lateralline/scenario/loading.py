@@ -140,7 +140,7 @@ def read_scenario(source="joukowski", overrides=()):
     source : str or pathlib.Path
         A built-in scenario (:data:`~lateralline.scenario.BUILTIN`) or a path
         to a TOML file; file names inside it (``body.contour``,
-        ``mapping.file``, ``library.file``) are taken relative to the file.
+        ``mapping.file``, ``library.file``, ``truth.file``) are taken relative to the file.
     overrides : sequence of str
         ``section.key=value`` strings, applied in order.
 
@@ -169,7 +169,7 @@ def read_scenario(source="joukowski", overrides=()):
             data = tomllib.loads(path.read_text())
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ConfigError(f"cannot parse scenario file {source!r}: {exc}") from None
-        for sec, key in (("body", "contour"), ("mapping", "file"), ("library", "file")):
+        for sec, key in (("body", "contour"), ("mapping", "file"), ("library", "file"), ("truth", "file")):
             value = data.get(sec, {}).get(key) if isinstance(data.get(sec), dict) else None
             if isinstance(value, str) and value and (path.parent / value).exists():
                 data[sec][key] = str((path.parent / value).resolve())  # relative to the scenario file

@@ -50,6 +50,15 @@ class LibrarySection:
 
 
 @dataclass(frozen=True)
+class TruthSection:
+    """The true flow of the simulations (estimate, control): closed-form potential flow, or a viscous library."""
+
+    file: str = ""  #: empty: the closed-form potential flow; else a viscous library (.npz of the CFD sweep, or our .nc) or a shipped one, "library:joukowski_viscous"
+    reference: str = "potential"  #: "potential": interpolate the viscous correction to the body's potential flow between library cases; "none": the cases themselves
+    include_unconverged: bool = False  #: also use the library cases flagged not converged (never by default)
+
+
+@dataclass(frozen=True)
 class FieldSection:
     """The regular grid of field points (NaN: derived from the body size)."""
 
@@ -198,6 +207,7 @@ SECTIONS = {
     "body": BodySection,
     "fluid": FluidSection,
     "library": LibrarySection,
+    "truth": TruthSection,
     "field": FieldSection,
     "pod": PodSection,
     "sensors": SensorsSection,
@@ -230,6 +240,10 @@ class Scenario:
     library : LibrarySection
         The snapshot library's flow conditions: speed range and step [m/s],
         angle-of-attack range and step [deg], spacing of the probe ring [deg].
+    truth : TruthSection
+        The true flow of the simulations: empty ``file`` for the closed-form
+        potential flow, or a viscous library file (or ``library:NAME``), how
+        to interpolate it, and whether non-converged cases may be used.
     field : FieldSection
         The regular field grid: extent [m] (NaN until derived from the body
         size by :func:`load_scenario`) and point counts.
@@ -269,6 +283,7 @@ class Scenario:
     body: BodySection = dc_field(default_factory=BodySection)
     fluid: FluidSection = dc_field(default_factory=FluidSection)
     library: LibrarySection = dc_field(default_factory=LibrarySection)
+    truth: TruthSection = dc_field(default_factory=TruthSection)
     field: FieldSection = dc_field(default_factory=FieldSection)
     pod: PodSection = dc_field(default_factory=PodSection)
     sensors: SensorsSection = dc_field(default_factory=SensorsSection)
@@ -315,6 +330,7 @@ CHOICES = {
     ("filter", "kind"): ("grid", "moving_grid", "particle", "ukf", "ekf", "kalman"),
     ("filter", "motion"): ("random_walk", "rotation", "linear"),
     ("mapping", "kind"): ("mlp", "interpolation"),
+    ("truth", "reference"): ("potential", "none"),
     ("placement", "criterion"): ("trace_inv", "min_eig", "cond"),
     ("health", "residuals"): ("gaussian", "student-t"),
 }

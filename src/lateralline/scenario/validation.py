@@ -7,7 +7,7 @@ from .bounds import check_bounds, check_relations
 from .budget import check_budget
 from .sections import CHOICES, PlacementSection, Scenario
 
-__all__ = ["validate", "check_within_library"]
+__all__ = ["validate", "check_within_library", "check_in_range"]
 
 
 def validate(scenario: Scenario, parts=("library", "probes", "panels", "filter", "run")):
@@ -105,15 +105,39 @@ def check_within_library(scenario: Scenario, speed, alpha_lo_deg, alpha_hi_deg, 
         Naming the setting, its value and the library's range.
     """
     lib = scenario.library
-    if not lib.speed_min_m_s - 1e-12 <= speed <= lib.speed_max_m_s + 1e-12:
-        raise ConfigError(
-            f"motion.speed_m_s = {speed} m/s is outside the library range "
-            f"[{lib.speed_min_m_s}, {lib.speed_max_m_s}] m/s: widen library.speed_min_m_s/speed_max_m_s"
-        )
-    if alpha_lo_deg < lib.alpha_min_deg - 1e-9 or alpha_hi_deg > lib.alpha_max_deg + 1e-9:
+    check_in_range(speed, alpha_lo_deg, alpha_hi_deg, what, (lib.speed_min_m_s, lib.speed_max_m_s), (lib.alpha_min_deg, lib.alpha_max_deg))
+
+
+def check_in_range(speed, alpha_lo_deg, alpha_hi_deg, what, speed_range, alpha_range_deg, source="the library range",
+                   speed_hint="widen library.speed_min_m_s/speed_max_m_s", alpha_hint="widen library.alpha_min_deg/alpha_max_deg"):
+    """Refuse flow conditions outside a (Q, alpha) range: THE range check (of the model's library, of a truth library).
+
+    Parameters
+    ----------
+    speed : float
+        Flow speed of the study [m/s].
+    alpha_lo_deg, alpha_hi_deg : float
+        Range of angles of attack the study visits [deg].
+    what : str
+        What visits the angles, for the message.
+    speed_range : tuple of float
+        (lowest, highest) speed covered [m/s].
+    alpha_range_deg : tuple of float
+        (lowest, highest) angle covered at that speed [deg].
+    source : str
+        What covers the range, for the message.
+    speed_hint, alpha_hint : str
+        What to do about it, for the message.
+
+    Raises
+    ------
+    ConfigError
+        Naming the setting, its value and the range.
+    """
+    (q_lo, q_hi), (a_lo, a_hi) = speed_range, alpha_range_deg
+    if not q_lo - 1e-12 <= speed <= q_hi + 1e-12:
+        raise ConfigError(f"motion.speed_m_s = {speed} m/s is outside {source} [{q_lo:g}, {q_hi:g}] m/s: {speed_hint}")
+    if alpha_lo_deg < a_lo - 1e-9 or alpha_hi_deg > a_hi + 1e-9:
         where = (f"{what} = {alpha_lo_deg:g} deg is" if alpha_lo_deg == alpha_hi_deg
                  else f"{what} sweeps alpha over [{alpha_lo_deg:g}, {alpha_hi_deg:g}] deg,")
-        raise ConfigError(
-            f"{where} outside the library range [{lib.alpha_min_deg:g}, {lib.alpha_max_deg:g}] deg: "
-            "widen library.alpha_min_deg/alpha_max_deg"
-        )
+        raise ConfigError(f"{where} outside {source} [{a_lo:g}, {a_hi:g}] deg: {alpha_hint}")

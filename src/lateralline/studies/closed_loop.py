@@ -19,8 +19,10 @@ from ..control import PIDController, RotationDynamics, check_stability
 from ..errors import ConfigError
 from ..estimation import Estimator, OfflineModel
 from ..flow import TrueFlow
-from ..offline import build_model
+from ..bodies import make_body
+from ..offline import build_layout, build_model
 from ..scenario import Scenario, check_within_library
+from .truth import make_truth, truth_library
 
 __all__ = ["ClosedLoopRun", "simulate_closed_loop", "ControlStudy", "build_control", "run_control_study"]
 
@@ -93,7 +95,7 @@ class ClosedLoopRun:
 
 
 def simulate_closed_loop(model: OfflineModel, dynamics: RotationDynamics, controller: PIDController, *, speed, alpha0,
-                         alpha_desired=0.0, duration, rng: np.random.Generator, progress=None):
+                         alpha_desired=0.0, duration, rng: np.random.Generator, progress=None, truth=None):
     """Simulate the regulation loop of Fig. 5.1.
 
     Parameters
@@ -119,6 +121,9 @@ def simulate_closed_loop(model: OfflineModel, dynamics: RotationDynamics, contro
         Source of the sensor noise.
     progress : callable, optional
         ``progress(k, n)`` after each sample.
+    truth : TrueFlow or ViscousTruth, optional
+        What the sensors read: ``sensor_pressure(Q, alpha, rho)``; default
+        the closed-form flow past ``model.body``.
 
     Returns
     -------
@@ -138,7 +143,8 @@ def simulate_closed_loop(model: OfflineModel, dynamics: RotationDynamics, contro
     density = model.scenario.fluid.density_kg_m3
     times = np.arange(int(np.floor(duration / dt + 1e-9)) + 1) * dt
     t_n = times.size
-    truth = TrueFlow(model.body, np.zeros(0, dtype=complex), model.layout.theta, model.circulation)
+    if truth is None:
+        truth = TrueFlow(model.body, np.zeros(0, dtype=complex), model.layout.theta, model.circulation)
     estimator = Estimator(model)
     o = model.n_modes
     out = {
@@ -277,14 +283,17 @@ def run_control_study(sc: Scenario, progress=None) -> ControlStudy:
         For invalid settings, unstable gains, or angles outside the library.
     """
     c = sc.control
-    for name in ("alpha0_deg", "alpha_desired_deg"):
-        v = getattr(c, name)
-        check_within_library(sc, sc.motion.speed_m_s, v, v, f"control.{name}")
+    ranges = [(sc.motion.speed_m_s, getattr(c, name), getattr(c, name), f"control.{name}") for name in ("alpha0_deg", "alpha_desired_deg")]
+    for r in ranges:
+        check_within_library(sc, *r)
+    lo, hi = min(c.alpha0_deg, c.alpha_desired_deg), max(c.alpha0_deg, c.alpha_desired_deg)
+    ranges.append((sc.motion.speed_m_s, lo, hi, "the closed loop (from control.alpha0_deg to alpha_desired_deg)"))
     dynamics, controller, radius = build_control(sc)
+    lib = truth_library(sc, ranges, layout=build_layout(sc, make_body(sc.body)))
     model = build_model(sc)
     run = simulate_closed_loop(
         model, dynamics, controller, speed=sc.motion.speed_m_s, alpha0=np.radians(c.alpha0_deg),
         alpha_desired=np.radians(c.alpha_desired_deg), duration=c.duration_s, rng=np.random.default_rng(sc.run.seed),
-        progress=progress,
+        progress=progress, truth=None if lib is None else make_truth(model, lib),
     )
     return ControlStudy(scenario=model.scenario, run=run, dynamics=dynamics, controller=controller, pole_radius=radius, model=model)

@@ -16,12 +16,15 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..estimation import Estimator, OfflineModel
-from ..flow import SinusoidalRotation, TrueFlow
-from ..offline import build_model
+from ..flow import SinusoidalRotation
+from ..bodies import make_body
+from ..offline import build_layout, build_model
 from ..pod import percent_error
 from ..scenario import Scenario, check_within_library
+from .truth import make_truth, truth_library
 
-__all__ = ["FIELD_TIMES_S", "EstimationRun", "simulate_estimation", "EstimationStudy", "rotation_of", "run_estimation_study"]
+__all__ = ["FIELD_TIMES_S", "EstimationRun", "simulate_estimation", "EstimationStudy", "rotation_of", "motion_range",
+           "run_estimation_study"]
 
 #: Instants at which the whole field is kept for the figures: the thesis' Table 4.1 times [s].
 FIELD_TIMES_S = (0.0, 1.25, 2.5, 3.75, 5.0)
@@ -106,7 +109,7 @@ class EstimationRun:
 
 
 def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, speed, duration, sample_rate,
-                        rng: np.random.Generator, progress=None, field_times=FIELD_TIMES_S):
+                        rng: np.random.Generator, progress=None, field_times=FIELD_TIMES_S, truth=None):
     """Run the chapter-4 estimation study on an offline model.
 
     Parameters
@@ -131,6 +134,11 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
     field_times : sequence of float
         Instants [s] at which the whole true and estimated speed fields are
         kept (matched to the nearest sample; later ones are skipped).
+    truth : TrueFlow or ViscousTruth, optional
+        What the sensors and the field really are: ``field(Q, alpha)`` at
+        the library's fluid points, ``sensor_pressure(Q, alpha, rho)`` at the
+        sensors (and ``pressure_field`` for a joint POD).  Default: the
+        closed-form flow past ``model.body``.
 
     Returns
     -------
@@ -152,7 +160,8 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
     density = model.scenario.fluid.density_kg_m3
     times = np.arange(int(np.floor(duration * sample_rate + 1e-9)) + 1) * (1.0 / sample_rate)
     alpha = rotation.alpha(times)
-    truth = TrueFlow(model.body, model.snapshots.points(), layout.theta, model.circulation)
+    truth = make_truth(model) if truth is None else truth
+    joint = pod.formulation == "joint"
     estimator = Estimator(model)
     t_n = times.size
     frames = np.unique([int(np.argmin(np.abs(times - t))) for t in field_times if t <= times[-1] + 1e-9])
@@ -174,7 +183,7 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
         u, v = truth.field(speed, a)
         true_speed = np.hypot(u, v)
         est_speed = pod.reconstruct_speed(est.coefficients)
-        c_true = pod.transform(pod.field_vectors(u, v), n_modes)
+        c_true = pod.transform(np.nan_to_num(pod.field_vectors(u, v, truth.pressure_field(speed, a, density) if joint else None)), n_modes)
         out["pressures"][k] = p
         out["measurements"][k] = estimator.observe(p)
         out["coeff_true"][k] = c_true
@@ -268,8 +277,14 @@ def rotation_of(sc: Scenario) -> SinusoidalRotation:
             raise ConfigError(f"motion.{name} must be positive, got {value!r}")
     if not m.duration_s >= 0:
         raise ConfigError(f"motion.duration_s must be non-negative, got {m.duration_s!r}")
-    check_within_library(sc, m.speed_m_s, m.offset_deg - abs(m.amplitude_deg), m.offset_deg + abs(m.amplitude_deg), "the motion")
+    check_within_library(sc, *motion_range(sc))
     return SinusoidalRotation(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
+
+
+def motion_range(sc: Scenario):
+    """The (Q [m/s], lowest alpha [deg], highest alpha [deg], "the motion") of a scenario's chapter-4 rotation."""
+    m = sc.motion
+    return m.speed_m_s, m.offset_deg - abs(m.amplitude_deg), m.offset_deg + abs(m.amplitude_deg), "the motion"
 
 
 def run_estimation_study(sc: Scenario, progress=None, model: OfflineModel | None = None) -> EstimationStudy:
@@ -297,10 +312,11 @@ def run_estimation_study(sc: Scenario, progress=None, model: OfflineModel | None
         negative, the motion leaves the library, or another setting is invalid.
     """
     rotation = rotation_of(sc)
+    lib = truth_library(sc, [motion_range(sc)], layout=model.layout if model is not None else build_layout(sc, make_body(sc.body)))
     model = build_model(sc) if model is None else model
     m = model.scenario.motion
     run = simulate_estimation(
         model, rotation, speed=m.speed_m_s, duration=m.duration_s, sample_rate=m.sample_rate_hz,
-        rng=np.random.default_rng(model.scenario.run.seed), progress=progress,
+        rng=np.random.default_rng(model.scenario.run.seed), progress=progress, truth=make_truth(model, lib),
     )
     return EstimationStudy(scenario=model.scenario, run=run, model=model)

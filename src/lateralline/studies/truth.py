@@ -1,0 +1,160 @@
+"""The true flow of a study from its scenario: the closed-form potential flow, or a viscous library (``truth.file``).
+
+:func:`truth_library` reads and checks a scenario's viscous library before
+anything is built (it covers the study's (Q, alpha) range, it has the wall
+pressure the sensors read, its wall carries the sensors);
+:func:`make_truth` then gives the object the simulations sample, with the
+same two methods either way: ``field(Q, alpha) -> (u, v)`` at the model's
+field points and ``sensor_pressure(Q, alpha, rho)`` at its sensors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..bodies import Body, make_body
+from ..errors import ConfigError, GeometryError
+from ..flow import SnapshotSet, TrueFlow, ViscousTruth, wall_projection
+from ..io.viscous import library_path, read_truth_library
+from ..scenario import Scenario
+
+__all__ = ["SENSOR_WALL_TOLERANCE", "truth_library", "check_on_wall", "make_truth", "viscous_truth"]
+
+#: Largest distance of a sensor from a truth library's wall polyline, as a fraction of the body length.
+SENSOR_WALL_TOLERANCE = 2e-3
+
+
+def truth_library(sc: Scenario, checks=(), layout=None, joint=False):
+    """The scenario's viscous truth library, checked; None for the closed-form truth (empty ``truth.file``).
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses the ``truth`` section and the body.
+    checks : sequence of (float, float, float, str)
+        ``(Q [m/s], alpha_lo [deg], alpha_hi [deg], what)`` the study visits;
+        each must be covered by the converged cases.
+    layout : SensorLayout, optional
+        The sensors, which must lie on the library's wall.
+    joint : bool
+        A joint (u, v, p) model is to be trained on it: the field pressure is needed too.
+
+    Returns
+    -------
+    SnapshotSet or None
+
+    Raises
+    ------
+    ConfigError
+        One line: the file is missing or unreadable, has no wall pressure
+        for the pressure sensors, or does not cover a (Q, alpha) range.
+    GeometryError
+        A sensor is off the library's wall (another body or frame).
+    """
+    if not sc.truth.file:
+        return None
+    lib = read_truth_library(library_path(sc.truth.file), converged_only=not sc.truth.include_unconverged)
+    where = f"truth.file = {sc.truth.file!r}"
+    if lib.probe_p is None or lib.probe_theta.size == 0:
+        raise ConfigError(f"{where} has no wall pressure (surface_p / probe_p): the pressure sensors cannot read it")
+    if joint and lib.p is None:
+        raise ConfigError(f"{where} has no field pressure 'p': a joint (u, v, p) model cannot be trained on it")
+    truth = ViscousTruth(lib)
+    for speed, lo, hi, what in checks:
+        try:
+            truth.check_covers(speed, np.radians(lo), np.radians(hi), what)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+    if layout is not None:
+        check_on_wall(lib, layout.z, make_body(sc.body).length, where)
+    return lib
+
+
+def check_on_wall(lib: SnapshotSet, z, length, where):
+    """Refuse sensor positions farther than :data:`SENSOR_WALL_TOLERANCE` x ``length`` from the library's wall.
+
+    Parameters
+    ----------
+    lib : SnapshotSet
+        With wall probes ``probe_z`` [m] (unchecked without them).
+    z : array_like of complex, shape (N,)
+        Sensor positions [m].
+    length : float
+        Body length [m].
+    where : str
+        The setting, for the message.
+
+    Raises
+    ------
+    GeometryError
+    """
+    if lib.probe_z is None:
+        return
+    _, d = wall_projection(lib.probe_z, lib.probe_theta, z)
+    tol = SENSOR_WALL_TOLERANCE * length
+    bad = np.flatnonzero(d > tol)
+    if bad.size:
+        k = int(bad[0])
+        zk = np.atleast_1d(z)[k]
+        raise GeometryError(f"{where}: sensor {k + 1} at ({zk.real:.4g}, {zk.imag:.4g}) m is {d[k] * 1e3:.3g} mm off the library's wall "
+                            f"(tolerance {tol * 1e3:.3g} mm): the library is of another body or frame")
+
+
+def viscous_truth(sc: Scenario, lib: SnapshotSet, body: Body, sensor_z, points=None):
+    """A :class:`~lateralline.flow.ViscousTruth` of a checked library for sensors at ``sensor_z``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Uses ``truth.reference`` (and ``body.circulation_m2_s``).
+    lib : SnapshotSet
+        From :func:`truth_library`.
+    body : Body
+        The robot (the potential-flow reference is built on it).
+    sensor_z : array_like of complex, shape (N,)
+        Sensor positions [m]; each is read at the nearest point of the library's wall.
+    points : array_like of complex, shape (P,), optional
+        Field points (on the library's grid); default the library's fluid points.
+
+    Returns
+    -------
+    ViscousTruth
+
+    Raises
+    ------
+    ConfigError
+        If ``truth.reference = "potential"`` and the library's wall is not the body's surface.
+    """
+    theta, _ = wall_projection(lib.probe_z, lib.probe_theta, sensor_z) if lib.probe_z is not None else (None, None)
+    if theta is None:
+        raise ConfigError(f"truth.file = {sc.truth.file!r} has no wall coordinates (surface_x/y, probe_x/y) to place the sensors on")
+    reference = None
+    if sc.truth.reference == "potential":
+        try:
+            wall_theta = body.angles_from_coordinates(lib.probe_z)
+        except GeometryError as exc:
+            raise ConfigError(f"truth.reference = 'potential' needs the library's wall on the body's surface ({exc}); "
+                              "use truth.reference = 'none'") from None
+        circ = 0.0 if body.kutta else float(sc.body.circulation_m2_s)
+        reference = TrueFlow(body, lib.points(), wall_theta, circ)
+    return ViscousTruth(lib, theta, points=points, reference=reference)
+
+
+def make_truth(model, lib=None):
+    """The truth a simulation samples for an offline model: closed form (``lib`` None) or viscous.
+
+    Parameters
+    ----------
+    model : OfflineModel
+        With its body, sensors, library (the field points) and scenario.
+    lib : SnapshotSet, optional
+        A checked viscous library (:func:`truth_library`).
+
+    Returns
+    -------
+    TrueFlow or ViscousTruth
+    """
+    points = model.snapshots.points()
+    if lib is None:
+        return TrueFlow(model.body, points, model.layout.theta, model.circulation)
+    return viscous_truth(model.scenario, lib, model.body, model.layout.z, points=points)
