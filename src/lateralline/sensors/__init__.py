@@ -32,7 +32,7 @@ from ..pod import POD
 
 __all__ = [
     "SensorLayout", "NoiseModel", "MeasurementModel", "PressureDifferences", "pair_indices", "difference_matrix",
-    "reporting_sensors", "LinearSensors", "VelocityProbes", "PressureTaps",
+    "reporting_sensors", "LinearSensors", "VelocityProbes", "PressureTaps", "QuadraticTaps",
 ]
 
 
@@ -480,4 +480,4 @@ class PressureDifferences:
         return 2.0 * np.einsum("kab,b->ka", self.forms_, lam)[:, 1:]
 
 
-from .linear import LinearSensors, PressureTaps, VelocityProbes  # noqa: E402  (they build on the names above)
+from .linear import LinearSensors, PressureTaps, QuadraticTaps, VelocityProbes  # noqa: E402  (they build on the names above)

@@ -31,7 +31,7 @@ from ..errors import ConfigError
 from ..pod import POD
 from . import NoiseModel, difference_matrix, pair_indices, reporting_sensors
 
-__all__ = ["LinearSensors", "VelocityProbes", "PressureTaps"]
+__all__ = ["LinearSensors", "VelocityProbes", "PressureTaps", "QuadraticTaps"]
 
 
 class LinearSensors:
@@ -251,3 +251,94 @@ class PressureTaps(LinearSensors):
         rows = pod.modes_at(self.theta, int(n_modes))[:, 2, :]
         labels = [f"tap at {np.degrees(t):.4g} deg" for t in self.theta]
         super().__init__(rows, sigma, differences=reference == "differences", labels=labels)
+
+
+class QuadraticTaps(LinearSensors):
+    """Readings that are quadratic forms of the coefficients: ``r_n = [1, c] A_n [1, c]^T`` (e.g. wall pressure fitted to CFD).
+
+    The structure of the thesis' Bernoulli model (a pressure is a quadratic
+    form of the velocity coefficients, so ``D(c) = D(-c)`` between the two
+    branches), with the forms fitted to data instead of derived from
+    potential flow.  Outputs, noise and whitening are those of
+    :class:`LinearSensors`; there is no affine form (use a filter that
+    linearises or samples: ``grid``, ``moving_grid``, ``particle``, ``ekf``, ``ukf``).
+
+    Parameters
+    ----------
+    forms : numpy.ndarray, shape (N, 1 + O, 1 + O)
+        Symmetric matrices ``A_n`` (reading units).
+    sigma : array_like, shape (N,) or scalar
+        Noise standard deviation of each reading.
+    differences : bool
+        Outputs are the pairwise differences (default) instead of the readings.
+    labels : sequence of str, optional
+        One name per reading.
+    """
+
+    def __init__(self, forms, sigma, differences=True, labels=None):
+        forms = np.asarray(forms, dtype=float)
+        if forms.ndim != 3 or forms.shape[1] != forms.shape[2] or forms.shape[1] < 2 or not np.all(np.isfinite(forms)):
+            raise ConfigError(f"quadratic sensor forms must be a finite (N, 1 + O, 1 + O) array, got shape {forms.shape}")
+        self.forms = 0.5 * (forms + np.transpose(forms, (0, 2, 1)))
+        super().__init__(self.forms[:, 0, :] * np.r_[1.0, 2.0 * np.ones(forms.shape[1] - 1)], sigma, differences, labels)
+
+    def affine(self):
+        """Not available: the model is quadratic.
+
+        Raises
+        ------
+        ConfigError
+            Always (a filter that needs ``z = H c + b`` cannot use these sensors).
+        """
+        raise ConfigError("quadratic pressure taps have no affine form; use filter.kind 'grid', 'moving_grid', 'particle', 'ekf' or 'ukf'")
+
+    def readings(self, coefficients):
+        """Noise-free readings of coefficients, shape (..., O) -> (..., N)."""
+        c = np.asarray(coefficients, dtype=float)
+        x = np.concatenate([np.ones(c.shape[:-1] + (1,)), c], axis=-1)
+        return np.einsum("...a,nab,...b->...n", x, self.forms, x)
+
+    def predict(self, coefficients):
+        """Predicted outputs of coefficients, shape (..., O) -> (..., K)."""
+        return self.readings(coefficients) @ self._transform.T
+
+    def jacobian(self, coefficients):
+        """``dz / dc`` at one point, shape (O,) -> (K, O)."""
+        x = np.concatenate([[1.0], np.asarray(coefficients, dtype=float).ravel()])
+        return self._transform @ (2.0 * np.einsum("nab,b->na", self.forms, x)[:, 1:])
+
+    @classmethod
+    def fit(cls, coefficients, readings, sigma, differences=True, labels=None):
+        """Least-squares quadratic forms through a library's (coefficients, readings) pairs.
+
+        Parameters
+        ----------
+        coefficients : numpy.ndarray, shape (M, O)
+        readings : numpy.ndarray, shape (M, N)
+        sigma : array_like, shape (N,) or scalar
+        differences : bool
+        labels : sequence of str, optional
+
+        Returns
+        -------
+        QuadraticTaps
+
+        Raises
+        ------
+        ConfigError
+            If the library has fewer samples than the (O + 1)(O + 2)/2 terms of a form.
+        """
+        c = np.asarray(coefficients, dtype=float)
+        r = np.asarray(readings, dtype=float)
+        m, o = c.shape
+        x = np.column_stack([np.ones(m), c])
+        i, j = np.triu_indices(o + 1)
+        if m < i.size:
+            raise ConfigError(f"fitting quadratic taps of {o} coefficients needs at least {i.size} library samples, got {m}")
+        design = x[:, i] * x[:, j]
+        beta, *_ = np.linalg.lstsq(design, r, rcond=None)  # (terms, N)
+        forms = np.zeros((r.shape[1], o + 1, o + 1))
+        half = np.where(i == j, 1.0, 0.5)
+        forms[:, i, j] = (beta * half[:, None]).T
+        forms[:, j, i] = (beta * half[:, None]).T
+        return cls(forms, sigma, differences, labels)
