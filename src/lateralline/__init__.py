@@ -31,7 +31,7 @@ _API = {
     "save_model": "io", "load_model": "io", "save_snapshots": "io", "load_snapshots": "io", "read_snapshots": "io",
     "Estimator": "estimation", "Estimate": "estimation",
     "run_pod_study": "studies", "run_estimation_study": "studies", "run_mapping_study": "studies",
-    "run_control_study": "studies", "run_placement_study": "studies",
+    "run_control_study": "studies", "run_placement_study": "studies", "run_viscous_study": "studies",
     "Scenario": "scenario", "make_body": "bodies", "POD": "pod", "SensorLayout": "sensors",
     "FieldGrid": "flow", "SnapshotSet": "flow", "generate_library": "flow",
 }

@@ -125,14 +125,14 @@ def _write_scenario(out: Path, sc):
 
 
 def scenario_inputs(source, sc=None):
-    """The input files of a scenario command, ``(what, path)``: the scenario file, its contour and mapping files.
+    """The input files of a scenario command, ``(what, path)``: the scenario file, its contour, mapping and truth files.
 
     Parameters
     ----------
     source : str
         The SCENARIO argument (a built-in name or a file).
     sc : Scenario, optional
-        The loaded scenario (for ``body.contour`` and ``mapping.file``).
+        The loaded scenario (for ``body.contour``, ``mapping.file`` and ``truth.file``).
 
     Returns
     -------
@@ -140,7 +140,8 @@ def scenario_inputs(source, sc=None):
     """
     out = [("the scenario file", source)] if source and Path(source).is_file() else []
     if sc is not None:
-        out += [("the contour file body.contour", sc.body.contour), ("the mapping file mapping.file", sc.mapping.file)]
+        out += [("the contour file body.contour", sc.body.contour), ("the mapping file mapping.file", sc.mapping.file),
+                ("the truth library truth.file", sc.truth.file)]
     return out
 
 

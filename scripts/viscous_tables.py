@@ -1,0 +1,117 @@
+"""Regenerate docs/results/viscous.md: the estimator against viscous truth (the gap table, study A and B, the truth's leave-out errors).
+
+Run: python scripts/viscous_tables.py [--seeds N]   (about ten minutes on 2 cores for 10 seeds)
+Prints Markdown, writes it between the page's ``generated`` markers (scripts/pages.py),
+writes docs/img/viscous_gap_<body>.png and docs/results/viscous.json (every run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lateralline import load_scenario
+from lateralline import viz as plotting
+from lateralline.io import library_path, write_text
+from lateralline.studies import GAP_ROWS, run_viscous_study
+from pages import page, start
+
+ROOT = Path(__file__).resolve().parent.parent
+IMG = ROOT / "docs" / "img"
+#: body scenario -> shipped library (a body whose library is not installed yet is skipped, and the page says so)
+BODIES = {"joukowski": "library:joukowski_viscous", "naca0012": "library:naca0012_viscous"}
+
+
+def _installed(name):
+    try:
+        library_path(name)
+    except Exception:  # noqa: BLE001 (not shipped in this version)
+        return False
+    return True
+
+
+def _cell(t, fmt="{:.3g}", scale=1.0):
+    if t is None:
+        return "–"
+    med, lo, hi = (scale * v for v in t)
+    return f"{fmt.format(med)} ({fmt.format(lo)}–{fmt.format(hi)})"
+
+
+def gap_table(studies):
+    print("| body | estimator, truth | median Ē [%] | α RMSE [deg] | Q RMSE [mm/s] | closed loop max \\|α\\| after 7 s [deg] | settles (of seeds) | modes | Ē floor [%] |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for body, st in studies.items():
+        for row in st.table():
+            if row["row"] not in GAP_ROWS:
+                continue
+            print(f"| {body} | {row['row']} | {_cell(row['median_ebar'])} | {_cell(row['alpha_rmse_deg'])} | "
+                  f"{_cell(row['speed_rmse'], scale=1e3)} | {_cell(row['closed_max_deg'])} | {row['settled']}/{len(row['seeds'])} | "
+                  f"{row['n_modes']} | {_cell(row['ebar_floor'])} |")
+
+
+def crossval_table(studies):
+    print("| body | estimator (fold), test speed | median Ē [%] | α RMSE [deg] | Q RMSE [mm/s] | closed loop max \\|α\\| after 7 s [deg] | settles |")
+    print("|---|---|---|---|---|---|---|")
+    for body, st in studies.items():
+        for row in st.table():
+            print(f"| {body} | {row['row']} | {_cell(row['median_ebar'])} | {_cell(row['alpha_rmse_deg'])} | "
+                  f"{_cell(row['speed_rmse'], scale=1e3)} | {_cell(row['closed_max_deg'])} | {row['settled']}/{len(row['seeds'])} |")
+    for body, st in studies.items():
+        for name, m in st.settings["cfd_models"].items():
+            print(f"\n- {body}, CFD-trained, held out {name}: {m['n_modes']} modes (energy {100 * sum(m['energy'][:m['n_modes']]):.3f} %), "
+                  f"{m['training_snapshots']} interpolated training snapshots over Q {m['speed_range'][0]:.3g}–{m['speed_range'][1]:.3g} m/s, "
+                  f"α {m['alpha_range_deg'][0]:g}–{m['alpha_range_deg'][1]:g}°")
+
+
+def leave_out(studies):
+    print("| body | held out | reference | cases | wall C_p RMS error | wall C_p max error | field C_p RMS error | Ē of the speed field [%] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for body, st in studies.items():
+        for kind in ("alpha pair", "speed"):
+            for ref in ("none", "potential"):
+                rs = [r for r in st.leave_out if r["held_out"] == kind and r["reference"] == ref]
+                if not rs:
+                    continue
+                col = lambda k, f=np.median: f([r[k] for r in rs])  # noqa: E731
+                print(f"| {body} | {kind} | {ref} | {len(rs)} | {col('wall_cp_rms'):.3f} (max {col('wall_cp_rms', np.max):.3f}) | "
+                      f"{col('wall_cp_max', np.max):.3f} | {col('field_cp_rms'):.4f} | {col('ebar'):.2f} (max {col('ebar', np.max):.2f}) |")
+    for body, st in studies.items():
+        s = st.settings
+        print(f"\n- {body}: {len(s['cases'])} converged cases used, {len(s['dropped_cases'])} left out as not converged "
+              f"({', '.join(s['dropped_cases'][:4])}{', …' if len(s['dropped_cases']) > 4 else ''})")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--seeds", type=int, default=10)
+    args = ap.parse_args()
+    studies, timing = {}, {}
+    for body, lib in BODIES.items():
+        if not _installed(lib):
+            print(f"(skipped {body}: {lib} is not shipped yet)")
+            continue
+        t = time.perf_counter()
+        studies[body] = run_viscous_study(load_scenario(body, [f"truth.file={lib!r}"]), seeds=range(args.seeds))
+        timing[body] = time.perf_counter() - t
+        plotting.plot_viscous_gap(studies[body]).savefig(IMG / f"viscous_gap_{body}.png", dpi=100)
+    write_text(ROOT / "docs" / "results" / "viscous.json",
+               json.dumps({b: s.summary() for b, s in studies.items()}, indent=1, default=float) + "\n")
+    with page("results/viscous.md"):
+        start("viscous-gap")
+        gap_table(studies)
+        missing = [b for b, lib in BODIES.items() if b not in studies]
+        print(f"\nSeeds 0–{args.seeds - 1}; median (min–max) over seeds. Wall time: "
+              + ", ".join(f"{b} {t:.0f} s" for b, t in timing.items()) + "."
+              + (f" Not yet run: {', '.join(missing)} (its library is not shipped yet)." if missing else ""))
+        start("viscous-crossval")
+        crossval_table(studies)
+        start("viscous-leave-out")
+        leave_out(studies)
+
+
+if __name__ == "__main__":
+    main()
