@@ -16,24 +16,12 @@ import numpy as np
 
 from lateralline import load_scenario
 from lateralline import viz as plotting
-from lateralline.io import library_path, write_text
-from lateralline.studies import GAP_ROWS, run_viscous_study
+from lateralline.io import write_text
+from lateralline.studies import GAP_ROWS, VISCOUS_BODIES, run_viscous_study, shipped_viscous_bodies
 from pages import page, start
 
 ROOT = Path(__file__).resolve().parent.parent
 IMG = ROOT / "docs" / "img"
-#: body scenario -> shipped library (a body whose library is not installed yet is skipped, and the page says so)
-BODIES = {"joukowski": "library:joukowski_viscous", "naca0012": "library:naca0012_viscous"}
-
-
-def _installed(name):
-    try:
-        library_path(name)
-    except Exception:  # noqa: BLE001 (not shipped in this version)
-        return False
-    return True
-
-
 def _cell(t, fmt="{:.3g}", scale=1.0):
     if t is None:
         return "–"
@@ -90,10 +78,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=10)
     args = ap.parse_args()
     studies, timing = {}, {}
-    for body, lib in BODIES.items():
-        if not _installed(lib):
-            print(f"(skipped {body}: {lib} is not shipped yet)")
-            continue
+    for body, lib in shipped_viscous_bodies().items():
         t = time.perf_counter()
         studies[body] = run_viscous_study(load_scenario(body, [f"truth.file={lib!r}"]), seeds=range(args.seeds))
         timing[body] = time.perf_counter() - t
@@ -103,7 +88,7 @@ def main():
     with page("results/viscous.md"):
         start("viscous-gap")
         gap_table(studies)
-        missing = [b for b, lib in BODIES.items() if b not in studies]
+        missing = [b for b in VISCOUS_BODIES if b not in studies]
         print(f"\nSeeds 0–{args.seeds - 1}; median (min–max) over seeds. Wall time: "
               + ", ".join(f"{b} {t:.0f} s" for b, t in timing.items()) + "."
               + (f" Not yet run: {', '.join(missing)} (its library is not shipped yet)." if missing else ""))

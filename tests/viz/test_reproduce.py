@@ -37,7 +37,7 @@ def test_quick_reproduction_report(quick):
     out, res = quick
     html = (out / "report.html").read_text()
     for study in ("Table 3.1", "Table 4.1", "Table 4.2", "Fig. 3.1", "Fig. 3.4", "Fig. 4.2", "Fig. 4.3", "Fig. 5.2",
-                  "Fig. 5.4", "Fig. 5.5", "section 3.2", "Closed-loop convergence"):
+                  "Fig. 5.4", "Fig. 5.5", "section 3.2", "Closed-loop convergence", "Beyond the thesis: viscous flow"):
         assert study in html, study
     imgs = re.findall(r'src="data:image/png;base64,([^"]+)"', html)
     assert len(imgs) >= 11
@@ -45,7 +45,7 @@ def test_quick_reproduction_report(quick):
     # the thesis' values beside ours
     assert "<td>2.57</td>" in html and "<td>26.9</td>" in html and "160.21 / 159.39" in html
     assert "lateralline" in html and "numpy" in html and "wall time" in html
-    assert "[1/6]" in res.output and "[6/6]" in res.output  # progress per study
+    assert "[1/7]" in res.output and "[7/7]" in res.output  # progress per study
 
 
 def test_quick_reproduction_results(quick):
@@ -56,6 +56,10 @@ def test_quick_reproduction_results(quick):
     assert r["table_3_1"]["components_percent"][1] < 1e-9  # two (u, v) modes are exact
     assert r["fig_5_4"]["alpha_rmse_deg"] < 1.0
     assert r["control_components"]["max_abs_alpha_after_deg"] < 0.5
+    # beyond the thesis, from the shipped library: the three rows of the gap table, the model gap visible in Ē
+    rows = {row["row"]: row for row in r["viscous"]["joukowski"]["table"]}
+    assert len(rows) == 3
+    assert rows["potential-trained, viscous truth"]["median_ebar"][0] > 3 * rows["potential-trained, potential truth"]["median_ebar"][0]
     for name in ("estimate_circle.nc", "estimate_joukowski.nc", "control_components.nc"):
         assert (out / name).stat().st_size > 0
     assert not list(out.glob("*.part"))

@@ -16,7 +16,7 @@ from .placement import PlacementStudy, run_placement_study
 from .pod import PodStudy, run_pod_study
 from .thesis import THESIS
 from .truth import make_truth, truth_library
-from .viscous import GAP_ROWS, GapRun, ViscousStudy, leave_out_table, run_viscous_study
+from .viscous import GAP_ROWS, VISCOUS_BODIES, GapRun, ViscousStudy, leave_out_table, run_viscous_study, shipped_viscous_bodies
 from .viscous_model import build_cfd_model, held_out
 
 __all__ = [
@@ -26,5 +26,5 @@ __all__ = [
     "PlacementStudy", "run_placement_study",
     "ClosedLoopRun", "ControlStudy", "build_control", "run_control_study", "simulate_closed_loop",
     "THESIS",
-    "make_truth", "truth_library", "GAP_ROWS", "GapRun", "ViscousStudy", "leave_out_table", "run_viscous_study", "build_cfd_model", "held_out",
+    "make_truth", "truth_library", "GAP_ROWS", "GapRun", "ViscousStudy", "leave_out_table", "run_viscous_study", "VISCOUS_BODIES", "shipped_viscous_bodies", "build_cfd_model", "held_out",
 ]

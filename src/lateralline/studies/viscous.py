@@ -35,10 +35,14 @@ from ..offline import build_layout, build_model, resolve_scenario, with_layout
 from ..scenario import Scenario
 from .closed_loop import build_control, simulate_closed_loop
 from .estimation import rotation_of, simulate_estimation
+from ..io.viscous import library_path
 from .truth import make_truth, truth_library, viscous_truth
 from .viscous_model import build_cfd_model, held_out
 
-__all__ = ["GapRun", "ViscousStudy", "run_viscous_study", "leave_out_table", "GAP_ROWS"]
+__all__ = ["GapRun", "ViscousStudy", "run_viscous_study", "leave_out_table", "GAP_ROWS", "VISCOUS_BODIES", "shipped_viscous_bodies"]
+
+#: Built-in scenario -> its shipped viscous library (``truth.file``).
+VISCOUS_BODIES = {"joukowski": "library:joukowski_viscous", "naca0012": "library:naca0012_viscous"}
 
 #: The rows of the gap table, in order.
 GAP_ROWS = ("potential-trained, potential truth", "potential-trained, viscous truth", "CFD-trained (held out), viscous truth")
@@ -142,6 +146,24 @@ class ViscousStudy:
         """JSON-ready dict: the table, every run, the leave-out errors and the settings."""
         return {"scenario": self.scenario.name, "table": self.table(), "runs": [r.__dict__ for r in self.runs],
                 "leave_out": self.leave_out, "settings": self.settings}
+
+
+def shipped_viscous_bodies():
+    """The built-in scenarios whose viscous library is installed with this version, with its ``truth.file``.
+
+    Returns
+    -------
+    dict
+        A sub-dict of :data:`VISCOUS_BODIES`.
+    """
+    out = {}
+    for body, name in VISCOUS_BODIES.items():
+        try:
+            library_path(name)
+        except ConfigError:
+            continue
+        out[body] = name
+    return out
 
 
 def leave_out_table(lib, body=None, circulation=0.0):

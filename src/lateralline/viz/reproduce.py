@@ -3,7 +3,8 @@
 Runs Table 3.1 / Fig. 3.1 (POD error), Fig. 5.2 (modes), Tables 4.1 / 4.2 and
 Figs. 4.2 / 4.3 (estimation), the section 3.2 mapping comparison, Fig. 3.4
 (sensor placement indices), Fig. 5.4 (alpha tracking) and Fig. 5.5 (closed
-loop, with our model and with the thesis' four speed modes), each timed, and
+loop, with our model and with the thesis' four speed modes), and beyond the
+thesis the estimator against the shipped viscous libraries, each timed, and
 returns a :class:`~lateralline.report.Report` beside the raw results.  No
 files are written here: the CLI writes what this returns.
 """
@@ -20,7 +21,8 @@ from .. import viz as plotting
 from ..io.results import control_dataset, estimation_dataset
 from ..offline import load_scenario
 from ..scenario import scenario_to_toml
-from ..studies import run_control_study, run_estimation_study, run_mapping_study, run_placement_study, run_pod_study
+from ..studies import GAP_ROWS, run_control_study, run_estimation_study, run_mapping_study, run_placement_study, run_pod_study
+from ..studies import run_viscous_study, shipped_viscous_bodies
 from ..studies.thesis import THESIS
 from ..version import __version__
 from .report import Figure, Report, Section, Table, figure_png
@@ -189,6 +191,35 @@ def _control_items(label, extra, results, datasets, key):
     return row, fig
 
 
+def _viscous_items(quick, results):
+    """Beyond the thesis: the gap table on the shipped viscous libraries (no OpenFOAM needed)."""
+    items, rows, leave = [], [], []
+    seeds = [0] if quick else [0, 1, 2]
+    results["viscous"] = {}
+    for body, lib in shipped_viscous_bodies().items():
+        extra = [f"truth.file={lib!r}"] + (["mapping.restarts=1"] if quick else [])
+        st = run_viscous_study(load_scenario(body, extra), seeds=seeds, quick=quick, folds=False)
+        results["viscous"][body] = st.summary()
+        for r in st.table():
+            rows.append((body, r["row"], _fmt(r["median_ebar"][0]), _fmt(r["alpha_rmse_deg"][0]), _fmt(1e3 * r["speed_rmse"][0]),
+                         _fmt(r["closed_max_deg"][0] if r["closed_max_deg"] else None), f"{r['settled']}/{len(r['seeds'])}"))
+        for ref in ("none", "potential"):
+            rs = [x for x in st.leave_out if x["reference"] == ref and x["held_out"] == "alpha pair"]
+            if rs:
+                leave.append((body, ref, str(len(rs)), _fmt(float(np.median([x["wall_cp_rms"] for x in rs]))),
+                              _fmt(float(np.median([x["ebar"] for x in rs])))))
+        items.append(Figure(figure_png(plotting.plot_viscous_gap(st)), f"{body}: α error of the rotation, the closed loop and α RMSE per seed"))
+    if not rows:
+        return ("No viscous library is installed with this version.",)
+    head = Table(("body", "estimator, truth", "median Ē [%]", "α RMSE [deg]", "Q RMSE [mm/s]", "closed loop max |α| after 7 s [deg]", "settles"),
+                 tuple(rows), f"The model gap: {', '.join(GAP_ROWS)}; median over seeds {seeds} (the full table: docs/results/viscous.md)")
+    loo = Table(("body", "interpolated", "held-out cases", "wall C_p RMS error", "Ē [%]"), tuple(leave),
+                "The viscous truth between cases: each angle pair left out and rebuilt from its neighbours (8° apart; the library's spacing is 4°)")
+    note = ("The truth is a RANS (k-ω SST) library of the same robot from OpenFOAM, shipped with the package; cases that did not "
+            "converge are left out. The CFD-trained estimator never saw the cases at α = ±4°.")
+    return (note, head, loo, *items)
+
+
 def run_reproduction(quick=False, progress=None):
     """Run every study and assemble the report.
 
@@ -228,6 +259,7 @@ def run_reproduction(quick=False, progress=None):
     if not quick:
         studies.append(("Closed loop, the thesis' 4 speed modes (Fig. 5.5)",
                         lambda: _collect(control_rows, control_figs, _control_items("speed, 4 modes (thesis)", SPEED4, results, datasets, "control_speed4"))))
+    studies.append(("Beyond the thesis: viscous flow", lambda: _viscous_items(quick, results)))
     for k, (title, fn) in enumerate(studies):
         if progress is not None:
             progress(k, len(studies), title)
@@ -238,7 +270,8 @@ def run_reproduction(quick=False, progress=None):
         progress(len(studies), len(studies), "done")
     table = Table(("model", "max |α| for t ≥ 7 s [deg]", "stays within 0.5° from [s]", "within 0.5° after 7 s"), tuple(control_rows),
                   "Closed-loop convergence from 5° (thesis: 'converges to near 0° within 7 seconds')")
-    report.sections.insert(len(report.sections), Section("Closed-loop convergence, summary", (table,), 0.0))
+    beyond = next((i for i, sec in enumerate(report.sections) if sec.title.startswith("Beyond the thesis")), len(report.sections))
+    report.sections.insert(beyond, Section("Closed-loop convergence, summary", (table,), 0.0))
     report.settings["closed loop (Joukowski)"] = scenario_to_toml(load_scenario("joukowski", extra))
     report.settings["circle"] = scenario_to_toml(load_scenario("circle", extra))
     results["seconds"] = {s.title: s.seconds for s in report.sections}
