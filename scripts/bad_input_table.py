@@ -51,6 +51,15 @@ def _cases(full_disk):
     for cmd in ("estimate", "control", "mapping", "place-sensors", "build"):
         out = ["--out", "new.nc"] if cmd == "build" else ["--out", "new"]
         c.append((cmd, "one components mode (cannot represent alpha)", ["joukowski", *S, "--set", "pod.n_modes=1", *out]))
+    truth = ["--set", "truth.file='library:joukowski_viscous'"]
+    for cmd in ("estimate", "control"):
+        c += [
+            (cmd, "truth library does not cover the motion", ["joukowski", *truth, "--set", "motion.amplitude_deg=10",
+                                                              "--set", "control.alpha0_deg=10", "--out", "new"]),
+            (cmd, "sensors off the truth library's wall", ["joukowski", *truth, "--set", "body.chord_m=0.25", "--out", "new"]),
+            (cmd, "truth library of another field grid", ["joukowski", *truth, "--set", "field.nx=41", "--out", "new"]),
+            (cmd, "unknown shipped truth library", ["joukowski", "--set", "truth.file='library:nosuch'", "--out", "new"]),
+        ]
     for cmd in STUDIES:
         c += [
             (cmd, "--out is the scenario file", ["s.toml", *S, "--out", "s.toml"]),

@@ -334,7 +334,20 @@ class ViscousTruth:
         return 0.5 * rho * speed**2 * vals
 
     def sensor_pressure(self, speed, alpha, density=None):
-        """Gauge pressure at the sensors [Pa], shape (N,) (as :meth:`TrueFlow.sensor_pressure`)."""
+        """Gauge pressure at the sensors (as :meth:`TrueFlow.sensor_pressure`).
+
+        Parameters
+        ----------
+        speed, alpha : float
+            Q [m/s] and angle of attack [rad].
+        density : float, optional
+            [kg/m^3]; default the library's.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N,)
+            ``p - p_inf`` [Pa].
+        """
         return self.wall_pressure(speed, alpha, self.sensor_theta, density)
 
 

@@ -47,7 +47,8 @@ def truth_library(sc: Scenario, checks=(), layout=None, joint=False):
     ------
     ConfigError
         One line: the file is missing or unreadable, has no wall pressure
-        for the pressure sensors, or does not cover a (Q, alpha) range.
+        for the pressure sensors, has another field grid than the scenario,
+        or does not cover a (Q, alpha) range.
     GeometryError
         A sensor is off the library's wall (another body or frame).
     """
@@ -59,14 +60,22 @@ def truth_library(sc: Scenario, checks=(), layout=None, joint=False):
         raise ConfigError(f"{where} has no wall pressure (surface_p / probe_p): the pressure sensors cannot read it")
     if joint and lib.p is None:
         raise ConfigError(f"{where} has no field pressure 'p': a joint (u, v, p) model cannot be trained on it")
+    if layout is not None:
+        check_on_wall(lib, layout.z, make_body(sc.body).length, where)
+    f = sc.field
+    if all(v == v for v in (f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m)):  # resolved: the model's grid must be the library's
+        same = (f.nx, f.ny) == (lib.x.size, lib.y.size) and np.allclose([f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m],
+                                                                        [lib.x[0], lib.x[-1], lib.y[0], lib.y[-1]], atol=1e-6)
+        if not same:
+            raise ConfigError(f"{where}: its field grid is {lib.x.size} x {lib.y.size} over x {lib.x[0]:.4g}..{lib.x[-1]:.4g} m, "
+                              f"y {lib.y[0]:.4g}..{lib.y[-1]:.4g} m; the scenario's field grid must be the same (Ē compares the fields "
+                              f"point by point): set field.nx, ny, x_min_m ... or leave them at their defaults")
     truth = ViscousTruth(lib)
     for speed, lo, hi, what in checks:
         try:
             truth.check_covers(speed, np.radians(lo), np.radians(hi), what)
         except ConfigError as exc:
             raise ConfigError(f"{where}: {exc}") from None
-    if layout is not None:
-        check_on_wall(lib, layout.z, make_body(sc.body).length, where)
     return lib
 
 
