@@ -114,6 +114,8 @@ SUMMARY_ROWS = [
     ("closed loop from 5° (Fig. 5.5)", "near 0° within 7 s", "max \\|α\\| after 7 s: {closed_loop_components} (`components`); {closed_loop_speed4} with the thesis' 4 `speed` modes", "control"),
     ("best symmetric sensors, I₁ (Fig. 3.4)", f"{_I1[0]:g}° / {_I1[1]:g}°", "{placement_nominal_I1} at α = 0; {placement_envelope_W_I1} over the envelope", "placement"),
     ("other bodies: NACA 0012 / fish (panel method)", "–", "Ē {panel_naca0012} / {panel_fish} (seed 0); lift within {panel_xfoil_cl} of XFOIL", "panel"),
+    ("beyond the thesis: foil in viscous (RANS) flow", "–", "α RMSE {viscous_alpha_potential} potential-trained, {viscous_alpha_cfd} CFD-trained (cases held out); "
+     "Ē {viscous_ebar_potential} / {viscous_ebar_cfd}; median over seeds 0–9", "viscous"),
 ]
 
 

@@ -18,7 +18,7 @@ from lateralline import load_scenario
 from lateralline import viz as plotting
 from lateralline.io import write_text
 from lateralline.studies import GAP_ROWS, VISCOUS_BODIES, run_viscous_study, shipped_viscous_bodies
-from pages import page, start
+from pages import page, record, start
 
 ROOT = Path(__file__).resolve().parent.parent
 IMG = ROOT / "docs" / "img"
@@ -85,6 +85,11 @@ def main():
         plotting.plot_viscous_gap(studies[body]).savefig(IMG / f"viscous_gap_{body}.png", dpi=100)
     write_text(ROOT / "docs" / "results" / "viscous.json",
                json.dumps({b: s.summary() for b, s in studies.items()}, indent=1, default=float) + "\n")
+    if "joukowski" in studies:
+        rows = {r["row"]: r for r in studies["joukowski"].table()}
+        pot, cfd = rows[GAP_ROWS[1]], rows[GAP_ROWS[2]]
+        record(viscous_alpha_potential=f"{pot['alpha_rmse_deg'][0]:.2f}°", viscous_alpha_cfd=f"{cfd['alpha_rmse_deg'][0]:.2f}°",
+               viscous_ebar_potential=f"{pot['median_ebar'][0]:.1f} %", viscous_ebar_cfd=f"{cfd['median_ebar'][0]:.1f} %")
     with page("results/viscous.md"):
         start("viscous-gap")
         gap_table(studies)
