@@ -12,12 +12,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._docstrings import fill
 from ..bodies import Body
 from ..constants import WATER_DENSITY
 from ..errors import ConfigError
 from .potential import basis_fields, combine_basis, gauge_pressure, surface_complex_velocity
 
-__all__ = ["TrueFlow", "SinusoidalRotation"]
+__all__ = ["TrueFlow", "SinusoidalRotation", "FLOW_ARGS"]
+
+#: The parameters of every true flow's pressure methods (docstring text).
+FLOW_ARGS = """
+speed, alpha : float
+    Flow condition: free-stream speed Q [m/s] and angle of attack [rad].
+density : float
+    Fluid density [kg/m^3].
+"""
 
 
 class TrueFlow:
@@ -59,15 +68,13 @@ class TrueFlow:
         w = combine_basis(self._field, speed, alpha, self.circulation)
         return w.real, -w.imag
 
+    @fill(flow=FLOW_ARGS)
     def pressure_field(self, speed, alpha, density=WATER_DENSITY):
         """Quasi-steady Bernoulli gauge pressure at the field points.
 
         Parameters
         ----------
-        speed, alpha : float
-            Flow condition: free-stream speed Q [m/s] and angle of attack [rad].
-        density : float
-            Fluid density [kg/m^3].
+        {flow}
 
         Returns
         -------
@@ -77,15 +84,13 @@ class TrueFlow:
         u, v = self.field(speed, alpha)
         return gauge_pressure(np.hypot(u, v), speed, density)
 
+    @fill(flow=FLOW_ARGS)
     def sensor_pressure(self, speed, alpha, density=WATER_DENSITY):
         """Quasi-steady Bernoulli gauge pressure at the sensors.
 
         Parameters
         ----------
-        speed, alpha : float
-            Flow condition: free-stream speed Q [m/s] and angle of attack [rad].
-        density : float
-            Fluid density [kg/m^3].
+        {flow}
 
         Returns
         -------

@@ -36,11 +36,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._docstrings import fill
 from ..errors import ConfigError
 from ..scenario import check_in_range
 from .snapshots import SnapshotSet
 
-__all__ = ["ViscousTruth", "leave_out_errors", "subset", "wall_projection"]
+__all__ = ["ViscousTruth", "leave_out_errors", "subset", "wall_projection", "along_wall"]
+_ARGS = """
+speed, alpha : float
+    Q [m/s] and angle of attack [rad].
+density : float, optional
+    [kg/m^3]; default the library's.
+"""
 
 #: Library speeds closer than this are one node [m/s].
 _SPEED_TOL = 1e-6
@@ -79,6 +86,32 @@ def wall_projection(wall_z, wall_theta, points):
     rows = np.arange(z.shape[0])
     theta = th_a[k] + t[rows, k] * (th_b[k] - th_a[k])
     return np.mod(theta, 2.0 * np.pi), dist[rows, k]
+
+
+def along_wall(probe_theta, values, theta):
+    """Values at wall probes, interpolated (periodic, linear) to other surface parameters.
+
+    Parameters
+    ----------
+    probe_theta : numpy.ndarray, shape (S,)
+        Surface parameters of the probes [rad].
+    values : numpy.ndarray, shape (..., S)
+        One value per probe (leading axes: e.g. snapshots).
+    theta : array_like, shape (N,)
+        Where they are wanted [rad].
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., N)
+    """
+    two_pi = 2.0 * np.pi
+    order = np.argsort(np.mod(probe_theta, two_pi))
+    th = np.mod(probe_theta, two_pi)[order]
+    v = np.asarray(values, dtype=float)[..., order]
+    at = np.mod(np.atleast_1d(np.asarray(theta, dtype=float)), two_pi)
+    flat = v.reshape(-1, v.shape[-1])
+    out = np.array([np.interp(at, th, row, period=two_pi) for row in flat])
+    return out.reshape(v.shape[:-1] + (at.size,))
 
 
 class ViscousTruth:
@@ -281,15 +314,13 @@ class ViscousTruth:
         u0, v0, _, _ = self._reference(speed, alpha)
         return self._pick(speed * (w @ self._u + u0)), self._pick(speed * (w @ self._v + v0))
 
+    @fill(flow=_ARGS)
     def pressure_field(self, speed, alpha, density=None):
         """Gauge pressure ``p - p_inf`` at the field points [Pa], shape (P,).
 
         Parameters
         ----------
-        speed, alpha : float
-            Q [m/s] and angle of attack [rad].
-        density : float, optional
-            [kg/m^3]; default the library's.
+        {flow}
 
         Raises
         ------
@@ -302,17 +333,15 @@ class ViscousTruth:
         cp0 = self._reference(speed, alpha)[2]
         return self._pick(0.5 * rho * speed**2 * (self.weights(speed, alpha) @ self._cp + cp0))
 
+    @fill(flow=_ARGS)
     def wall_pressure(self, speed, alpha, theta, density=None):
         """Gauge pressure on the wall at surface parameters ``theta`` [rad] [Pa].
 
         Parameters
         ----------
-        speed, alpha : float
-            Q [m/s] and angle of attack [rad].
+        {flow}
         theta : array_like, shape (N,)
             [rad], the library's ``probe_theta`` convention.
-        density : float, optional
-            [kg/m^3]; default the library's.
 
         Returns
         -------
@@ -327,21 +356,15 @@ class ViscousTruth:
             raise ConfigError("the truth library has no wall pressure ('surface_p' / 'probe_p'); pressure taps cannot read it")
         rho = self.density if density is None else density
         cp = self.weights(speed, alpha) @ self._wall_cp + self._reference(speed, alpha)[3]
-        th = self.library.probe_theta
-        order = np.argsort(th)
-        two_pi = 2.0 * np.pi
-        vals = np.interp(np.mod(np.asarray(theta, float), two_pi), th[order] % two_pi, cp[order], period=two_pi)
-        return 0.5 * rho * speed**2 * vals
+        return 0.5 * rho * speed**2 * along_wall(self.library.probe_theta, cp, theta)
 
+    @fill(flow=_ARGS)
     def sensor_pressure(self, speed, alpha, density=None):
         """Gauge pressure at the sensors (as :meth:`TrueFlow.sensor_pressure`).
 
         Parameters
         ----------
-        speed, alpha : float
-            Q [m/s] and angle of attack [rad].
-        density : float, optional
-            [kg/m^3]; default the library's.
+        {flow}
 
         Returns
         -------

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..estimation import OfflineModel
-from ..flow import SnapshotSet, ViscousTruth, subset, wall_projection
+from ..flow import SnapshotSet, ViscousTruth, along_wall, subset, wall_projection
 from ..offline import build_mapping, build_noise, build_pod, filter_grid, parameter_bins, resolve_scenario
 from ..pod import select_n_modes
 from ..scenario import Scenario
@@ -168,10 +168,7 @@ def fitted_taps(pod, snaps: SnapshotSet, theta, n_modes, sigma, kind="quadratic"
         raise ConfigError(f"unknown tap model {kind!r}; use one of {', '.join(TAPS)}")
     if kind == "pod":
         return PressureTaps(pod, theta, n_modes, sigma)
-    th = snaps.probe_theta
-    order = np.argsort(th)
-    two_pi = 2.0 * np.pi
-    p = np.array([np.interp(np.mod(theta, two_pi), th[order] % two_pi, row[order], period=two_pi) for row in snaps.probe_p])  # (M, N)
+    p = along_wall(snaps.probe_theta, snaps.probe_p, theta)  # (M, N)
     c = pod.coefficients_[:, :n_modes]
     labels = [f"tap at {np.degrees(t):.4g} deg" for t in np.atleast_1d(theta)]
     if kind == "quadratic":
