@@ -1,6 +1,7 @@
 """Regenerate docs/results/viscous.md: the estimator against viscous truth (the gap table, study A and B, the truth's leave-out errors).
 
 Run: python scripts/viscous_tables.py [--seeds N]   (about ten minutes on 2 cores for 10 seeds)
+     python scripts/viscous_tables.py --variants 3   (the CFD-trained estimator's variants, their own block)
 Prints Markdown, writes it between the page's ``generated`` markers (scripts/pages.py),
 writes docs/img/viscous_gap_<body>.png and docs/results/viscous.json (every run).
 """
@@ -73,10 +74,30 @@ def leave_out(studies):
               f"({', '.join(s['dropped_cases'][:4])}{', …' if len(s['dropped_cases']) > 4 else ''})")
 
 
+def variants(seeds):
+    """The CFD-trained estimator's variants (tap model, filter, mode count), alpha = +-4 deg held out."""
+    studies = {}
+    for body, lib in shipped_viscous_bodies().items():
+        t = time.perf_counter()
+        st = run_viscous_study(load_scenario(body, [f"truth.file={lib!r}"]), seeds=range(seeds), folds=False, variants=True)
+        studies[body] = st
+        write_text(ROOT / "docs" / "results" / f"viscous_variants_{body}.json", json.dumps(st.summary(), indent=1, default=float) + "\n")
+        print(f"({body}: {time.perf_counter() - t:.0f} s)")
+    with page("results/viscous.md"):
+        start("viscous-variants")
+        crossval_table(studies)
+        print(f"\nSeeds 0–{seeds - 1}.")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--variants", type=int, default=0, metavar="SEEDS",
+                    help="only the variants of the CFD-trained estimator, with this many seeds (their own block)")
     args = ap.parse_args()
+    if args.variants:
+        variants(args.variants)
+        return
     studies, timing = {}, {}
     for body, lib in shipped_viscous_bodies().items():
         t = time.perf_counter()

@@ -39,10 +39,18 @@ from ..io.viscous import library_path
 from .truth import make_truth, truth_library, viscous_truth
 from .viscous_model import build_cfd_model, held_out
 
-__all__ = ["GapRun", "ViscousStudy", "run_viscous_study", "leave_out_table", "GAP_ROWS", "VISCOUS_BODIES", "shipped_viscous_bodies"]
+__all__ = ["GapRun", "ViscousStudy", "run_viscous_study", "leave_out_table", "GAP_ROWS", "VISCOUS_BODIES", "VARIANTS", "shipped_viscous_bodies"]
 
 #: Built-in scenario -> its shipped viscous library (``truth.file``).
 VISCOUS_BODIES = {"joukowski": "library:joukowski_viscous", "naca0012": "library:naca0012_viscous"}
+
+#: Variants of the CFD-trained estimator (alpha = +-4 deg held out): label -> options of build_cfd_model.
+VARIANTS = {
+    "CFD-trained, POD linear taps, Kalman filter": {"taps": "pod", "filter_kind": "kalman", "n_modes": 2},
+    "CFD-trained, POD linear taps, 3 modes, Kalman filter": {"taps": "pod", "filter_kind": "kalman", "n_modes": 3},
+    "CFD-trained, affine taps, Kalman filter": {"taps": "affine", "filter_kind": "kalman", "n_modes": 2},
+    "CFD-trained, quadratic taps, 3 modes, moving grid": {"taps": "quadratic", "filter_kind": "moving_grid", "n_modes": 3},
+}
 
 #: The rows of the gap table, in order.
 GAP_ROWS = ("potential-trained, potential truth", "potential-trained, viscous truth", "CFD-trained (held out), viscous truth")
@@ -231,7 +239,7 @@ def _one(label, model, truth, sc, speed, seed, duration, loop_duration, series=N
     return GapRun(label, int(seed), float(speed), float(ebar), a_rmse, q_rmse, closed, settled, model.n_modes, floor)
 
 
-def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True, progress=None) -> ViscousStudy:
+def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True, variants=False, progress=None) -> ViscousStudy:
     """The gap table and the cross-validation for one robot whose ``truth.file`` is a viscous library.
 
     Parameters
@@ -245,6 +253,8 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
         Shorter runs (5 s rotation, 10 s loop) and no cross-validation folds.
     folds : bool
         Also run the cross-validation folds of the CFD-trained estimator.
+    variants : bool
+        Also run the CFD-trained estimator's variants (:data:`VARIANTS`: other tap models, filters, mode counts).
     progress : callable, optional
         ``progress(k, n)`` after each run.
 
@@ -285,8 +295,11 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
         if between is not None:
             fold_defs[f"CFD-trained (all cases), Q = {between:.3g} m/s (between nodes)"] = (((), ()), between)
         fold_defs[f"CFD-trained (all cases, in-sample), Q = {speed:g} m/s"] = (((), ()), speed)
-        for label, (how, q) in fold_defs.items():
-            jobs.append((label, how, None, q))
+    if variants:
+        for label, options in VARIANTS.items():
+            fold_defs[label] = (((4.0,), (), options), speed)
+    for label, (how, q) in fold_defs.items():
+        jobs.append((label, how, None, q))
     runs, series, cfd_models = [], {}, {}
     n_jobs = len(jobs) * len(seeds)
     for label, how, truth, q in jobs:
@@ -298,9 +311,10 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
             elif truth is None:
                 truth = viscous_truth(sc, lib, body, layout.z, points=model.snapshots.points())
         else:
-            key = (how, q)
+            options = dict(how[2]) if len(how) > 2 else {}
+            key = (how[:2], q, tuple(sorted(options.items())))
             if key not in cfd_models:
-                cfd_models[key] = build_cfd_model(sc_q, lib, body, layout.z, held_out(lib, *how), q, (lo, hi))
+                cfd_models[key] = build_cfd_model(sc_q, lib, body, layout.z, held_out(lib, *how[:2]), q, (lo, hi), **options)
             est = cfd_models[key]
             truth = viscous_truth(sc, lib, body, layout.z, points=est.snapshots.points())
         for seed in seeds:
@@ -312,7 +326,7 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
     settings = {"seeds": seeds, "duration_s": duration, "loop_duration_s": loop_duration, "truth_file": sc.truth.file,
                 "reference": sc.truth.reference, "cases": list(lib.attrs.get("cases", [])),
                 "dropped_cases": list(lib.attrs.get("dropped_cases", [])), "speed": speed, "alpha_range_deg": [lo, hi],
-                "cfd_models": {f"{k[0]} at Q = {k[1]:g}": {"n_modes": v.n_modes, "training_snapshots": v.snapshots.n_snapshots,
+                "cfd_models": {f"{k[0]} at Q = {k[1]:g}{' ' + str(dict(k[2])) if k[2] else ''}": {"n_modes": v.n_modes, "training_snapshots": v.snapshots.n_snapshots,
                                                           "speed_range": [v.scenario.library.speed_min_m_s, v.scenario.library.speed_max_m_s],
                                                           "alpha_range_deg": [v.scenario.library.alpha_min_deg, v.scenario.library.alpha_max_deg],
                                                           "energy": v.pod.energy_fraction_[:4].tolist()}
