@@ -211,6 +211,15 @@ def leave_out_table(lib, body=None, circulation=0.0):
     return out
 
 
+def _model_name(held, speed, options):
+    """``"alpha = +-4 deg held out, for Q = 0.3 m/s (taps=pod)"``: how a CFD-trained model was made."""
+    alphas, speeds = held
+    parts = [f"α = ±{', ±'.join(f'{a:g}' for a in alphas)}° held out"] if alphas else []
+    parts += [f"Q = {', '.join(f'{q:g}' for q in speeds)} m/s held out"] if speeds else []
+    extra = f" ({', '.join(f'{k}={v}' for k, v in options)})" if options else ""
+    return f"{'; '.join(parts) or 'all cases'}, for Q = {speed:g} m/s{extra}"
+
+
 def _errors(run, speed, t_min=1.0):
     sel = run.times >= t_min - 1e-12
     return (run.median_ebar(t_min), float(np.degrees(run.alpha_rmse(t_min))),
@@ -326,7 +335,7 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
     settings = {"seeds": seeds, "duration_s": duration, "loop_duration_s": loop_duration, "truth_file": sc.truth.file,
                 "reference": sc.truth.reference, "cases": list(lib.attrs.get("cases", [])),
                 "dropped_cases": list(lib.attrs.get("dropped_cases", [])), "speed": speed, "alpha_range_deg": [lo, hi],
-                "cfd_models": {f"{k[0]} at Q = {k[1]:g}{' ' + str(dict(k[2])) if k[2] else ''}": {"n_modes": v.n_modes, "training_snapshots": v.snapshots.n_snapshots,
+                "cfd_models": {_model_name(*k): {"n_modes": v.n_modes, "training_snapshots": v.snapshots.n_snapshots,
                                                           "speed_range": [v.scenario.library.speed_min_m_s, v.scenario.library.speed_max_m_s],
                                                           "alpha_range_deg": [v.scenario.library.alpha_min_deg, v.scenario.library.alpha_max_deg],
                                                           "energy": v.pod.energy_fraction_[:4].tolist()}
