@@ -32,24 +32,27 @@ def _cell(t, fmt="{:.3g}", scale=1.0):
 
 def gap_table(studies):
     """``studies``: body -> ViscousStudy.summary()."""
-    print("| body | estimator, truth | median Ē [%] | α RMSE [deg] | Q RMSE [mm/s] | closed loop max \\|α\\| after 7 s [deg] | settles (of seeds) | modes | Ē floor [%] |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| body | estimator, truth | median Ē [%] | α RMSE [deg] | Q RMSE [mm/s] | closed loop max \\|α\\| after 7 s [deg] | settles (of seeds) | "
+          "set point 4°: mean α − 4° after 7 s [deg] | modes | Ē floor [%] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for body, st in studies.items():
         for row in st["table"]:
             if row["row"] not in GAP_ROWS:
                 continue
             print(f"| {body} | {row['row']} | {_cell(row['median_ebar'])} | {_cell(row['alpha_rmse_deg'])} | "
                   f"{_cell(row['speed_rmse'], scale=1e3)} | {_cell(row['closed_max_deg'])} | {row['settled']}/{len(row['seeds'])} | "
-                  f"{row['n_modes']} | {_cell(row['ebar_floor'])} |")
+                  f"{_cell(row.get('setpoint_bias_deg'))} | {row['n_modes']} | {_cell(row['ebar_floor'])} |")
 
 
 def crossval_table(studies):
-    print("| body | estimator (fold), test speed | median Ē [%] | α RMSE [deg] | Q RMSE [mm/s] | closed loop max \\|α\\| after 7 s [deg] | settles |")
-    print("|---|---|---|---|---|---|---|")
+    print("| body | estimator (fold), test speed | median Ē [%] | α RMSE [deg] | Q RMSE [mm/s] | closed loop max \\|α\\| after 7 s [deg] | settles | "
+          "set point 4°: mean α − 4° [deg] |")
+    print("|---|---|---|---|---|---|---|---|")
     for body, st in studies.items():
         for row in st["table"]:
             print(f"| {body} | {row['row']} | {_cell(row['median_ebar'])} | {_cell(row['alpha_rmse_deg'])} | "
-                  f"{_cell(row['speed_rmse'], scale=1e3)} | {_cell(row['closed_max_deg'])} | {row['settled']}/{len(row['seeds'])} |")
+                  f"{_cell(row['speed_rmse'], scale=1e3)} | {_cell(row['closed_max_deg'])} | {row['settled']}/{len(row['seeds'])} | "
+                  f"{_cell(row.get('setpoint_bias_deg'))} |")
     for body, st in studies.items():
         for name, m in st["settings"]["cfd_models"].items():
             print(f"\n- {body}, CFD-trained, {name}: {m['n_modes']} modes (energy {100 * sum(m['energy'][:m['n_modes']]):.3f} %), "

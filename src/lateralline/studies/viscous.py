@@ -16,7 +16,9 @@ each over several noise seeds:
 Ē is against the truth's own field (viscous or potential) on the same grid;
 α and Q errors are RMS over ``t >= 1 s``; the closed loop reports the largest
 |α - α_des| after ``control.settle_after_s`` and whether it stays within
-``control.tolerance_deg``.  :func:`run_viscous_study` also measures the
+``control.tolerance_deg``, and a second loop from 0 to a non-zero set point
+the mean offset it settles at (a biased α estimate shows there, not at the
+symmetric foil's α = 0).  :func:`run_viscous_study` also measures the
 truth's interpolation error by leaving cases out and cross-validates the
 CFD-trained estimator over folds (angles held out, a speed held out, a speed
 between library nodes).
@@ -83,6 +85,9 @@ class GapRun:
     ebar_floor : float
         Median Ē of the truth's own projection on the modes over t >= 1 s
         (the best the model can do) [%].
+    setpoint_bias_deg : float or None
+        Closed loop from 0 to a non-zero set point: mean of ``alpha - alpha_des``
+        after ``control.settle_after_s`` [deg] (None: not run).
     """
 
     row: str
@@ -95,6 +100,7 @@ class GapRun:
     settled: bool | None
     n_modes: int
     ebar_floor: float = float("nan")
+    setpoint_bias_deg: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,14 +141,14 @@ class ViscousStudy:
         list of dict
             ``row``, ``speed``, ``seeds``, ``n_modes`` and for each of
             ``median_ebar``, ``alpha_rmse_deg``, ``speed_rmse``,
-            ``closed_max_deg``, ``ebar_floor`` a ``(median, min, max)`` tuple (None if not
+            ``closed_max_deg``, ``ebar_floor``, ``setpoint_bias_deg`` a ``(median, min, max)`` tuple (None if not
             run); ``settled`` the number of seeds that settled.
         """
         out = []
         for row in self.rows():
             rs = [r for r in self.runs if r.row == row]
             entry = {"row": row, "speed": rs[0].speed, "seeds": [r.seed for r in rs], "n_modes": rs[0].n_modes}
-            for key in ("median_ebar", "alpha_rmse_deg", "speed_rmse", "closed_max_deg", "ebar_floor"):
+            for key in ("median_ebar", "alpha_rmse_deg", "speed_rmse", "closed_max_deg", "ebar_floor", "setpoint_bias_deg"):
                 vals = np.array([getattr(r, key) for r in rs if getattr(r, key) is not None], dtype=float)
                 entry[key] = (float(np.median(vals)), float(vals.min()), float(vals.max())) if vals.size else None
             settled = [r.settled for r in rs if r.settled is not None]
@@ -226,7 +232,7 @@ def _errors(run, speed, t_min=1.0):
             float(np.sqrt(np.mean((run.speed_est[sel] - speed) ** 2))))
 
 
-def _one(label, model, truth, sc, speed, seed, duration, loop_duration, series=None):
+def _one(label, model, truth, sc, speed, seed, duration, loop_duration, series=None, setpoint=None):
     m = sc.motion
     run = simulate_estimation(model, rotation_of(sc), speed=speed, duration=duration, sample_rate=m.sample_rate_hz,
                               rng=np.random.default_rng(seed), truth=truth, field_times=())
@@ -244,11 +250,20 @@ def _one(label, model, truth, sc, speed, seed, duration, loop_duration, series=N
         if series is not None:
             series[label] = {"times": run.times, "alpha_true": run.alpha_true, "alpha_est": run.alpha_est,
                              "loop_times": loop.times, "loop_alpha": loop.alpha_true}
+    bias = None
+    if setpoint is not None and loop_duration > 0:
+        c = sc.control
+        dynamics, controller, _ = build_control(sc)
+        loop = simulate_closed_loop(model, dynamics, controller, speed=speed, alpha0=0.0, alpha_desired=np.radians(setpoint),
+                                    duration=loop_duration, rng=np.random.default_rng(seed), truth=truth)
+        late = loop.times >= c.settle_after_s - 1e-12
+        bias = float(np.degrees(np.mean(loop.alpha_true[late]) - np.radians(setpoint)))
     floor = float(np.median(run.ebar_projection[run.times >= 1.0 - 1e-12]))
-    return GapRun(label, int(seed), float(speed), float(ebar), a_rmse, q_rmse, closed, settled, model.n_modes, floor)
+    return GapRun(label, int(seed), float(speed), float(ebar), a_rmse, q_rmse, closed, settled, model.n_modes, floor, bias)
 
 
-def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True, variants=False, progress=None) -> ViscousStudy:
+def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True, variants=False, setpoint_deg=4.0,
+                      progress=None) -> ViscousStudy:
     """The gap table and the cross-validation for one robot whose ``truth.file`` is a viscous library.
 
     Parameters
@@ -264,6 +279,9 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
         Also run the cross-validation folds of the CFD-trained estimator.
     variants : bool
         Also run the CFD-trained estimator's variants (:data:`VARIANTS`: other tap models, filters, mode counts).
+    setpoint_deg : float or None
+        A second closed loop, from 0 to this set point [deg], measures the
+        bias of regulating to a non-zero angle (None, or ``quick``: not run).
     progress : callable, optional
         ``progress(k, n)`` after each run.
 
@@ -281,8 +299,10 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
     seeds = [int(s) for s in seeds]
     m, c = sc.motion, sc.control
     speed = m.speed_m_s
-    lo = min(m.offset_deg - abs(m.amplitude_deg), c.alpha0_deg, c.alpha_desired_deg)
-    hi = max(m.offset_deg + abs(m.amplitude_deg), c.alpha0_deg, c.alpha_desired_deg)
+    setpoint = None if quick else setpoint_deg
+    extra = [] if setpoint is None else [0.0, setpoint]
+    lo = min(m.offset_deg - abs(m.amplitude_deg), c.alpha0_deg, c.alpha_desired_deg, *extra)
+    hi = max(m.offset_deg + abs(m.amplitude_deg), c.alpha0_deg, c.alpha_desired_deg, *extra)
     body = make_body(sc.body)
     layout = build_layout(sc, body)
     lib = truth_library(sc, [(speed, lo, hi, "the motion and the closed loop")], layout=layout)
@@ -328,7 +348,7 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
             truth = viscous_truth(sc, lib, body, layout.z, points=est.snapshots.points())
         for seed in seeds:
             want = series if (seed == seeds[0] and label in GAP_ROWS) else None
-            runs.append(_one(label, est, truth, sc_q, q, seed, duration, loop_duration, want))
+            runs.append(_one(label, est, truth, sc_q, q, seed, duration, loop_duration, want, setpoint))
             if progress is not None:
                 progress(len(runs), n_jobs)
     circ = 0.0 if body.kutta else float(sc.body.circulation_m2_s)

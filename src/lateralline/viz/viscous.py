@@ -32,7 +32,9 @@ def plot_viscous_gap(study, axes=None):
         a0.plot(s["times"], np.degrees(s["alpha_est"] - s["alpha_true"]), color=col, lw=1.0, label=label)
         a1.plot(s["loop_times"], np.degrees(s["loop_alpha"]), color=col, lw=1.2, label=label)
     a0.axhline(0.0, color="k", lw=0.5)
-    a0.set(xlabel="time t [s]", ylabel="α estimated − α true [deg]", title="rotation α = 5° sin(2π 0.2 t), seed 0")
+    m = study.scenario.motion
+    a0.set(xlabel="time t [s]", ylabel="α estimated − α true [deg]",
+           title=f"rotation α = {m.amplitude_deg:g}° sin(2π {m.frequency_hz:g} t), Q = {m.speed_m_s:g} m/s, seed 0")
     a0.legend(fontsize=7, loc="upper right")
     c = study.scenario.control
     a1.axhspan(-c.tolerance_deg, c.tolerance_deg, color="0.85", label=f"±{c.tolerance_deg:g}° band")
