@@ -15,7 +15,7 @@ each over several noise seeds:
 
 Ē is against the truth's own field (viscous or potential) on the same grid;
 α and Q errors are RMS over ``t >= 1 s``; the closed loop reports the largest
-|α - α_des| after ``control.settle_after_s`` and whether it stays within
+``|α - α_des|`` after ``control.settle_after_s`` and whether it stays within
 ``control.tolerance_deg``, and a second loop from 0 to a non-zero set point
 the mean offset it settles at (a biased α estimate shows there, not at the
 symmetric foil's α = 0).  :func:`run_viscous_study` also measures the
@@ -77,7 +77,7 @@ class GapRun:
     speed_rmse : float
         RMS speed error over t >= 1 s [m/s].
     closed_max_deg : float or None
-        Largest |alpha - alpha_des| after ``control.settle_after_s`` [deg] (None: no closed loop run).
+        Largest ``|alpha - alpha_des|`` after ``control.settle_after_s`` [deg] (None: no closed loop run).
     settled : bool or None
         ``closed_max_deg <= control.tolerance_deg``.
     n_modes : int

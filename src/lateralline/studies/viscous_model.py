@@ -40,7 +40,7 @@ def held_out(lib: SnapshotSet, alphas_deg=(), speeds=()):
     ----------
     lib : SnapshotSet
     alphas_deg : sequence of float
-        |alpha| values held out at every speed [deg] (a case and its mirror
+        ``|alpha|`` values held out at every speed [deg] (a case and its mirror
         image go together: the mirror would otherwise give the case back).
     speeds : sequence of float
         Speeds held out at every angle [m/s].
