@@ -152,6 +152,7 @@ class ViscousTruth:
         self._cp = None if library.p is None else library.p / dyn[:, None]
         self._wall_cp = None if library.probe_p is None else library.probe_p / dyn[:, None]
         self.reference = reference
+        self._last = None
         if reference is not None:
             for i, (qi, ai) in enumerate(zip(q, self._a)):
                 u0, v0, cp0, wall0 = self._reference(qi, ai)
@@ -185,10 +186,15 @@ class ViscousTruth:
         """Non-dimensional reference flow (u/Q, v/Q, field C_p, wall C_p), zeros without a reference."""
         if self.reference is None:
             return 0.0, 0.0, 0.0, 0.0
+        key = (float(speed), float(alpha))
+        if self._last is not None and self._last[0] == key:  # field and sensors are sampled at the same (Q, alpha)
+            return self._last[1]
         rho = self.density
         u, v = self.reference.field(speed, alpha)
         dyn = 0.5 * rho * speed**2
-        return u / speed, v / speed, self.reference.pressure_field(speed, alpha, rho) / dyn, self.reference.sensor_pressure(speed, alpha, rho) / dyn
+        out = u / speed, v / speed, self.reference.pressure_field(speed, alpha, rho) / dyn, self.reference.sensor_pressure(speed, alpha, rho) / dyn
+        self._last = (key, out)
+        return out
 
     @property
     def has_pressure(self):
