@@ -98,6 +98,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--variants", type=int, default=0, metavar="SEEDS",
                     help="only the variants of the CFD-trained estimator, with this many seeds (their own block)")
+    ap.add_argument("--bodies", nargs="*", default=None, help="run only these bodies; the others' results are kept from viscous.json")
     ap.add_argument("--from-json", action="store_true", help="rewrite the page's tables from docs/results/viscous*.json (no runs)")
     args = ap.parse_args()
     if args.variants:
@@ -114,13 +115,20 @@ def main():
                     crossval_table({body: json.loads(path.read_text())})
                     print("\nSeeds " + ", ".join(str(s) for s in json.loads(path.read_text())["settings"]["seeds"]) + ".")
         return
-    studies, timing = {}, {}
+    studies, timing, kept = {}, {}, {}
+    if args.bodies is not None and (ROOT / "docs" / "results" / "viscous.json").is_file():
+        kept = json.loads((ROOT / "docs" / "results" / "viscous.json").read_text())
+        old_timing = kept.pop("_timing", {})
+        kept = {b: v for b, v in kept.items() if b not in args.bodies}
+        timing.update({b: t for b, t in old_timing.items() if b in kept})
     for body, lib in shipped_viscous_bodies().items():
+        if args.bodies is not None and body not in args.bodies:
+            continue
         t = time.perf_counter()
         studies[body] = run_viscous_study(load_scenario(body, [f"truth.file={lib!r}"]), seeds=range(args.seeds))
         timing[body] = time.perf_counter() - t
         plotting.plot_viscous_gap(studies[body]).savefig(IMG / f"viscous_gap_{body}.png", dpi=100)
-    data = {b: s.summary() for b, s in studies.items()}
+    data = {**kept, **{b: s.summary() for b, s in studies.items()}}
     write_text(ROOT / "docs" / "results" / "viscous.json", json.dumps({**data, "_timing": timing}, indent=1, default=float) + "\n")
     write_page(data, timing, args.seeds)
 

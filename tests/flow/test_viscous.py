@@ -136,3 +136,21 @@ def test_quadratic_taps_fitted_to_potential_flow_are_bernoulli(foil):
     assert np.allclose(taps.jacobian(c[0]), bern.jacobian(c[0]), atol=1e-6 * np.abs(bern.jacobian(c[0])).max())
     with pytest.raises(ConfigError, match="no affine form"):
         taps.affine()
+
+
+def test_naca0012_library_is_our_panel_body_in_our_frame():
+    # the second shipped library: its wall lies on our NACA 0012 panel body (mid-chord at the origin, head at -c/2)
+    # and its wall C_p at alpha = 0 is the panel method's potential flow within 0.08 over the front half
+    from lateralline import load_scenario
+    from lateralline.bodies import make_body
+
+    lib = read_truth_library(library_path("library:naca0012_viscous"))
+    body = make_body(load_scenario("naca0012").body)
+    theta = body.angles_from_coordinates(lib.probe_z)
+    assert lib.n_snapshots == 23
+    i = int(np.flatnonzero((np.abs(lib.speed - 0.3) < 1e-9) & (lib.alpha == 0.0))[0])
+    cp_pot = TrueFlow(body, np.zeros(0, complex), theta).sensor_pressure(0.3, 0.0, 1000.0) / (0.5 * 1000.0 * 0.09)
+    cp_visc = lib.probe_p[i] / (0.5 * 1000.0 * 0.09)
+    front = lib.probe_z.real < 0.0
+    assert np.max(np.abs(cp_visc - cp_pot)[front]) < 0.08
+    assert np.max(cp_visc) == pytest.approx(1.04, abs=0.01)  # the RANS stagnation C_p is 1.04 (4 % high: mesh, reference level)

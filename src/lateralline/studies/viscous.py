@@ -46,12 +46,16 @@ __all__ = ["GapRun", "ViscousStudy", "run_viscous_study", "leave_out_table", "GA
 #: Built-in scenario -> its shipped viscous library (``truth.file``).
 VISCOUS_BODIES = {"joukowski": "library:joukowski_viscous", "naca0012": "library:naca0012_viscous"}
 
-#: Variants of the CFD-trained estimator (alpha = +-4 deg held out): label -> options of build_cfd_model.
+#: Variants of the CFD-trained estimator: label -> (held out (|alpha| [deg], Q [m/s]), test speed [m/s] or None for the
+#: scenario's, options of build_cfd_model).
 VARIANTS = {
-    "CFD-trained, POD linear taps, Kalman filter": {"taps": "pod", "filter_kind": "kalman", "n_modes": 2},
-    "CFD-trained, POD linear taps, 3 modes, Kalman filter": {"taps": "pod", "filter_kind": "kalman", "n_modes": 3},
-    "CFD-trained, affine taps, Kalman filter": {"taps": "affine", "filter_kind": "kalman", "n_modes": 2},
-    "CFD-trained, quadratic taps, 3 modes, moving grid": {"taps": "quadratic", "filter_kind": "moving_grid", "n_modes": 3},
+    "CFD-trained, POD linear taps, Kalman filter": (((4.0,), ()), None, {"taps": "pod", "filter_kind": "kalman", "n_modes": 2}),
+    "CFD-trained, POD linear taps, 3 modes, Kalman filter": (((4.0,), ()), None, {"taps": "pod", "filter_kind": "kalman", "n_modes": 3}),
+    "CFD-trained, affine taps, Kalman filter": (((4.0,), ()), None, {"taps": "affine", "filter_kind": "kalman", "n_modes": 2}),
+    "CFD-trained, quadratic taps, 3 modes, moving grid": (((4.0,), ()), None, {"taps": "quadratic", "filter_kind": "moving_grid", "n_modes": 3}),
+    "CFD-trained, POD linear taps, Kalman filter (Q = 0.35 m/s held out), Q = 0.35 m/s":
+        (((), (0.35,)), 0.35, {"taps": "pod", "filter_kind": "kalman", "n_modes": 2}),
+    "CFD-trained, quadratic taps (Q = 0.35 m/s held out), Q = 0.35 m/s": (((), (0.35,)), 0.35, {}),
 }
 
 #: The rows of the gap table, in order.
@@ -325,8 +329,8 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
             fold_defs[f"CFD-trained (all cases), Q = {between:.3g} m/s (between nodes)"] = (((), ()), between)
         fold_defs[f"CFD-trained (all cases, in-sample), Q = {speed:g} m/s"] = (((), ()), speed)
     if variants:
-        for label, options in VARIANTS.items():
-            fold_defs[label] = (((4.0,), (), options), speed)
+        for label, (held, q, options) in VARIANTS.items():
+            fold_defs[label] = ((*held, options), speed if q is None else q)
     for label, (how, q) in fold_defs.items():
         jobs.append((label, how, None, q))
     runs, series, cfd_models = [], {}, {}
