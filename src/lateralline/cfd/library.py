@@ -24,6 +24,7 @@ import numpy as np
 from ..errors import ConfigError, ModelFileError
 from ..flow.snapshots import SnapshotSet
 from ..io.files import MARKER, _marker_kind, write_json, write_text
+from ..io.viscous import library_path, read_truth_library
 from .case import SteadyRANS
 from .mesh import resolution
 from .sweep import Body, library_cases, load_library, run_sweep
@@ -268,20 +269,10 @@ def shipped_library(name="joukowski", converged_only=True):
     ConfigError
         If there is no such shipped library.
     """
-    path = Path(__file__).resolve().parent.parent / "data" / f"{name}_viscous_library.npz"
-    if not path.is_file():
-        raise ConfigError(f"no shipped viscous library {name!r}; there are: joukowski, naca0012")
-    with np.load(path, allow_pickle=False) as z:
-        f = {k: z[k] for k in z.files}
-    use = f["converged"] if converged_only else np.ones(f["speed"].size, bool)
-    u, v, p = (f[k][use].astype(float).reshape(int(use.sum()), -1) for k in ("u", "v", "p"))
-    mask = np.all(np.isfinite(u) & np.isfinite(v) & np.isfinite(p), axis=0)
-    meta = json.loads(str(f["meta"]))
-    return SnapshotSet(speed=f["speed"][use].astype(float), alpha=np.radians(f["alpha_deg"][use].astype(float)),
-                       x=f["x"].astype(float), y=f["y"].astype(float), mask=mask.reshape(f["y"].size, f["x"].size),
-                       u=u[:, mask], v=v[:, mask], p=p[:, mask], probe_theta=f["surface_theta"].astype(float),
-                       probe_p=f["surface_p"][use].astype(float),
-                       probe_z=f["surface_x"].astype(float) + 1j * f["surface_y"].astype(float),
-                       attrs={"source": f"lateralline shipped viscous library {path.name}", "body": name, "no_slip": True,
-                              "density_kg_m3": float(meta.get("fluid", {}).get("rho_kg_m3", 1000.0)),
-                              "meta": json.dumps(meta)})
+    try:
+        path = library_path(f"library:{name}_viscous")
+    except ConfigError:
+        raise ConfigError(f"no shipped viscous library {name!r}; there are: joukowski, naca0012") from None
+    snaps = read_truth_library(path, converged_only=converged_only)  # the one reader of the CFD library layout
+    snaps.attrs.update({"source": f"lateralline shipped viscous library {path.name}", "body": name})
+    return snaps

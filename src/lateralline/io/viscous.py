@@ -122,7 +122,7 @@ def _read_cfd_npz(path, data, converged_only):
     attrs = {"source": f"CFD library {path.name}", "no_slip": True, "density_kg_m3": rho,
              "body": meta.get("body", {}).get("shape", ""), "frame": meta.get("body", {}).get("frame", ""),
              "solver": meta.get("solver", ""), "cases": [n for n, k in zip(names, keep) if k],
-             "dropped_cases": [n for n, k in zip(names, keep) if not k]}
+             "dropped_cases": [n for n, k in zip(names, keep) if not k], "meta": json.dumps(meta)}
     return snapshot_set(where, **arrays, attrs=attrs)
 
 

@@ -30,9 +30,9 @@ import numpy as np
 
 from ..errors import ConfigError, ModelFileError
 from ..estimation import KalmanFilter, Static
-from ..flow import TrueFlow
+from ..flow import TrueFlow, subset
 from ..flow.snapshots import SnapshotSet
-from ..io.arrays import read_npz
+from ..io.viscous import read_truth_library
 from ..offline import build_noise, circulation_of
 from ..placement import COSTS, linear_sensitivity, optimise_placement, placement_costs, surface_sensitivity, sweep_symmetric
 from ..pod import POD, percent_error
@@ -73,30 +73,15 @@ def load_viscous_library(path=None):
         If the file is unreadable, has no converged case, or the body's mask differs between cases.
     """
     where = path or VISCOUS_LIBRARY_FILE
-    d = read_npz(where)
-    try:
-        meta = json.loads(str(d["meta"]))
-        ok = np.asarray(d["converged"], bool)
-        u, v, p = (np.asarray(d[k], float)[ok] for k in ("u", "v", "p"))
-    except (KeyError, ValueError) as exc:
-        raise ModelFileError(f"{where}: not a viscous library file ({exc})") from None
-    if not ok.any():
-        raise ModelFileError(f"{where}: no converged case")
-    fluid = np.isfinite(u) & np.isfinite(v) & np.isfinite(p)
-    mask = fluid.all(axis=0)
-    if (fluid.any(axis=0) & ~mask).any():
-        raise ModelFileError(f"{where}: the body's NaN points differ between cases")
-    dropped = [f"Q{q:.2f} a{a:+g}" for q, a, c in zip(d["speed"], d["alpha_deg"], ok) if not c]
-    snaps = SnapshotSet(x=d["x"], y=d["y"], mask=mask, u=u[:, mask], v=v[:, mask], p=p[:, mask], speed=d["speed"][ok],
-                        alpha=np.radians(d["alpha_deg"][ok]), probe_theta=d["surface_theta"], probe_p=d["surface_p"][ok],
-                        attrs={"source": meta.get("solver", "OpenFOAM"), "no_slip": True,
-                               "density_kg_m3": float(meta.get("fluid", {}).get("rho_kg_m3", 1000.0))})
+    snaps = read_truth_library(where)  # the one reader of the CFD library layout (converged cases only)
+    if snaps.p is None or snaps.probe_p is None:
+        raise ModelFileError(f"{where}: not a viscous library file (no pressure)")
+    meta = json.loads(snaps.attrs.get("meta", "{}"))
+    dropped = []
+    for name in snaps.attrs.get("dropped_cases", []):  # "Q0.200_a-20.0" -> "Q0.20 a-20"
+        q, a = name[1:].split("_a")
+        dropped.append(f"Q{float(q):.2f} a{float(a):+g}")
     return snaps, meta, dropped
-
-
-def _subset(s: SnapshotSet, idx):
-    return SnapshotSet(x=s.x, y=s.y, mask=s.mask, u=s.u[idx], v=s.v[idx], p=s.p[idx], speed=s.speed[idx], alpha=s.alpha[idx],
-                       probe_theta=s.probe_theta, probe_p=s.probe_p[idx], attrs=s.attrs)
 
 
 def viscous_sensitivities(pod: POD, theta_deg, nominal, library, epsilon_fraction, sigma_pa):
@@ -169,7 +154,7 @@ def leave_one_out_errors(lib: SnapshotSet, layouts, n_modes, sigma_pa, seeds, sa
     ebar = np.zeros((len(layouts), seeds.size))
     floor = 0.0
     for j in range(m):
-        train = _subset(lib, np.delete(np.arange(m), j))
+        train = subset(lib, np.delete(np.arange(m), j))
         pod = POD("joint", subtract_mean=subtract_mean).fit(train)
         c = pod.coefficients_[:, :n_modes]
         prior = (c.mean(axis=0), np.cov(c.T) + 1e-12 * np.eye(n_modes))
