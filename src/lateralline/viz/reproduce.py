@@ -3,7 +3,8 @@
 Runs Table 3.1 / Fig. 3.1 (POD error), Fig. 5.2 (modes), Tables 4.1 / 4.2 and
 Figs. 4.2 / 4.3 (estimation), the section 3.2 mapping comparison, Fig. 3.4
 (sensor placement indices), Fig. 5.4 (alpha tracking) and Fig. 5.5 (closed
-loop, with our model and with the thesis' four speed modes), each timed, and
+loop, with our model and with the thesis' four speed modes), and beyond the
+thesis the estimator against the shipped viscous libraries, each timed, and
 returns a :class:`~lateralline.report.Report` beside the raw results.  No
 files are written here: the CLI writes what this returns.
 
@@ -11,7 +12,7 @@ The offline stage is built once per scenario (:func:`~lateralline.offline.build_
 and reused by every study of that scenario: the Joukowski foil's library, POD
 and mapping serve the POD, estimation, mapping, placement and closed-loop
 studies.  The studies fall into independent groups (one per scenario: the
-Joukowski foil, the circle, the thesis' four speed modes), which run in
+Joukowski foil, the circle, the thesis' four speed modes, the viscous study), which run in
 parallel worker processes when more than one core is available; each group
 computes exactly what it computes in a serial run, so the numbers are the same.
 """
@@ -30,7 +31,8 @@ from ..io.results import control_dataset, estimation_dataset
 from ..errors import ConfigError, WorkerError
 from ..offline import build_model, load_scenario
 from ..scenario import scenario_to_toml
-from ..studies import run_control_study, run_estimation_study, run_mapping_study, run_placement_study, run_pod_study
+from ..studies import GAP_ROWS, run_control_study, run_estimation_study, run_mapping_study, run_placement_study, run_pod_study
+from ..studies import run_viscous_study, shipped_viscous_bodies
 from ..studies.thesis import THESIS
 from ..version import __version__
 from .report import Figure, Report, Section, Table, figure_png
@@ -198,6 +200,35 @@ def _control_items(label, sc, model, results, datasets, key):
     return row, fig
 
 
+def _viscous_items(quick, results):
+    """Beyond the thesis: the gap table on the shipped viscous libraries (no OpenFOAM needed)."""
+    items, rows, leave = [], [], []
+    seeds = [0] if quick else [0, 1, 2]
+    results["viscous"] = {}
+    for body, lib in shipped_viscous_bodies().items():
+        extra = [f"truth.file={lib!r}"] + (["mapping.restarts=1"] if quick else [])
+        st = run_viscous_study(load_scenario(body, extra), seeds=seeds, quick=quick, folds=False)
+        results["viscous"][body] = st.summary()
+        for r in st.table():
+            rows.append((body, r["row"], _fmt(r["median_ebar"][0]), _fmt(r["alpha_rmse_deg"][0]), _fmt(1e3 * r["speed_rmse"][0]),
+                         _fmt(r["closed_max_deg"][0] if r["closed_max_deg"] else None), f"{r['settled']}/{len(r['seeds'])}"))
+        for ref in ("none", "potential"):
+            rs = [x for x in st.leave_out if x["reference"] == ref and x["held_out"] == "alpha pair"]
+            if rs:
+                leave.append((body, ref, str(len(rs)), _fmt(float(np.median([x["wall_cp_rms"] for x in rs]))),
+                              _fmt(float(np.median([x["ebar"] for x in rs])))))
+        items.append(Figure(figure_png(plotting.plot_viscous_gap(st)), f"{body}: α error of the rotation, the closed loop and α RMSE per seed"))
+    if not rows:
+        return ("No viscous library is installed with this version.",)
+    head = Table(("body", "estimator, truth", "median Ē [%]", "α RMSE [deg]", "Q RMSE [mm/s]", "closed loop max |α| after 7 s [deg]", "settles"),
+                 tuple(rows), f"The model gap: {', '.join(GAP_ROWS)}; median over seeds {seeds} (the full table: docs/results/viscous.md)")
+    loo = Table(("body", "interpolated", "held-out cases", "wall C_p RMS error", "Ē [%]"), tuple(leave),
+                "The viscous truth between cases: each angle pair left out and rebuilt from its neighbours (8° apart; the library's spacing is 4°)")
+    note = ("The truth is a RANS (k-ω SST) library of the same robot from OpenFOAM, shipped with the package; cases that did not "
+            "converge are left out. The CFD-trained estimator never saw the cases at α = ±4°.")
+    return (note, head, loo, *items)
+
+
 #: The report's studies in order: (title, group). A group is built and run in one process, in this order.
 STUDIES = (
     ("POD modelling error (Table 3.1, Figs. 3.1, 5.2)", "joukowski"),
@@ -207,6 +238,7 @@ STUDIES = (
     ("Sensor placement (Fig. 3.4)", "joukowski"),
     ("Closed loop, components POD, 2 modes (Fig. 5.5)", "joukowski"),
     ("Closed loop, the thesis' 4 speed modes (Fig. 5.5)", "speed4"),
+    ("Beyond the thesis: viscous flow", "viscous"),
 )
 
 
@@ -235,6 +267,8 @@ def _run_group(group, quick):
     if group == "circle":
         sc = load_scenario("circle", extra)
         done(1, _estimation_section("circle", sc, build_model(sc), out.results, out.datasets)[1])
+    elif group == "viscous":
+        done(7, _viscous_items(quick, out.results))
     elif group == "speed4":
         sc = load_scenario("joukowski", SPEED4)
         row, fig = _control_items("speed, 4 modes (thesis)", sc, build_model(sc), out.results, out.datasets, "control_speed4")
@@ -356,7 +390,7 @@ def run_reproduction(quick=False, progress=None, workers=None):
     )
     order = [i for i, (_, g) in enumerate(STUDIES) if not (quick and g == "speed4")]
     # the longest group first: with two workers the four-mode closed loop runs beside all the rest
-    groups = sorted({STUDIES[i][1] for i in order}, key=("speed4", "joukowski", "circle").index)
+    groups = sorted({STUDIES[i][1] for i in order}, key=("speed4", "viscous", "joukowski", "circle").index)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1):
         raise ConfigError(f"workers must be a whole number of processes >= 1, got {workers!r}")
     outputs = _run_groups(groups, quick, default_workers() if workers is None else int(workers), progress, order)
@@ -366,7 +400,7 @@ def run_reproduction(quick=False, progress=None, workers=None):
     parts = {}
     for o in outputs.values():
         parts.update(o.results)
-    keys = ["table_3_1", "table_4_1", "table_4_2", "fig_5_4", "mapping", "fig_3_4", "control_components", "control_speed4"]
+    keys = ["table_3_1", "table_4_1", "table_4_2", "fig_5_4", "mapping", "fig_3_4", "control_components", "control_speed4", "viscous"]
     results.update({k: parts[k] for k in keys if k in parts})  # the serial run's order
     for name in ("estimate_circle", "estimate_joukowski", "control_components", "control_speed4"):
         for o in outputs.values():
@@ -383,7 +417,8 @@ def run_reproduction(quick=False, progress=None, workers=None):
         progress(len(order), len(order), "done")
     table = Table(("model", "max |α| for t ≥ 7 s [deg]", "stays within 0.5° from [s]", "within 0.5° after 7 s"), tuple(control_rows),
                   "Closed-loop convergence from 5° (thesis: 'converges to near 0° within 7 seconds')")
-    report.sections.append(Section("Closed-loop convergence, summary", (table,), 0.0))
+    beyond = next((i for i, sec in enumerate(report.sections) if sec.title.startswith("Beyond the thesis")), len(report.sections))
+    report.sections.insert(beyond, Section("Closed-loop convergence, summary", (table,), 0.0))
     report.settings["closed loop (Joukowski)"] = scenario_to_toml(load_scenario("joukowski", extra))
     report.settings["circle"] = scenario_to_toml(load_scenario("circle", extra))
     results["seconds"] = {s.title: s.seconds for s in report.sections}
