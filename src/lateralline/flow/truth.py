@@ -79,7 +79,7 @@ class TrueFlow:
         Returns
         -------
         numpy.ndarray, shape (P,)
-            ``p - p_inf`` [Pa].
+            ``p - p_inf`` [Pa], ``rho (Q^2 - |w|^2) / 2`` from the field speed.
         """
         u, v = self.field(speed, alpha)
         return gauge_pressure(np.hypot(u, v), speed, density)
@@ -95,7 +95,8 @@ class TrueFlow:
         Returns
         -------
         numpy.ndarray, shape (N,)
-            ``p - p_inf`` [Pa].
+            ``p - p_inf`` [Pa] from the closed-form wall speed at each
+            sensor's angle.
         """
         w = surface_complex_velocity(self.body, self._theta, speed, alpha, self.circulation)
         return gauge_pressure(np.abs(w), speed, density)

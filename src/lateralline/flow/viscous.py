@@ -375,7 +375,8 @@ class ViscousTruth:
         Returns
         -------
         numpy.ndarray, shape (N,)
-            ``p - p_inf`` [Pa].
+            ``p - p_inf`` [Pa], the library's wall pressure interpolated to
+            (Q, alpha) and along the wall to each sensor.
         """
         return self.wall_pressure(speed, alpha, self.sensor_theta, density)
 
