@@ -60,6 +60,17 @@ def _cases(full_disk):
             (cmd, "truth library of another field grid", ["joukowski", *truth, "--set", "field.nx=41", "--out", "new"]),
             (cmd, "unknown shipped truth library", ["joukowski", "--set", "truth.file='library:nosuch'", "--out", "new"]),
         ]
+    c += [
+        ("cfd", "unknown key", ["joukowski", "--set", "library.alpha_stepp_deg=4", "--out", "new"]),
+        ("cfd", "a scheduler that does not answer", ["joukowski", "--scheduler", "tcp://127.0.0.1:9", "--out", "new"]),
+        ("cfd", "--workers 0", ["joukowski", "--workers", "0", "--out", "new"]),
+        ("cfd", "--out is a file", ["joukowski", "--out", "r.csv"]),
+        ("cfd", "--out is a directory of other files", ["joukowski", "--out", "mine"]),
+        ("wake", "one sensor", ["--sensors", "1", "--out", "new"]),
+        ("wake", "negative noise", ["--noise", "-1", "--out", "new"]),
+        ("wake", "unknown case", ["--case", "nosuch", "--out", "new"]),
+        ("wake", "--out is a file", ["--sensors", "2", "--noise", "0.05", "--seeds", "1", "--out", "r.csv"]),
+    ]
     for cmd in STUDIES:
         c += [
             (cmd, "--out is the scenario file", ["s.toml", *S, "--out", "s.toml"]),

@@ -94,6 +94,13 @@ def test_cli_scheduler_that_does_not_answer_keeps_finished_cases(quick_sweep):
     assert (out / "cases" / "Q0.300_a+04.0" / "done.json").is_file()
 
 
+@needs_cfd
+def test_cli_scheduler_that_does_not_answer_writes_nothing(tmp_path):
+    r = _run("cfd", "joukowski", "--out", tmp_path / "new", "--quick", "--scheduler", "tcp://127.0.0.1:9", *ONE_CASE)
+    assert "did not answer" in _one_error_line(r) and r.returncode != 0
+    assert not (tmp_path / "new").exists()  # checked before the sweep directory is claimed or a mesh is made
+
+
 def test_cli_openfoam_missing_is_one_line(tmp_path):
     r = _run("cfd", "joukowski", "--out", tmp_path / "s", "--quick", *ONE_CASE,
              env={"PATH": str(Path(sys.executable).parent)})

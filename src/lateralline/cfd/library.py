@@ -27,7 +27,7 @@ from ..io.files import MARKER, _marker_kind, write_json, write_text
 from ..io.viscous import library_path, read_truth_library
 from .case import SteadyRANS
 from .mesh import resolution
-from .sweep import Body, library_cases, load_library, run_sweep
+from .sweep import Body, check_scheduler, library_cases, load_library, run_sweep
 
 __all__ = ["cfd_body", "library_settings", "run_library", "library_snapshots", "shipped_library"]
 
@@ -171,6 +171,7 @@ def run_library(body, grid, speeds, alphas_deg, probe_theta, out_dir, nu=1.0e-6,
              "rho": float(rho), "field_grid": [float(grid.x_min), float(grid.x_max), float(grid.y_min), float(grid.y_max),
                                                int(grid.nx), int(grid.ny)],
              "probe_theta_sha": _digest(theta)}
+    check_scheduler(scheduler)  # a cluster that does not answer: one line, nothing written
     _claim(out, setup, force)
     cases = library_cases(cb, speeds, alphas, res=res, solver=solver, field_points=np.column_stack([X.ravel(), Y.ravel()]),
                           surface_points=np.column_stack([surf.real, surf.imag]), nu=nu, rho=rho)

@@ -37,7 +37,7 @@ from .mesh import Resolution, gmsh_mesh, resolution
 from ..io.files import write_bytes, write_json, write_npz
 from .run import require_openfoam
 
-__all__ = ["Body", "CaseSpec", "library_cases", "run_sweep", "load_library"]
+__all__ = ["Body", "CaseSpec", "library_cases", "run_sweep", "check_scheduler", "load_library"]
 
 _FATAL_IO = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR}
 
@@ -265,6 +265,28 @@ def _connect(scheduler, n_workers, timeout):
         return Client(scheduler, timeout=timeout), None
     except (OSError, TimeoutError) as exc:
         raise ConfigError(f"Dask scheduler at {scheduler!r} did not answer within {timeout:g} s ({type(exc).__name__})") from None
+
+
+def check_scheduler(scheduler, timeout=5.0):
+    """Check that a remote Dask scheduler answers, before anything is written or meshed.
+
+    Parameters
+    ----------
+    scheduler : str or None
+        Scheduler address (``tcp://host:8786``); None (a local cluster) and
+        ``"serial"`` need no check.
+    timeout : float
+        Seconds to wait for the scheduler [s].
+
+    Raises
+    ------
+    ConfigError
+        If dask.distributed is missing or the scheduler does not answer.
+    """
+    if scheduler is None or scheduler == "serial":
+        return
+    client, _ = _connect(scheduler, None, timeout)
+    client.close()
 
 
 def run_sweep(cases, out_dir, scheduler=None, n_workers=None, progress=True, connect_timeout=5.0):
