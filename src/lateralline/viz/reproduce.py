@@ -36,6 +36,7 @@ from ..studies import run_viscous_study, shipped_viscous_bodies
 from ..studies.thesis import THESIS
 from ..version import __version__
 from .report import Figure, Report, Section, Table, figure_png
+from .reproduce_viscous import placement_items, wake_items
 
 __all__ = ["Reproduction", "run_reproduction"]
 
@@ -239,6 +240,8 @@ STUDIES = (
     ("Closed loop, components POD, 2 modes (Fig. 5.5)", "joukowski"),
     ("Closed loop, the thesis' 4 speed modes (Fig. 5.5)", "speed4"),
     ("Beyond the thesis: viscous flow", "viscous"),
+    ("Beyond the thesis: viscous flow, the cylinder wake from wall pressure taps (study C)", "wake"),
+    ("Beyond the thesis: viscous flow, sensor placement", "placement_viscous"),
 )
 
 
@@ -269,6 +272,10 @@ def _run_group(group, quick):
         done(1, _estimation_section("circle", sc, build_model(sc), out.results, out.datasets)[1])
     elif group == "viscous":
         done(7, _viscous_items(quick, out.results))
+    elif group == "wake":
+        done(8, wake_items(quick, out.results))
+    elif group == "placement_viscous":
+        done(9, placement_items(quick, out.results))
     elif group == "speed4":
         sc = load_scenario("joukowski", SPEED4)
         row, fig = _control_items("speed, 4 modes (thesis)", sc, build_model(sc), out.results, out.datasets, "control_speed4")
@@ -390,7 +397,7 @@ def run_reproduction(quick=False, progress=None, workers=None):
     )
     order = [i for i, (_, g) in enumerate(STUDIES) if not (quick and g == "speed4")]
     # the longest group first: with two workers the four-mode closed loop runs beside all the rest
-    groups = sorted({STUDIES[i][1] for i in order}, key=("speed4", "viscous", "joukowski", "circle").index)
+    groups = sorted({STUDIES[i][1] for i in order}, key=("speed4", "viscous", "joukowski", "placement_viscous", "wake", "circle").index)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1):
         raise ConfigError(f"workers must be a whole number of processes >= 1, got {workers!r}")
     outputs = _run_groups(groups, quick, default_workers() if workers is None else int(workers), progress, order)
@@ -400,7 +407,8 @@ def run_reproduction(quick=False, progress=None, workers=None):
     parts = {}
     for o in outputs.values():
         parts.update(o.results)
-    keys = ["table_3_1", "table_4_1", "table_4_2", "fig_5_4", "mapping", "fig_3_4", "control_components", "control_speed4", "viscous"]
+    keys = ["table_3_1", "table_4_1", "table_4_2", "fig_5_4", "mapping", "fig_3_4", "control_components", "control_speed4", "viscous",
+            "viscous_wake", "viscous_placement"]
     results.update({k: parts[k] for k in keys if k in parts})  # the serial run's order
     for name in ("estimate_circle", "estimate_joukowski", "control_components", "control_speed4"):
         for o in outputs.values():
