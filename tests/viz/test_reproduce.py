@@ -41,15 +41,15 @@ def test_quick_reproduction_report(quick):
     out, res = quick
     html = (out / "report.html").read_text()
     for study in ("Table 3.1", "Table 4.1", "Table 4.2", "Fig. 3.1", "Fig. 3.4", "Fig. 4.2", "Fig. 4.3", "Fig. 5.2",
-                  "Fig. 5.4", "Fig. 5.5", "section 3.2", "Closed-loop convergence", "Beyond the thesis: viscous flow"):
+                  "Fig. 5.4", "Fig. 5.5", "section 3.2", "Closed-loop convergence", "Beyond the thesis: viscous flow", "Study C", "Sensor placement in viscous flow"):
         assert study in html, study
     imgs = re.findall(r'src="data:image/png;base64,([^"]+)"', html)
-    assert len(imgs) >= 11
+    assert len(imgs) >= 14
     assert all(base64.b64decode(i)[:8] == PNG for i in imgs)
     # the thesis' values beside ours
     assert "<td>2.57</td>" in html and "<td>26.9</td>" in html and "160.21 / 159.39" in html
     assert "lateralline" in html and "numpy" in html and "wall time" in html
-    assert "[1/7]" in res.output and "[7/7]" in res.output  # progress per study
+    assert "[1/9]" in res.output and "[9/9]" in res.output  # progress per study
 
 
 def test_quick_reproduction_results(quick):
@@ -64,6 +64,27 @@ def test_quick_reproduction_results(quick):
     rows = {row["row"]: row for row in r["viscous"]["joukowski"]["table"]}
     assert len(rows) == 3
     assert rows["potential-trained, viscous truth"]["median_ebar"][0] > 3 * rows["potential-trained, potential truth"]["median_ebar"][0]
+    # study C from the shipped OpenFOAM wake: the shedding frequency in the wall pressure against the CFD's own lift
+    # record (0.1621) and Williamson's St = 0.165 at Re = 100; placed taps beat even ones where the signal dominates
+    wake = r["viscous_wake"]
+    assert abs(wake["strouhal"]["wall_pressure"] - 0.1621) < 0.002 and abs(wake["strouhal"]["wall_pressure"] / 0.165 - 1) < 0.03
+    assert abs(wake["strouhal"]["dynamics"] / 0.165 - 1) < 0.03
+    cells = {(w["layout"], w["n_taps"]): w for w in wake["rows"]}
+    assert set(cells) == {(k, n) for k in ("observability", "leading pair", "even") for n in (2, 4)}
+    for n in (2, 4):  # the criterion it minimises, then the error it bounds (by more than the seeds' spread)
+        obs, even = cells["observability", n], cells["even", n]
+        assert obs["coefficient_error_pct"] + obs["coefficient_error_sd"] < even["coefficient_error_pct"]
+    lay = {(x["layout"], x["n_taps"]): x for x in wake["layouts"]}
+    assert lay["even", 2]["angles_deg"] == pytest.approx([90.0, 270.0], abs=1.5)  # 128 wall points, 2.8 deg apart
+    assert lay["observability", 2]["cost"] < lay["even", 2]["cost"]
+    # placement in viscous flow, nominal point: both worlds put one sensor at the stagnation point (the circle-plane
+    # angle 180 deg maps to the nose) and the other on the suction side, within a few degrees of each other
+    comp = {x["index"]: x for x in r["viscous_placement"]["comparison"]}
+    assert {x["scoring"] for x in r["viscous_placement"]["comparison"]} == {"nominal"}
+    for key in ("I1", "log_trace_inv"):
+        pot, vis = comp[key]["potential_best"], comp[key]["viscous_best"]
+        assert max(pot) >= 175 and max(vis) >= 175 and abs(min(pot) - min(vis)) <= 5
+        assert comp[key]["potential_best_in_viscous"] < 1.0  # the potential optimum in the viscous map's best 1 %
     for name in ("estimate_circle.nc", "estimate_joukowski.nc", "control_components.nc"):
         assert (out / name).stat().st_size > 0
     assert not list(out.glob("*.part"))

@@ -26,7 +26,7 @@ from .wake_taps import plot_viscous_placement, plot_wake_taps, plot_wake_taps_se
 __all__ = ["WAKE_QUICK", "PLACEMENT_QUICK", "PLACEMENT_FULL", "wake_items", "placement_items"]
 
 #: Study C's settings of the quick path (the full path: the study's defaults, N = 2 ... 8, three noise levels, 5 seeds).
-WAKE_QUICK = {"n_taps": (2, 4), "noise": (0.05,), "seeds": (0, 1)}
+WAKE_QUICK = {"n_taps": (2, 4), "noise": (0.01,), "seeds": (0, 1), "picture": (2, 0.01)}
 #: Placement in viscous flow, quick path: one seed and two samples of the leave-one-out check.
 PLACEMENT_QUICK = {"mc_seeds": 1, "mc_samples": 2, "potential_mc": False}
 #: Full path: the docs page's comparison and viscous Monte Carlo (5 seeds, 20 samples); the potential-flow Monte Carlo of the
@@ -44,7 +44,7 @@ def wake_items(quick, results):
     Parameters
     ----------
     quick : bool
-        N in {2, 4}, noise 5 % of ``rho U^2 / 2``, seeds 0 and 1 (:data:`WAKE_QUICK`);
+        N in {2, 4}, noise 1 % of ``rho U^2 / 2``, seeds 0 and 1 (:data:`WAKE_QUICK`);
         else the study's defaults (the docs page's tables).
     results : dict
         Receives ``"viscous_wake"``: :meth:`~lateralline.studies.wake_taps.WakeTapStudy.summary`.
