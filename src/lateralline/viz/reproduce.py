@@ -4,7 +4,9 @@ Runs Table 3.1 / Fig. 3.1 (POD error), Fig. 5.2 (modes), Tables 4.1 / 4.2 and
 Figs. 4.2 / 4.3 (estimation), the section 3.2 mapping comparison, Fig. 3.4
 (sensor placement indices), Fig. 5.4 (alpha tracking) and Fig. 5.5 (closed
 loop, with our model and with the thesis' four speed modes), and beyond the
-thesis the estimator against the shipped viscous libraries, each timed, and
+thesis the estimator against the shipped viscous libraries, study C (the
+cylinder wake from wall pressure taps) and sensor placement in viscous flow
+(those two in :mod:`~lateralline.viz.reproduce_viscous`), each timed, and
 returns a :class:`~lateralline.report.Report` beside the raw results.  No
 files are written here: the CLI writes what this returns.
 
@@ -12,7 +14,8 @@ The offline stage is built once per scenario (:func:`~lateralline.offline.build_
 and reused by every study of that scenario: the Joukowski foil's library, POD
 and mapping serve the POD, estimation, mapping, placement and closed-loop
 studies.  The studies fall into independent groups (one per scenario: the
-Joukowski foil, the circle, the thesis' four speed modes, the viscous study), which run in
+Joukowski foil, the circle, the thesis' four speed modes, the viscous gap table,
+study C, viscous placement), which run in
 parallel worker processes when more than one core is available; each group
 computes exactly what it computes in a serial run, so the numbers are the same.
 """
