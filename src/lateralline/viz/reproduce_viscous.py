@@ -125,10 +125,12 @@ def placement_items(quick, results):
                  "of symmetric placements scoring strictly better in the other world's map")
     opt = summ["optimiser"]
     pot = summ["potential_optimiser"]
+    def ms(r, key):  # one seed has no spread to show
+        return f"{r[key + '_mean']:.2f}" + (f" ± {r[key + '_sd']:.2f}" if len(s["seeds"]) > 1 else "")
+
     mc = Table(("sensors [deg]", "why", "viscous, held-out CFD taps: Ē [%]", "viscous, noise only: Ē [%]", "potential, chapter-4 run: Ē [%]"),
-               tuple((", ".join(f"{a:g}" for a in r["angles_deg"]), r["label"], f"{r['viscous_ebar_mean']:.2f} ± {r['viscous_ebar_sd']:.2f}",
-                      f"{r['noise_only_ebar_mean']:.2f} ± {r['noise_only_ebar_sd']:.2f}",
-                      f"{r['potential_ebar_mean']:.2f} ± {r['potential_ebar_sd']:.2f}" if "potential_ebar_mean" in r else "–")
+               tuple((", ".join(f"{a:g}" for a in r["angles_deg"]), r["label"], ms(r, "viscous_ebar"), ms(r, "noise_only_ebar"),
+                      ms(r, "potential_ebar") if "potential_ebar_mean" in r else "–")
                      for r in sorted(summ["monte_carlo"], key=lambda r: r["noise_only_ebar_mean"])),
                f"The Monte Carlo check of the layouts: each converged case left out in turn (seeds {', '.join(map(str, s['seeds']))}, "
                f"{s['samples']} samples per case and seed; leave-one-out projection floor {st.floor:.2f} %)")
