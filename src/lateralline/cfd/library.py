@@ -107,7 +107,7 @@ def _claim(out, setup, force):
 
 
 def run_library(body, grid, speeds, alphas_deg, probe_theta, out_dir, nu=1.0e-6, rho=1000.0, quick=False,
-                scheduler=None, n_workers=None, progress=True, iterations=None, force=False):
+                scheduler=None, n_workers=None, progress=True, iterations=None, force=False, announce=None):
     """Run every (Q, alpha) case of a library (resumably) and return the snapshot set of the converged ones.
 
     Parameters
@@ -140,6 +140,10 @@ def run_library(body, grid, speeds, alphas_deg, probe_theta, out_dir, nu=1.0e-6,
         Iteration limit per case.
     force : bool
         Run in a directory that holds a sweep of another setup.
+    announce : callable, optional
+        Called once as ``announce(n_cases)`` after the scheduler and the
+        output directory are checked, before any mesh or case runs (so an
+        error before it is the only line printed).
 
     Returns
     -------
@@ -175,6 +179,8 @@ def run_library(body, grid, speeds, alphas_deg, probe_theta, out_dir, nu=1.0e-6,
     _claim(out, setup, force)
     cases = library_cases(cb, speeds, alphas, res=res, solver=solver, field_points=np.column_stack([X.ravel(), Y.ravel()]),
                           surface_points=np.column_stack([surf.real, surf.imag]), nu=nu, rho=rho)
+    if announce is not None:
+        announce(len(cases))
     summary = run_sweep(cases, out, scheduler=scheduler, n_workers=n_workers, progress=progress)
     snaps, table = library_snapshots(out, [c.name for c in cases], body, grid, theta, rho)
     summary["table"] = table

@@ -57,11 +57,13 @@ def cfd(
     alphas = np.unique(np.round(np.degrees(alpha), 9))
     ring = np.radians(np.arange(0.0, 360.0 - 1e-9, lib.probe_step_deg))
     probes = np.concatenate([build_layout(sc, body).theta, ring])
-    typer.echo(f"cfd: {len(speeds) * len(alphas)} cases ({len(speeds)} speeds x {len(alphas)} angles) of {body.name} "
-               f"in {out}{' (quick mesh)' if quick else ''}", err=True)
+    def announce(n):
+        typer.echo(f"cfd: {n} cases ({len(speeds)} speeds x {len(alphas)} angles) of {body.name} "
+                   f"in {out}{' (quick mesh)' if quick else ''}", err=True)
+
     snaps, summary = run_library(body, build_grid(sc), speeds, alphas, probes, out, nu=sc.fluid.kinematic_viscosity_m2_s,
                                  rho=sc.fluid.density_kg_m3, quick=quick, scheduler=scheduler, n_workers=workers,
-                                 force=force)
+                                 force=force, announce=announce)
     write_json(out / "cases.json", {"wall_time_s": summary["wall_time"], "failed": summary["failed"],
                                      "cases": summary["table"]})
     path = out / "library.nc"
