@@ -43,6 +43,8 @@ from .snapshots import SnapshotSet
 
 __all__ = ["ViscousTruth", "leave_out_errors", "subset", "wall_projection", "along_wall"]
 _ARGS = """
+Parameters
+----------
 speed, alpha : float
     Q [m/s] and angle of attack [rad].
 density : float, optional
@@ -320,31 +322,35 @@ class ViscousTruth:
         u0, v0, _, _ = self._reference(speed, alpha)
         return self._pick(speed * (w @ self._u + u0)), self._pick(speed * (w @ self._v + v0))
 
+    def _dynamic_pressure(self, speed, density):
+        """``rho Q^2 / 2`` [Pa] with the library's density unless one is given."""
+        return 0.5 * (self.density if density is None else density) * speed**2
+
     @fill(flow=_ARGS)
     def pressure_field(self, speed, alpha, density=None):
         """Gauge pressure ``p - p_inf`` at the field points [Pa], shape (P,).
 
-        Parameters
-        ----------
         {flow}
+
+        Returns
+        -------
+        numpy.ndarray, shape (P,)
+            [Pa], NaN where the library has no fluid point.
 
         Raises
         ------
         ConfigError
-            If the library has no field pressure.
+            If the library was saved without the field pressure ``p``.
         """
         if self._cp is None:
             raise ConfigError("the truth library has no field pressure 'p'")
-        rho = self.density if density is None else density
         cp0 = self._reference(speed, alpha)[2]
-        return self._pick(0.5 * rho * speed**2 * (self.weights(speed, alpha) @ self._cp + cp0))
+        return self._pick(self._dynamic_pressure(speed, density) * (self.weights(speed, alpha) @ self._cp + cp0))
 
     @fill(flow=_ARGS)
     def wall_pressure(self, speed, alpha, theta, density=None):
         """Gauge pressure on the wall at surface parameters ``theta`` [rad] [Pa].
 
-        Parameters
-        ----------
         {flow}
         theta : array_like, shape (N,)
             [rad], the library's ``probe_theta`` convention.
@@ -360,16 +366,13 @@ class ViscousTruth:
         """
         if self._wall_cp is None:
             raise ConfigError("the truth library has no wall pressure ('surface_p' / 'probe_p'); pressure taps cannot read it")
-        rho = self.density if density is None else density
         cp = self.weights(speed, alpha) @ self._wall_cp + self._reference(speed, alpha)[3]
-        return 0.5 * rho * speed**2 * along_wall(self.library.probe_theta, cp, theta)
+        return self._dynamic_pressure(speed, density) * along_wall(self.library.probe_theta, cp, theta)
 
     @fill(flow=_ARGS)
     def sensor_pressure(self, speed, alpha, density=None):
         """Gauge pressure at the sensors (as :meth:`TrueFlow.sensor_pressure`).
 
-        Parameters
-        ----------
         {flow}
 
         Returns
