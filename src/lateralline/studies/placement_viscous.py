@@ -24,7 +24,6 @@ from __future__ import annotations
 import dataclasses
 import json
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -32,7 +31,7 @@ from ..errors import ConfigError, ModelFileError
 from ..estimation import KalmanFilter, Static
 from ..flow import TrueFlow, subset
 from ..flow.snapshots import SnapshotSet
-from ..io.viscous import read_truth_library
+from ..io.viscous import library_path, read_truth_library
 from ..offline import build_noise, circulation_of
 from ..placement import COSTS, linear_sensitivity, optimise_placement, placement_costs, surface_sensitivity, sweep_symmetric
 from ..pod import POD, percent_error
@@ -44,7 +43,7 @@ from .estimation import run_estimation_study
 __all__ = ["VISCOUS_LIBRARY_FILE", "load_viscous_library", "viscous_sensitivities", "leave_one_out_errors", "ViscousPlacementStudy",
            "run_viscous_placement_study"]
 
-VISCOUS_LIBRARY_FILE = Path(__file__).resolve().parents[1] / "data" / "joukowski_viscous_library.npz"
+VISCOUS_LIBRARY_FILE = library_path("library:joukowski_viscous")  # the shipped-library registry of io.viscous
 
 
 def load_viscous_library(path=None):
