@@ -29,10 +29,12 @@ import tracemalloc  # noqa: E402
 from dataclasses import fields, replace  # noqa: E402
 
 import numpy as np  # noqa: E402
+from scipy.ndimage import gaussian_filter  # noqa: E402
 
 from lateralline import load_scenario  # noqa: E402
 from lateralline.estimation import FilterEstimate, OfflineModel, PosteriorPoints, RandomWalk  # noqa: E402
-from lateralline.estimation.lattice import refine_peak  # noqa: E402
+from lateralline.estimation.lattice import lattice_moments, refine_peak  # noqa: E402
+from lateralline.estimation.transition import diffuse_axis  # noqa: E402
 from lateralline.offline import build_model  # noqa: E402
 from lateralline.studies.closed_loop import build_control, simulate_closed_loop  # noqa: E402
 from lateralline.studies.estimation import rotation_of, simulate_estimation  # noqa: E402
@@ -44,44 +46,64 @@ KINDS = ("grid", "moving_grid", "particle", "ukf", "ekf")
 
 
 class PlainGrid:
-    """The plain reference: a dense point-mass step over the whole grid, nothing precomputed but the predictions."""
+    """The fair plain reference: the simplest correct dense point-mass step in numpy/scipy, over the whole grid.
 
-    def __init__(self, model, lower, upper, n_points, diffusion):
+    Per step: ``predict`` blurs the posterior with the random walk's separable Gaussian (``scipy.ndimage``
+    ``convolve1d`` per axis with the exact-variance discrete kernel, as ``gaussian_filter`` does with a sampled one)
+    and normalises; ``update`` takes the whitened predictions of every node (computed once per set of reporting
+    sensors), forms the whitened residuals and their squared norms, the log-posterior (floored log prior minus
+    half the chi-square), subtracts its maximum, exponentiates, normalises and reports the MAP (the best node and
+    its sub-cell quadratic refinement), the mean and covariance (from the marginals) and the misfit.  Vectorised,
+    no Python loop over nodes or outputs.
+    """
+
+    def __init__(self, model, lower, upper, n_points, diffusion, sampled=False):
         self.model = model
+        self.sampled = sampled  # True: scipy.ndimage.gaussian_filter's sampled kernel (its variance is short below a cell)
         self.axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(lower, upper, n_points)]
         self.spacing = (np.asarray(upper) - np.asarray(lower)) / (np.asarray(n_points) - 1)
         self.shape = tuple(int(n) for n in n_points)
         mesh = np.meshgrid(*self.axes, indexing="ij")
         self.nodes = np.stack([m.ravel() for m in mesh], axis=1)
-        self.pred = model.predict(self.nodes)
+        self.pred = model.predict(self.nodes)  # (G, K), once
+        self.white = {}  # whitener and whitened predictions (G, R) per set of reporting outputs
         self.walk = RandomWalk(np.asarray(diffusion))
+        self.cell = np.diag(0.5 * self.spacing)
         self.reset()
 
     def reset(self, prior=None):
         self.post = np.full(self.shape, 1.0 / np.prod(self.shape))
 
     def predict(self, dt, control=None):
-        prior = self.walk.propagate(self.post, self.spacing, dt)
+        sigma = self.walk.step(dt).diffusion_cells(self.spacing)
+        if self.sampled:
+            prior = gaussian_filter(self.post, sigma, mode="constant")
+        else:
+            prior = self.post
+            for axis, s in enumerate(sigma):
+                prior = diffuse_axis(prior, s, axis)  # scipy.ndimage.convolve1d, zero outside the grid
         self.post = prior / prior.sum()
 
     def update(self, z):
-        w = self.model.whitener(np.isfinite(z))
-        resid = self.pred @ w.T - w @ np.nan_to_num(z)
+        ok = np.isfinite(z)
+        key = ok.tobytes()
+        if key not in self.white:
+            w = self.model.whitener(ok)
+            self.white[key] = (w, self.pred @ w.T)
+        w, pw = self.white[key]
+        resid = pw - w @ np.where(ok, z, 0.0)
         chi2 = np.einsum("gr,gr->g", resid, resid)
         logpost = np.log(np.maximum(self.post.ravel(), 1e-300)) - 0.5 * chi2
         post = np.exp(logpost - logpost.max())
         self.post = (post / post.sum()).reshape(self.shape)
-        flat = self.post.ravel()
-        mean = flat @ self.nodes
-        dev = self.nodes - mean
-        idx = np.unravel_index(int(np.argmax(flat)), self.shape)
+        idx = np.unravel_index(int(np.argmax(post)), self.shape)
         node = np.array([ax[i] for ax, i in zip(self.axes, idx)])
-        mp = node + refine_peak(self.post, idx) * self.spacing
-        return FilterEstimate(map=mp, map_node=node, mean=mean, cov=(dev * flat[:, None]).T @ dev, misfit=float(chi2.min()),
-                              dof=int(w.shape[0]))
+        mean, cov = lattice_moments(self.post, self.axes)
+        return FilterEstimate(map=node + refine_peak(self.post, idx) * self.spacing, map_node=node, mean=mean, cov=cov,
+                              misfit=float(chi2.min()), dof=int(w.shape[0]))
 
     def posterior_points(self):
-        return PosteriorPoints(self.nodes, self.post.ravel(), np.diag(0.5 * self.spacing))
+        return PosteriorPoints(self.nodes, self.post.ravel(), self.cell)
 
 
 class _PlainModel(OfflineModel):
@@ -146,6 +168,44 @@ def table(label, model, kinds, seeds, duration=None, settings=None, seeds_for=No
                      float(np.mean(qr)), peak_memory(mdl), same))
         print(f"  done: {label}, {kind}: median {rows[-1][2]:.3f} ms, Ē {rows[-1][4]:.3f} %", file=sys.stderr, flush=True)
     return rows
+
+
+def head_to_head(model, seeds, duration=None, kind="grid"):
+    """The fair plain step and a filter, step by step on the same chapter-4 measurements, timed interleaved.
+
+    Returns ``(plain ms, filter ms, plain with gaussian_filter ms, samples, same MAP on every sample,
+    full-grid updates, largest outside-mass bound, CPU s, wall s)``: per-step medians over all seeds.
+    """
+    sc = model.scenario
+    m = sc.motion
+    lo, hi, n = model.filter_lower, model.filter_upper, model.filter_points
+    t_plain, t_fast, t_gauss, same, full, bound = [], [], [], True, 0, 0.0
+    cpu, wall = time.process_time(), time.perf_counter()
+    for seed in seeds:
+        run = simulate_estimation(model, rotation_of(sc), speed=m.speed_m_s, duration=duration or m.duration_s,
+                                  sample_rate=m.sample_rate_hz, rng=np.random.default_rng(seed), field_times=())
+        plain = PlainGrid(model.measurement, lo, hi, n, model.filter_diffusion)
+        gauss = PlainGrid(model.measurement, lo, hi, n, model.filter_diffusion, sampled=True)
+        fast = with_filter(model, kind).make_filter()
+        dt = 1.0 / m.sample_rate_hz
+        for k, z in enumerate(run.measurements):
+            steps = {}
+            for j in np.roll(np.arange(3), k):  # each in turn first: none gains from the others' cache traffic
+                filt = (plain, fast, gauss)[j]
+                tic = time.perf_counter()
+                if k:
+                    filt.predict(dt)
+                est = filt.update(z)
+                steps[j] = (time.perf_counter() - tic, est)
+            if k:
+                t_plain.append(steps[0][0])
+                t_fast.append(steps[1][0])
+                t_gauss.append(steps[2][0])
+            same &= bool(np.allclose(steps[1][1].map, steps[0][1].map, rtol=1e-9, atol=1e-12 * np.abs(steps[0][1].map).max()))
+            bound = max(bound, getattr(fast, "outside_bound_", 0.0))
+        full += getattr(fast, "full_updates_", 0)
+    med = [float(np.median(t)) * 1e3 for t in (t_plain, t_fast, t_gauss)]
+    return (*med, len(t_plain), same, full, bound, time.process_time() - cpu, time.perf_counter() - wall)
 
 
 def control_case(model, seed):

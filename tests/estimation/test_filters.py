@@ -20,6 +20,7 @@ from lateralline.estimation import (
     ExtendedKalmanFilter, GridBayesFilter, KalmanFilter, MovingGridFilter, ParticleFilter, RandomWalk, Static,
     UnscentedKalmanFilter,
 )
+from lateralline.estimation.lattice import refine_peak
 from lateralline.offline import build_model
 from lateralline.pod import percent_error
 from lateralline.sensors import NoiseModel, difference_matrix
@@ -318,8 +319,19 @@ def plain_point_mass(filt_shape, axes, pred_w, wz, prior):
     return (post / post.sum()).reshape(filt_shape)
 
 
+def _dense_map(post, axes, spacing):
+    idx = np.unravel_index(np.argmax(post), post.shape)
+    node = np.array([ax[i] for ax, i in zip(axes, idx)])
+    return node, node + refine_peak(post, idx) * spacing
+
+
 def test_windowed_dense_grid_gives_the_full_grid_map_on_the_chapter4_study(foil):
-    """The windowed grid against a plain full-grid filter step by step, fed the study's measurements."""
+    """The windowed grid against a plain full-grid filter step by step, fed the study's measurements.
+
+    On every sample: the same best node and MAP, the same posterior (to rounding: the windowed chi-square is
+    expanded as |pw|^2 - 2 pw.zw + |zw|^2), the dense grid's mass outside the box below 1e-12, the filter's own
+    bound on it below 1e-13, the misfit the smallest chi-square over the whole grid.
+    """
     sc = foil.scenario
     m = sc.motion
     run = simulate_estimation(foil, rotation_of(sc), speed=m.speed_m_s, duration=m.duration_s, sample_rate=m.sample_rate_hz,
@@ -329,7 +341,7 @@ def test_windowed_dense_grid_gives_the_full_grid_map_on_the_chapter4_study(foil)
     w = foil.measurement.whitener()
     pred_w = foil.measurement.predict(fast.nodes) @ w.T
     post = np.full(fast.shape_, 1.0 / fast.size_)
-    smallest = []
+    smallest, outside = [], []
     for k, z in enumerate(run.measurements):
         if k:
             fast.predict(0.05)
@@ -337,15 +349,52 @@ def test_windowed_dense_grid_gives_the_full_grid_map_on_the_chapter4_study(foil)
             post /= post.sum()
         est = fast.update(z)
         post = plain_point_mass(fast.shape_, fast.axes_, pred_w, w @ z, post)
-        idx = np.unravel_index(np.argmax(post), post.shape)
-        np.testing.assert_array_equal(est.map_node, [ax[i] for ax, i in zip(fast.axes_, idx)])
-        np.testing.assert_allclose(fast.posterior_, post, rtol=0, atol=1e-13 * post.max())
+        node, map_ = _dense_map(post, fast.axes_, fast.spacing_)
+        np.testing.assert_array_equal(est.map_node, node)
+        np.testing.assert_allclose(est.map, map_, rtol=1e-9, atol=1e-12 * np.abs(map_).max())
+        np.testing.assert_allclose(est.map, run.coeff_map[k], rtol=1e-12)  # the study's own filter: the same numbers
+        np.testing.assert_allclose(fast.posterior_, post, rtol=0, atol=1e-12 * post.max())
+        inside = np.zeros(fast.shape_, bool)
+        inside[fast.box_] = True
+        outside.append(post[~inside].sum())
+        assert fast.outside_bound_ < 1e-13
         chi2 = np.einsum("gr,gr->g", pred_w - w @ z, pred_w - w @ z).min()
-        assert est.misfit == pytest.approx(chi2, rel=1e-9)  # the float32 search finds the float64 best node
+        assert est.misfit == pytest.approx(chi2, rel=1e-9)
         smallest.append(np.prod([b.stop - b.start for b in fast.box_]) / fast.size_)
+    assert max(outside) < 1e-12
     # and it was worth it: after the first sample the box is a small part of the grid
     assert np.median(smallest) < 0.2
-    np.testing.assert_allclose(run.coeff_map[-1], est.map, rtol=1e-12)
+
+
+def test_windowed_grid_after_a_jump_of_the_flow(foil):
+    """The flow jumps to a library condition far from the posterior: the bound sees it (a whole-grid update).
+
+    The dense grid's posterior then travels to the new condition through its own tail, far below 1e-30 of
+    its maximum: with ``support = 1e-200`` the windowed grid keeps enough of it to give the dense grid's MAP
+    on every sample; the default 1e-30 lags behind it for a while (docs/performance.md gives the numbers).
+    """
+    from lateralline.estimation import GridBayesFilter
+
+    sc = foil.scenario
+    m = sc.motion
+    run = simulate_estimation(foil, rotation_of(sc), speed=m.speed_m_s, duration=2.0, sample_rate=m.sample_rate_hz,
+                              rng=np.random.default_rng(0))
+    far = foil.measurement.predict(foil.library_coefficients[0])  # the library's first condition, far from the run's
+    rng = np.random.default_rng(1)
+    zs = list(run.measurements) + [far + foil.measurement.observe(foil.noise.sample(np.zeros(foil.n_sensors), rng))
+                                   for _ in range(40)]
+    grids = [GridBayesFilter(foil.measurement, foil.filter_lower, foil.filter_upper, foil.filter_points,
+                             RandomWalk(foil.filter_diffusion), support=s) for s in (0.0, 1e-200, 1e-30)]
+    for k, z in enumerate(zs):
+        full = grids[2].full_updates_
+        if k:
+            for g in grids:
+                g.predict(0.05)
+        dense, deep, default = (g.update(z) for g in grids)
+        np.testing.assert_allclose(deep.map, dense.map, rtol=1e-9, atol=1e-12)
+        if k == len(run.measurements):
+            assert grids[2].full_updates_ == full + 1
+    assert [(b.start, b.stop) for b in grids[0].box_] == [(0, n) for n in grids[0].shape_]  # support 0: the whole grid
 
 
 # ============================================================== the chapter-4 study with every filter

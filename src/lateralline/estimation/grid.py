@@ -10,18 +10,36 @@ once per set of reporting sensors.
 What makes it fast, without changing its numbers: the posterior is kept
 exactly zero below ``support`` (1e-30) times its maximum, and every step
 works on the bounding box of what is left (plus the diffusion kernel's
-reach) instead of the whole grid.  A density that small moves no sum in
-float64 (each sum carries ~1e-16 relative rounding), so the estimates are
-those of the full grid to rounding.  The one case where the dropped tail
-could matter, a measurement whose likelihood is more than ~1e-260 times
-larger outside the box than anywhere inside it, is detected (the best
-chi-square over the whole grid is computed every update, it is the misfit
-anyway) and that update is then done on the whole grid.  The search for the
-best chi-square uses float32 whitened predictions (half the memory
-traffic); the misfit reported is recomputed in float64 at the node found.
+reach) instead of the whole grid: a few hundred cells of 151^2 at two
+modes.  The random-walk prediction on the box is one small banded matrix
+product per axis (the exact-variance discrete Gaussian kernel of
+:func:`~lateralline.estimation.transition.diffuse_axis`, as a matrix built
+once per time step).  What the box leaves out is bounded at every update:
+
+* the grid is cut into tiles (about sqrt(n) per axis); for each set of
+  reporting sensors the range of every whitened prediction over each tile
+  is stored, so ``lb_t = sum_r dist(W z_r, [min_t, max_t])^2`` is a lower
+  bound of the chi-square anywhere in tile ``t`` (a few hundred numbers);
+* ``B``, a bound on the density outside the box (relative to the kept
+  mass), is carried from step to step: a diffusion only averages (it
+  cannot raise the bound), an update multiplies it by the largest
+  likelihood outside the box over the kept evidence, and the cut adds
+  ``support`` times the maximum;
+* the mass outside the box is then at most ``n_out B max L_out / Z``; where
+  that could exceed 1e-13 of the kept mass (a measurement that the
+  posterior did not expect: the flow jumped), the update is done on the
+  whole grid (``full_updates_`` counts them).
+
+The misfit (the smallest chi-square over the whole grid) is exact too: the
+tiles outside the box whose bound is below the best chi-square inside it
+are searched cell by cell (usually none).  tests/estimation/test_filters.py
+runs the filter beside the dense grid and checks the same MAP on every
+sample and the dense mass outside the box below 1e-12.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -36,6 +54,7 @@ __all__ = ["GridBayesFilter", "check_bounds"]
 
 _FLOOR = 1e-300  # the prior's floor in log space
 _LOG_FLOOR = float(np.log(_FLOOR))
+_OUTSIDE = 1e-13  # the largest mass outside the box (relative to the kept mass) an update may leave out
 
 
 def check_bounds(model, lower, upper):
@@ -67,6 +86,13 @@ def check_bounds(model, lower, upper):
     return lower, upper
 
 
+
+
+def _tile_size(n):
+    """Nodes per tile along an axis of n nodes: about sqrt(n) tiles."""
+    return max(2, int(np.ceil(n / np.ceil(np.sqrt(n)))))
+
+
 class GridBayesFilter(RecursiveFilter):
     """Point-mass Bayesian filter on a regular coefficient grid.
 
@@ -87,7 +113,7 @@ class GridBayesFilter(RecursiveFilter):
         (0 keeps the whole grid every step).
     residuals : object, optional
         Likelihood of the squared whitened residual norms,
-        ``residuals.loglik(chi2, dof)`` (default
+        ``residuals.loglik(chi2, dof)``, decreasing in ``chi2`` (default
         :class:`~lateralline.estimation.health.GaussianResiduals`, eq. 2.10;
         :class:`~lateralline.estimation.health.StudentTResiduals` is robust to outliers).
 
@@ -108,6 +134,9 @@ class GridBayesFilter(RecursiveFilter):
         differences, all their pairs for eq. 2.11.
     full_updates_ : int
         Updates that had to use the whole grid since the last reset.
+    outside_bound_ : float
+        Bound on the mass outside the box that the last update left out,
+        relative to the mass kept (below 1e-13, or 0 after a whole-grid update).
     """
 
     def __init__(self, model: MeasurementModel, lower, upper, n_points, transition, support=1e-30, residuals=None):
@@ -131,8 +160,12 @@ class GridBayesFilter(RecursiveFilter):
         self._pred = model.predict(self._nodes)  # (G, K)
         self._cell = np.diag(0.5 * self.spacing_)
         self._full = tuple(slice(0, k) for k in self.shape_)
+        self._tile = [_tile_size(k) for k in self.shape_]
+        self._tiles = tuple(-(-k // t) for k, t in zip(self.shape_, self._tile))
+        self._others = [tuple(a for a in range(o) if a != axis) for axis in range(o)]
+        self._powers = [np.stack([np.ones(k), np.arange(k), np.arange(k) ** 2.0]) for k in self.shape_]  # (3, n) per axis
         self._cache = {}
-        self._reach = (None, None, None)
+        self._kernels = {}
         self.reset()
 
     @property
@@ -141,20 +174,20 @@ class GridBayesFilter(RecursiveFilter):
         return self._nodes
 
     # ------------------------------------------------------------ the box
-    def _box_of(self, density, region, relative):
-        """Bounding box (inside ``region``) of ``density[region] > relative * max``."""
-        sub = density[region]
-        keep = sub > relative * sub.max()
+    def _box_of(self, sub, region, threshold):
+        """Bounding box (inside ``region``, the part of the grid ``sub`` is) of ``sub > threshold``."""
+        keep = sub > threshold
         box = []
         for axis, sl in enumerate(region):
-            other = tuple(a for a in range(keep.ndim) if a != axis)
-            hit = np.flatnonzero(keep.any(axis=other) if other else keep)
+            hit = np.flatnonzero(keep.any(axis=self._others[axis]) if keep.ndim > 1 else keep)
             box.append(slice(sl.start + int(hit[0]), sl.start + int(hit[-1]) + 1))
         return tuple(box)
 
-    def _write(self, target, old, new, values):
-        """Zero ``target[old]``, then write ``values`` into ``target[new]``."""
-        target[old] = 0.0
+    @staticmethod
+    def _write(target, old, new, values):
+        """Zero ``target[old]`` (unless ``new`` covers it), then write ``values`` into ``target[new]``."""
+        if not all(n.start <= o.start and o.stop <= n.stop for o, n in zip(old, new)):
+            target[old] = 0.0
         target[new] = values
 
     def reset(self, prior=None):
@@ -169,6 +202,25 @@ class GridBayesFilter(RecursiveFilter):
         self.box_ = self._prior_box = self._box_of(self.posterior_, self._full, 0.0)  # where the prior is not zero
         self.misfit_, self.dof_ = float("nan"), 0
         self.full_updates_ = 0
+        self.outside_bound_ = 0.0
+        self._log_out = -np.inf  # log of a bound on the density outside the box (relative to the kept mass): zero there
+
+    # ------------------------------------------------------------ predict
+    def _diffusion(self, step):
+        """Per axis the diffusion as a banded matrix (None: no spread), its reach in cells and in tiles, cached per step."""
+        if step not in self._kernels:
+            if len(self._kernels) > 16:
+                self._kernels.clear()
+            mats, reach = [], []
+            for n, s in zip(self.shape_, step.diffusion_cells(self.spacing_)):
+                if s > 0:  # column j: the response to a unit mass at node j, exactly what diffuse_axis does
+                    mats.append(np.ascontiguousarray(diffuse_axis(np.eye(n), float(s), 0)))
+                    reach.append(discrete_gaussian_kernel(float(s)).size // 2 if 7.0 * s + 4.0 <= n - 1 else n - 1)
+                else:
+                    mats.append(None)
+                    reach.append(0)
+            self._kernels[step] = (mats, reach)
+        return self._kernels[step]
 
     def _propagate(self, step):
         """Propagate the posterior through ``step`` into the prior (normalised, returned), on the box (plus the kernel's reach) for a pure diffusion."""
@@ -177,20 +229,25 @@ class GridBayesFilter(RecursiveFilter):
             raise ConfigError(f"the transition model has {step.matrix.shape[0]} coefficients, the filter {o}")
         old = self._prior_box
         if step.is_identity and step.is_diagonal:
-            if self._reach[0] is not step:  # a transition model returns the same step for the same dt
-                sig = step.diffusion_cells(self.spacing_)
-                self._reach = (step, sig, [(discrete_gaussian_kernel(float(s)).size // 2 if s > 0 else 0) for s in sig])
-            sig, reach = self._reach[1:]
-            box = tuple(slice(max(0, b.start - r), min(n, b.stop + r)) for b, r, n in zip(self.box_, reach, self.shape_))
-            out = self.posterior_[box]
-            for axis, s in enumerate(sig):
-                out = diffuse_axis(out, s, axis)
-        else:
+            mats, reach = self._diffusion(step)
+            src = self.box_
+            box = tuple(slice(max(0, b.start - r), min(n, b.stop + r)) for b, r, n in zip(src, reach, self.shape_))
+            out = self.posterior_[src]
+            for axis, k in enumerate(mats):
+                if k is None:
+                    continue
+                k = k[box[axis], src[axis]]
+                if out.ndim == 2:
+                    out = k @ out if axis == 0 else out @ k.T
+                else:
+                    out = np.moveaxis(np.tensordot(k, out, axes=(1, axis)), 0, axis)
+        else:  # a moving density: the whole grid (the tail outside the box, below the bound, moves with it)
             box = self._full
             out = step.propagate(self.posterior_, self.spacing_, origin=self.lower_)
         total = out.sum()
         if total > 0:
-            out = out / total
+            out /= total
+            self._log_out -= math.log(total)  # outside the box the density is only averaged: the bound holds, renormalised
         else:
             box, out = self._full, np.full(self.shape_, 1.0 / self.size_)
         self._write(self.prior_, old, box, out)
@@ -198,59 +255,131 @@ class GridBayesFilter(RecursiveFilter):
         self._prior_box = self.box_ = box
         return self.prior_
 
+    # ------------------------------------------------------------ update
     def _whitened(self, available, w):
+        """Per sensor set: the whitened predictions (*shape, R), their squared norms (*shape), per tile their centre
+        and half-range (tiles..., R), and tile by tile the predictions (T, cells, R) and squared norms (T, cells)."""
         key = available.tobytes()
         if key not in self._cache:
-            pw = np.ascontiguousarray((self._pred @ w.T).T)  # (R, G)
-            half = 0.5 * np.einsum("rg,rg->g", pw, pw)
-            self._cache[key] = (pw.reshape((w.shape[0],) + self.shape_), pw.astype(np.float32), half.astype(np.float32))
+            r = w.shape[0]
+            pw = np.ascontiguousarray((self._pred @ w.T).reshape(self.shape_ + (r,)))
+            lo, hi = pw, pw
+            for axis, t in enumerate(self._tile):
+                lo = np.minimum.reduceat(lo, np.arange(0, self.shape_[axis], t), axis=axis)
+                hi = np.maximum.reduceat(hi, np.arange(0, self.shape_[axis], t), axis=axis)
+            padded = np.zeros(tuple(n * t for n, t in zip(self._tiles, self._tile)) + (r,))
+            padded[self._full] = pw
+            sq = np.full(padded.shape[:-1], 1e300)  # the padding: farther than any measurement
+            sq[self._full] = np.einsum("...r,...r->...", pw, pw)
+            o = len(self.shape_)
+            order = tuple(range(0, 2 * o, 2)) + tuple(range(1, 2 * o, 2))
+            split = sum(((n, t) for n, t in zip(self._tiles, self._tile)), ())
+            cells = int(np.prod(self._tile))
+            by_tile = np.ascontiguousarray(padded.reshape(split + (r,)).transpose(order + (2 * o,))).reshape(-1, cells, r)
+            sq_tile = np.ascontiguousarray(sq.reshape(split).transpose(order)).reshape(-1, cells)
+            self._cache[key] = (pw, sq[self._full].copy(), 0.5 * (lo + hi), 0.5 * (hi - lo), by_tile, sq_tile)
         return self._cache[key]
 
+    def _aligned(self, box):
+        """The box rounded out to whole tiles: its cells and its tiles (tuples of slices)."""
+        tiles = tuple(slice(b.start // t, -(-b.stop // t)) for b, t in zip(box, self._tile))
+        cells = tuple(slice(tl.start * t, min(n, tl.stop * t)) for tl, t, n in zip(tiles, self._tile, self.shape_))
+        return cells, tiles
+
+    def _outside(self, centre, half, zw, tiles):
+        """Lower bound of the chi-square in each tile, shape (tiles...), +inf on ``tiles`` (those computed exactly)."""
+        gap = np.abs(centre - zw)
+        gap -= half
+        np.maximum(gap, 0.0, out=gap)
+        lb = np.einsum("...r,...r->...", gap, gap)
+        lb[tiles] = np.inf
+        return lb
+
+    @staticmethod
+    def _chi2(pw, sq, zw):
+        """``|pw - zw|^2`` over the last axis, as ``|pw|^2 - 2 pw.zw + |zw|^2`` (one matrix-vector product)."""
+        chi2 = pw @ zw
+        chi2 *= -2.0
+        chi2 += sq
+        chi2 += float(zw @ zw)
+        return chi2
+
+    def _search(self, by_tile, sq_tile, zw, lb, best):
+        """The smallest chi-square over the cells of the tiles whose bound is below ``best`` (and ``best``)."""
+        tiles = np.flatnonzero(lb < best)
+        if tiles.size == 0:
+            return best
+        return min(best, float(self._chi2(by_tile[tiles], sq_tile[tiles], zw).min()))
+
     def _assimilate(self, w, zw, available):
-        """Multiply the prior by the likelihood on its box (the whole grid when the box could miss the peak); returns the misfit."""
-        pw, pw32, half32 = self._whitened(available, w)
-        # the best node over the whole grid: max of zw.pw - |pw|^2/2 in float32, its chi-square in float64
-        best = int(np.argmax(zw.astype(np.float32) @ pw32 - half32))
-        r = pw.reshape(zw.size, -1)[:, best] - zw
-        misfit = float(r @ r)
+        """Multiply the prior by the likelihood on its box (the whole grid when the box could miss mass); returns the misfit."""
+        pw, sq, centre, half, by_tile, sq_tile = self._whitened(available, w)
         box = self._prior_box
-        for attempt in range(2):
-            chi2 = None
-            for k in range(zw.size):  # the squared whitened residual, one output at a time over the box
-                d = pw[(k,) + box] - zw[k]
-                d *= d
-                chi2 = d if chi2 is None else np.add(chi2, d, out=chi2)
+        while True:
+            # the chi-square on the box rounded out to whole tiles: the misfit then needs no partial tile
+            cells, tiles = self._aligned(box)
+            aligned = self._chi2(pw[cells], sq[cells], zw)
+            chi2 = aligned[tuple(slice(b.start - c.start, b.stop - c.start) for b, c in zip(box, cells))]
             logpost = np.log(np.maximum(self.prior_[box], _FLOOR))
             logpost += self.residuals.loglik(chi2, zw.size)
-            peak = logpost.max()
-            outside = self.size_ - logpost.size
-            # a node outside the box holds the floor prior and at most the likelihood of the misfit (+1: the float32 search)
-            best_loglik = float(self.residuals.loglik(np.array([misfit]), zw.size)[0])
-            if outside == 0 or np.log(outside) + _LOG_FLOOR + best_loglik + 1.0 - peak < np.log(1e-18):
+            peak = float(logpost.max())
+            logpost -= peak
+            post = np.exp(logpost, out=logpost)
+            total = float(post.sum())
+            log_z = peak + math.log(total)  # the log of the kept mass times the likelihood
+            best = float(aligned.min())
+            if box == self._full:
+                lb, log_out = None, -np.inf
+                break
+            lb = self._outside(centre, half, zw, tiles)
+            # outside: at most the bound (or the prior's floor) times the best likelihood there (the ring of the
+            # rounded box included: its chi-square is at least the best of the rounded box)
+            worst = self.residuals.loglik(min(best, float(lb.min())), zw.size)
+            log_out = max(self._log_out, _LOG_FLOOR) + float(worst) - log_z
+            self.outside_bound_ = (self.size_ - post.size) * math.exp(min(log_out, 700.0))
+            if self.outside_bound_ < _OUTSIDE:
                 break
             box = self._full
             self.full_updates_ += 1
-        logpost -= peak
-        post = np.exp(logpost, out=logpost)
-        post /= post.sum()
+        post /= total
+        if lb is None:
+            self.outside_bound_ = 0.0
+        else:
+            best = self._search(by_tile, sq_tile, zw, lb, best)
         self._write(self.posterior_, self.box_, box, post)
-        self.box_ = self._box_of(self.posterior_, box, self.support) if self.support > 0 else box
-        if self.box_ != box:  # drop what lies below the support in the margin of the box
+        self._log_out = log_out
+        self.box_ = self._box_of(post, box, self.support / total) if self.support > 0 else box  # the maximum is 1 / total
+        if self.box_ != box:  # drop what lies below the support in the margin of the box, and bound it
             keep = self.posterior_[self.box_].copy()
-            self._write(self.posterior_, box, self.box_, keep)
-        return misfit
+            self.posterior_[box] = 0.0
+            self.posterior_[self.box_] = keep
+            self._log_out = max(self._log_out, math.log(self.support / total))
+        return best
 
+    # ------------------------------------------------------------ summary
     def _summary(self):
         """The best node refined by a quadratic, the best node, the moments over the box; on the boundary: the best node on the grid's edge."""
         box = self.box_
         sub = self.posterior_[box]
         local = np.unravel_index(int(np.argmax(sub)), sub.shape)
         idx = tuple(int(i) + b.start for i, b in zip(local, box))
-        mean, cov = lattice_moments(sub, [ax[b] for ax, b in zip(self.axes_, box)])
+        mean, cov = self._moments(sub, box)
         node = np.array([ax[i] for ax, i in zip(self.axes_, idx)])
         refined = node + refine_peak(self.posterior_, idx) * self.spacing_
         edge = any(i in (0, n - 1) for i, n in zip(idx, self.shape_))
         return refined, node, mean, cov, edge
+
+    def _moments(self, sub, box):
+        """Mean and covariance of the posterior on ``box`` (``sub``): for two coefficients from its 3 x 3 power moments
+        in cells from the box's corner (two small products), else :func:`~lateralline.estimation.lattice.lattice_moments`."""
+        if sub.ndim != 2:
+            return lattice_moments(sub, [ax[b] for ax, b in zip(self.axes_, box)])
+        m = (self._powers[0][:, : sub.shape[0]] @ sub @ self._powers[1][:, : sub.shape[1]].T).tolist()
+        k0, k1 = m[1][0], m[0][1]
+        h0, h1 = self.spacing_.tolist()
+        mean = np.array([self.axes_[0][box[0].start] + h0 * k0, self.axes_[1][box[1].start] + h1 * k1])
+        c01 = (m[1][1] - k0 * k1) * h0 * h1
+        return mean, np.array([[(m[2][0] - k0 * k0) * h0 * h0, c01], [c01, (m[0][2] - k1 * k1) * h1 * h1]])
 
     def posterior_points(self):
         """The grid nodes (the same array every call), their probabilities and the cell half-widths.

@@ -42,6 +42,8 @@ def refine_peak(density, idx):
     window = density[tuple(slice(i - 1, i + 2) for i in idx)]
     logp = np.log(np.maximum(window.reshape(-1), 1e-300))
     coef = pinv @ logp  # the least-squares quadratic (the design has full column rank)
+    if o <= 2:  # the same test and step in closed form (no LAPACK call for a 1 x 1 or 2 x 2 system)
+        return _small_step(coef.tolist(), o)
     grad = coef[1 : 1 + o]
     hess = np.zeros((o, o))
     hess[iu] = coef[1 + o :]
@@ -54,6 +56,18 @@ def refine_peak(density, idx):
     except np.linalg.LinAlgError:
         pass
     return np.zeros(o)
+
+
+def _small_step(coef, o):
+    """The Newton step of a 1-D or 2-D quadratic ``coef`` (constant, gradient, upper Hessian terms), or zeros."""
+    if o == 1:
+        h = 2.0 * coef[2]
+        step = [-coef[1] / h] if h < 0 else [0.0]
+    else:
+        g0, g1, h00, h01, h11 = coef[1], coef[2], 2.0 * coef[3], coef[4], 2.0 * coef[5]
+        det = h00 * h11 - h01 * h01
+        step = [-(h11 * g0 - h01 * g1) / det, -(h00 * g1 - h01 * g0) / det] if h00 < 0 and det > 0 else [0.0, 0.0]
+    return np.array(step) if all(abs(v) <= 1.0 for v in step) else np.zeros(o)
 
 
 def weighted_moments(points, weights):
