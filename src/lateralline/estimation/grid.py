@@ -10,31 +10,32 @@ once per set of reporting sensors.
 What makes it fast, without changing its numbers: the posterior is kept
 exactly zero below ``support`` (1e-30) times its maximum, and every step
 works on the bounding box of what is left (plus the diffusion kernel's
-reach) instead of the whole grid: a few hundred cells of 151^2 at two
-modes.  The random-walk prediction on the box is one small banded matrix
-product per axis (the exact-variance discrete Gaussian kernel of
-:func:`~lateralline.estimation.transition.diffuse_axis`, as a matrix built
-once per time step).  What the box leaves out is bounded at every update:
+reach) instead of the whole grid: a few hundred to two thousand cells of
+151^2 at two modes.  The random-walk prediction on the box is one small
+banded matrix product per axis (the exact-variance discrete Gaussian kernel
+of :func:`~lateralline.estimation.transition.diffuse_axis`, as a matrix built
+once per time step).  The misfit, the smallest chi-square over the whole
+grid, is the squared distance from the whitened measurement to the nearest
+whitened prediction: one exact k-d tree query (a tree per set of reporting
+sensors, built once).  What the box leaves out is bounded at every update:
 
-* the grid is cut into tiles (about sqrt(n) per axis); for each set of
-  reporting sensors the range of every whitened prediction over each tile
-  is stored, so ``lb_t = sum_r dist(W z_r, [min_t, max_t])^2`` is a lower
-  bound of the chi-square anywhere in tile ``t`` (a few hundred numbers);
-* ``B``, a bound on the density outside the box (relative to the kept
-  mass), is carried from step to step: a diffusion only averages (it
-  cannot raise the bound), an update multiplies it by the largest
-  likelihood outside the box over the kept evidence, and the cut adds
-  ``support`` times the maximum;
-* the mass outside the box is then at most ``n_out B max L_out / Z``; where
-  that could exceed 1e-13 of the kept mass (a measurement that the
-  posterior did not expect: the flow jumped), the update is done on the
-  whole grid (``full_updates_`` counts them).
+* ``B``, a bound on the density outside the box relative to the kept mass,
+  is carried from step to step: a diffusion only averages (it cannot raise
+  the bound, the box grows by the kernel's reach), an update multiplies it
+  by the largest likelihood anywhere (that of the misfit) over the kept
+  evidence, and the cut adds ``support`` times the maximum;
+* the mass outside the box is then at most ``n_out B max L / Z``; where that
+  could exceed 1e-13 of the kept mass (a measurement that the posterior did
+  not expect: the flow jumped), the update is done on the whole grid
+  (``full_updates_`` counts them, ``outside_bound_`` is the bound).
 
-The misfit (the smallest chi-square over the whole grid) is exact too: the
-tiles outside the box whose bound is below the best chi-square inside it
-are searched cell by cell (usually none).  tests/estimation/test_filters.py
-runs the filter beside the dense grid and checks the same MAP on every
-sample and the dense mass outside the box below 1e-12.
+tests/estimation/test_filters.py runs the filter beside the dense grid on
+the chapter-4 study and checks the same MAP and posterior on every sample
+and the dense grid's mass outside the box below 1e-12.  After a jump of the
+flow the dense grid's posterior travels through its own tail, far below
+1e-30 of its maximum: ``support = 1e-200`` keeps enough of it for the same
+MAP on every sample (tested), the default lags for a while (measured in
+docs/performance.md).
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
@@ -86,11 +88,6 @@ def check_bounds(model, lower, upper):
     return lower, upper
 
 
-
-
-def _tile_size(n):
-    """Nodes per tile along an axis of n nodes: about sqrt(n) tiles."""
-    return max(2, int(np.ceil(n / np.ceil(np.sqrt(n)))))
 
 
 class GridBayesFilter(RecursiveFilter):
@@ -160,8 +157,6 @@ class GridBayesFilter(RecursiveFilter):
         self._pred = model.predict(self._nodes)  # (G, K)
         self._cell = np.diag(0.5 * self.spacing_)
         self._full = tuple(slice(0, k) for k in self.shape_)
-        self._tile = [_tile_size(k) for k in self.shape_]
-        self._tiles = tuple(-(-k // t) for k, t in zip(self.shape_, self._tile))
         self._others = [tuple(a for a in range(o) if a != axis) for axis in range(o)]
         self._powers = [np.stack([np.ones(k), np.arange(k), np.arange(k) ** 2.0]) for k in self.shape_]  # (3, n) per axis
         self._cache = {}
@@ -207,7 +202,7 @@ class GridBayesFilter(RecursiveFilter):
 
     # ------------------------------------------------------------ predict
     def _diffusion(self, step):
-        """Per axis the diffusion as a banded matrix (None: no spread), its reach in cells and in tiles, cached per step."""
+        """Per axis the diffusion as a banded matrix (None: no spread) and its reach in cells, cached per step."""
         if step not in self._kernels:
             if len(self._kernels) > 16:
                 self._kernels.clear()
@@ -257,43 +252,12 @@ class GridBayesFilter(RecursiveFilter):
 
     # ------------------------------------------------------------ update
     def _whitened(self, available, w):
-        """Per sensor set: the whitened predictions (*shape, R), their squared norms (*shape), per tile their centre
-        and half-range (tiles..., R), and tile by tile the predictions (T, cells, R) and squared norms (T, cells)."""
+        """Per sensor set: the whitened predictions (*shape, R), their squared norms (*shape) and a k-d tree of them."""
         key = available.tobytes()
         if key not in self._cache:
-            r = w.shape[0]
-            pw = np.ascontiguousarray((self._pred @ w.T).reshape(self.shape_ + (r,)))
-            lo, hi = pw, pw
-            for axis, t in enumerate(self._tile):
-                lo = np.minimum.reduceat(lo, np.arange(0, self.shape_[axis], t), axis=axis)
-                hi = np.maximum.reduceat(hi, np.arange(0, self.shape_[axis], t), axis=axis)
-            padded = np.zeros(tuple(n * t for n, t in zip(self._tiles, self._tile)) + (r,))
-            padded[self._full] = pw
-            sq = np.full(padded.shape[:-1], 1e300)  # the padding: farther than any measurement
-            sq[self._full] = np.einsum("...r,...r->...", pw, pw)
-            o = len(self.shape_)
-            order = tuple(range(0, 2 * o, 2)) + tuple(range(1, 2 * o, 2))
-            split = sum(((n, t) for n, t in zip(self._tiles, self._tile)), ())
-            cells = int(np.prod(self._tile))
-            by_tile = np.ascontiguousarray(padded.reshape(split + (r,)).transpose(order + (2 * o,))).reshape(-1, cells, r)
-            sq_tile = np.ascontiguousarray(sq.reshape(split).transpose(order)).reshape(-1, cells)
-            self._cache[key] = (pw, sq[self._full].copy(), 0.5 * (lo + hi), 0.5 * (hi - lo), by_tile, sq_tile)
+            pw = (self._pred @ w.T).reshape(self.shape_ + (w.shape[0],))
+            self._cache[key] = (pw, np.einsum("...r,...r->...", pw, pw), cKDTree(pw.reshape(-1, w.shape[0])))
         return self._cache[key]
-
-    def _aligned(self, box):
-        """The box rounded out to whole tiles: its cells and its tiles (tuples of slices)."""
-        tiles = tuple(slice(b.start // t, -(-b.stop // t)) for b, t in zip(box, self._tile))
-        cells = tuple(slice(tl.start * t, min(n, tl.stop * t)) for tl, t, n in zip(tiles, self._tile, self.shape_))
-        return cells, tiles
-
-    def _outside(self, centre, half, zw, tiles):
-        """Lower bound of the chi-square in each tile, shape (tiles...), +inf on ``tiles`` (those computed exactly)."""
-        gap = np.abs(centre - zw)
-        gap -= half
-        np.maximum(gap, 0.0, out=gap)
-        lb = np.einsum("...r,...r->...", gap, gap)
-        lb[tiles] = np.inf
-        return lb
 
     @staticmethod
     def _chi2(pw, sq, zw):
@@ -304,48 +268,31 @@ class GridBayesFilter(RecursiveFilter):
         chi2 += float(zw @ zw)
         return chi2
 
-    def _search(self, by_tile, sq_tile, zw, lb, best):
-        """The smallest chi-square over the cells of the tiles whose bound is below ``best`` (and ``best``)."""
-        tiles = np.flatnonzero(lb < best)
-        if tiles.size == 0:
-            return best
-        return min(best, float(self._chi2(by_tile[tiles], sq_tile[tiles], zw).min()))
-
     def _assimilate(self, w, zw, available):
         """Multiply the prior by the likelihood on its box (the whole grid when the box could miss mass); returns the misfit."""
-        pw, sq, centre, half, by_tile, sq_tile = self._whitened(available, w)
+        pw, sq, tree = self._whitened(available, w)
+        misfit = float(tree.query(zw)[0]) ** 2  # the nearest whitened prediction over the whole grid
         box = self._prior_box
         while True:
-            # the chi-square on the box rounded out to whole tiles: the misfit then needs no partial tile
-            cells, tiles = self._aligned(box)
-            aligned = self._chi2(pw[cells], sq[cells], zw)
-            chi2 = aligned[tuple(slice(b.start - c.start, b.stop - c.start) for b, c in zip(box, cells))]
+            chi2 = self._chi2(pw[box], sq[box], zw)
             logpost = np.log(np.maximum(self.prior_[box], _FLOOR))
             logpost += self.residuals.loglik(chi2, zw.size)
             peak = float(logpost.max())
             logpost -= peak
             post = np.exp(logpost, out=logpost)
             total = float(post.sum())
-            log_z = peak + math.log(total)  # the log of the kept mass times the likelihood
-            best = float(aligned.min())
             if box == self._full:
-                lb, log_out = None, -np.inf
+                log_out = -np.inf
+                self.outside_bound_ = 0.0
                 break
-            lb = self._outside(centre, half, zw, tiles)
-            # outside: at most the bound (or the prior's floor) times the best likelihood there (the ring of the
-            # rounded box included: its chi-square is at least the best of the rounded box)
-            worst = self.residuals.loglik(min(best, float(lb.min())), zw.size)
-            log_out = max(self._log_out, _LOG_FLOOR) + float(worst) - log_z
+            # outside the box: at most the carried bound (or the prior's floor) times the best likelihood anywhere
+            log_out = max(self._log_out, _LOG_FLOOR) + float(self.residuals.loglik(misfit, zw.size)) - peak - math.log(total)
             self.outside_bound_ = (self.size_ - post.size) * math.exp(min(log_out, 700.0))
             if self.outside_bound_ < _OUTSIDE:
                 break
             box = self._full
             self.full_updates_ += 1
         post /= total
-        if lb is None:
-            self.outside_bound_ = 0.0
-        else:
-            best = self._search(by_tile, sq_tile, zw, lb, best)
         self._write(self.posterior_, self.box_, box, post)
         self._log_out = log_out
         self.box_ = self._box_of(post, box, self.support / total) if self.support > 0 else box  # the maximum is 1 / total
@@ -354,7 +301,7 @@ class GridBayesFilter(RecursiveFilter):
             self.posterior_[box] = 0.0
             self.posterior_[self.box_] = keep
             self._log_out = max(self._log_out, math.log(self.support / total))
-        return best
+        return min(misfit, float(chi2.min()))
 
     # ------------------------------------------------------------ summary
     def _summary(self):
