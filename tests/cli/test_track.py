@@ -119,7 +119,7 @@ def test_estimator_api_and_missing_readings(study, model_path, scenario):
     filt.reset(before)
     filt.predict(run.times[5] - run.times[4])
     z = np.array([p[i] - p[j] for i, j in lateralline.sensors.pair_indices(4)])
-    np.testing.assert_array_equal(filt.update(z).map, e_nan.coefficients)
+    np.testing.assert_allclose(filt.update(z).map, e_nan.coefficients, rtol=1e-12)  # reset renormalises: rounding
     replay = Estimator(est.model)  # the same first five samples, then a zero reading instead of the missing one
     for k in range(5):
         replay.update(run.times[k], run.pressures[k])
