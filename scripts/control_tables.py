@@ -18,7 +18,7 @@ from lateralline.studies import run_control_study, run_estimation_study, run_map
 from pages import page, record, start
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
-SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.grid_points=31", "filter.diffusion=[0.002,0.04,0.04,0.04]"]
+SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.kind='grid'", "filter.grid_points=31", "filter.diffusion=[0.002,0.04,0.04,0.04]"]
 
 
 def mapping_tables():

@@ -99,8 +99,8 @@ def sweeps():
         ("joukowski", ["filter.likelihood=independent"], "thesis likelihood (pairs independent)"),
         ("joukowski", ["pod.formulation=speed", "pod.n_modes=1"], "`speed`, 1 mode"),
         ("joukowski", ["pod.formulation=speed", "pod.n_modes=2"], "`speed`, 2 modes"),
-        ("joukowski", ["pod.formulation=speed", "pod.n_modes=3", "filter.grid_points=61"], "`speed`, 3 modes (61³ grid)"),
-        ("joukowski", ["pod.formulation=speed", "pod.n_modes=4", "filter.grid_points=31"], "`speed`, 4 modes (31⁴ grid)"),
+        ("joukowski", ["pod.formulation=speed", "pod.n_modes=3", "filter.kind=grid", "filter.grid_points=61"], "`speed`, 3 modes (61³ grid)"),
+        ("joukowski", ["pod.formulation=speed", "pod.n_modes=4", "filter.kind=grid", "filter.grid_points=31"], "`speed`, 4 modes (31⁴ grid)"),
     ]
     for kind, ov, label in rows:
         run = run_estimation_study(load_scenario(kind, ov)).run
@@ -165,7 +165,7 @@ def placement_tables():
         cell = lambda e: f"{e[0]:g}° / {e[1]:g}° ({e[2]:.6f})"  # noqa: E731
         print(f"| {frac:g} | {cell(nom.best['I1'])} | {cell(nom.best['log_trace_inv'])} | {cell(env.best['I2'])} |")
 
-    sp = run_placement_study(load_scenario("joukowski", ["pod.formulation=speed", "pod.n_modes=4", "placement.mc_seeds=0"]))
+    sp = run_placement_study(load_scenario("joukowski", ["pod.formulation=speed", "pod.n_modes=4", "filter.kind=grid", "placement.mc_seeds=0"]))
     start("placement-speed")
     print("\n`speed` formulation, 4 modes (the thesis' reading), best placements:\n")
     print("| index | " + " | ".join(sp.sweeps) + " |")

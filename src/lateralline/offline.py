@@ -23,7 +23,7 @@ from .flow.snapshots import FieldGrid, SnapshotSet, default_field_grid, generate
 from .io.netcdf import load_mapping
 from .io.readers import read_library
 from .pod import POD
-from .scenario import Scenario, read_scenario
+from .scenario import Scenario, filter_kind, read_scenario
 from .sensors import NoiseModel, PressureDifferences, SensorLayout
 from .version import __version__
 
@@ -59,7 +59,7 @@ def load_scenario(source="joukowski", overrides=()):
 
 
 def resolve_scenario(sc: Scenario) -> Scenario:
-    """Fill in the settings left NaN to derive them from the body.
+    """Fill in the settings left NaN to derive them from the body, and ``filter.kind = "auto"`` from the mode count.
 
     The field grid's extent defaults to ``[-L, L] x [-L/2, L/2]`` around a
     foil and ``[-2D, 2D] x [-D, D]`` around a blunt body
@@ -72,11 +72,15 @@ def resolve_scenario(sc: Scenario) -> Scenario:
     sc : Scenario
         A scenario from :func:`~lateralline.scenario.read_scenario`.
 
+    The filter of ``"auto"`` is :func:`lateralline.scenario.filter_kind`'s.
+
     Returns
     -------
     Scenario
         ``sc`` itself if nothing is left to derive.
     """
+    if sc.filter.kind == "auto":
+        sc = replace(sc, filter=replace(sc.filter, kind=filter_kind("auto", sc.pod.n_modes)[0]))
     f, c = sc.field, sc.control
     derive_field = any(v != v for v in (f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m))  # NaN: derive
     derive_inertia = c.inertia_kg_m2 != c.inertia_kg_m2

@@ -30,7 +30,12 @@ def test_config_show_round_trips(tmp_path):
     assert sc.body.kind == "circle" and sc.sensors.noise_fraction == 0.05 and sc.pod.n_modes == 3
     # the circle's derived field grid is +-2 D by +-D
     assert sc.field.x_max_m == pytest.approx(2 * 0.058) and sc.field.y_min_m == pytest.approx(-0.058)
-    assert scenario_to_toml(sc).replace('name = "s"', 'name = "circle"') == res.output
+    # filter.kind was not given: the model chose it, and the line says so (a TOML comment: the file loads the same)
+    note = "  # filter.kind not set: the particle filter at 3 modes (the grid is not real-time there)"
+    assert sc.filter.kind == "particle" and note in res.output
+    assert scenario_to_toml(sc).replace('name = "s"', 'name = "circle"') == res.output.replace(note, "")
+    explicit = invoke("config", "show", "circle", "--set", "pod.n_modes=3", "--set", "filter.kind=grid")
+    assert 'kind = "grid"\n' in explicit.output and "not set" not in explicit.output  # the user's choice wins
 
 
 def test_override_types_and_unknown_keys():
@@ -101,7 +106,7 @@ def test_pod_json_formulations():
         (["pod", "joukowski", "--set", "field.x_min_m=-0.01", "--set", "field.x_max_m=0.01",
           "--set", "field.y_min_m=-0.001", "--set", "field.y_max_m=0.001"], "no fluid points"),
         (["estimate", "nosuch"], "neither a built-in"),
-        (["estimate", "joukowski", "--set", "pod.formulation=speed", "--set", "pod.n_modes=4"], r"151\^4 .* too large"),
+        (["estimate", "joukowski", "--set", "pod.formulation=speed", "--set", "pod.n_modes=4", "--set", "filter.kind=grid"], r"151\^4 .* too large"),
         (["estimate", "joukowski", "--set", "pod.n_modes=3"], "2 modes with non-zero energy"),
         (["estimate", "joukowski", "--set", "motion.speed_m_s=0.6"], "outside the library range"),
         (["estimate", "joukowski", "--set", "motion.amplitude_deg=40"], r"sweeps alpha over \[-40, 40\] deg"),

@@ -26,11 +26,26 @@ def config_show(
 ):
     """Print the fully resolved scenario as TOML."""
     from ..offline import load_scenario
-    from ..scenario import scenario_to_toml
+    from ..scenario import read_scenario, scenario_to_toml
 
-    text = scenario_to_toml(load_scenario(scenario, set_))
+    sc = load_scenario(scenario, set_)
+    text = _note_filter_choice(scenario_to_toml(sc), read_scenario(scenario, set_).filter.kind, sc.pod.n_modes)
     _check_stdout()
     typer.echo(text, nl=False)
+
+
+def _note_filter_choice(text, setting, n_modes):
+    """The TOML text with the reason for ``filter.kind`` on its line when the model chose it (``"auto"``)."""
+    from ..scenario import filter_kind
+
+    kind, reason = filter_kind(setting, n_modes)
+    if not reason:
+        return text
+    lines = text.split("\n")
+    start = lines.index("[filter]")
+    at = next(i for i in range(start + 1, len(lines)) if lines[i].startswith("kind = "))
+    lines[at] += f"  # {reason}"
+    return "\n".join(lines)
 
 
 @app.command()
@@ -66,7 +81,10 @@ def build(
     from ..io.model_file import is_model_file, load_model, save_model
     from ..offline import build_model, load_scenario
 
+    from ..scenario import filter_kind, read_scenario
+
     sc = load_scenario(scenario, set_)
+    chosen = filter_kind(read_scenario(scenario, set_).filter.kind, sc.pod.n_modes)[1]
     check_output_file(out, is_model_file, "a lateralline model file", force, "--out", scenario_inputs(scenario, sc))
     _check_stdout()
     tic = time.perf_counter()
@@ -84,11 +102,12 @@ def build(
         "formulation": sc.pod.formulation, "n_modes": model.n_modes, "energy_fraction": energy,
         "n_sensors": model.n_sensors, "sensor_xy_m": [[float(z.real), float(z.imag)] for z in model.layout.z],
         "noise_pa": model.noise.sigma.tolist(), "filter_points": model.filter_points.tolist(),
-        "filter_kind": sc.filter.kind, "filter_motion": sc.filter.motion,
+        "filter_kind": sc.filter.kind, "filter_kind_reason": chosen, "filter_motion": sc.filter.motion,
         "mapping": model.mapping.kind, "mapping_errors": errors, "lateralline_version": model.version,
     }
     filt = f"filter grid {' x '.join(str(n) for n in model.filter_points)}" if sc.filter.kind == "grid" else f"{sc.filter.kind} filter"
     filt += "" if sc.filter.motion == "random_walk" else f" ({sc.filter.motion} motion)"
+    filt += f" ({chosen})" if chosen else ""
     lines = [
         f"{sc.name}: {sc.pod.formulation} POD of {model.library_alpha.size} snapshots, {model.n_modes} modes "
         f"({energy * 100:.6g} % of the energy), {model.n_sensors} sensors, noise {model.noise.sigma[0]:.3g} Pa, "

@@ -14,7 +14,7 @@ import numpy as np
 from ..bodies import Body
 from ..flow.snapshots import SnapshotSet
 from ..pod import POD
-from ..scenario import Scenario
+from ..scenario import Scenario, filter_kind
 from ..errors import ConfigError
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from .dynamics import KnownRotation
@@ -180,11 +180,13 @@ class OfflineModel:
         Returns
         -------
         Filter
-            The dense :class:`~lateralline.estimation.GridBayesFilter` over
-            the stored grid by default, with its prior (uniform over the
-            stored bounds).
+            By default (``"auto"``, :func:`lateralline.scenario.filter_kind`)
+            the windowed exact :class:`~lateralline.estimation.GridBayesFilter`
+            over the stored grid at 1-2 modes, the particle filter at more,
+            with its prior (uniform over the stored bounds).
         """
-        return make_filter(self.scenario.filter.kind, self.measurement, self.filter_lower, self.filter_upper, self.filter_points,
+        kind = filter_kind(self.scenario.filter.kind, self.n_modes)[0]  # "auto" if the scenario was not resolved
+        return make_filter(kind, self.measurement, self.filter_lower, self.filter_upper, self.filter_points,
                            self.make_transition(), self.scenario.filter, self.branch, residuals_of(self.scenario.health))
 
     def make_parameters(self, filt=None):

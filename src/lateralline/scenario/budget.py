@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import ConfigError
+from .sections import filter_kind
 
 __all__ = ["Cost", "estimate_cost", "check_budget"]
 
@@ -71,9 +72,10 @@ def _sensors(sc):
 def _hypotheses(sc):
     """How many points the filter of ``filter.kind`` evaluates per update (its largest set)."""
     fs, o = sc.filter, sc.pod.n_modes
-    if fs.kind in ("grid", "moving_grid"):  # the moving grid's first update is on the dense lattice
+    kind = filter_kind(fs.kind, o)[0]
+    if kind in ("grid", "moving_grid"):  # the moving grid's first update is on the dense lattice
         return math.inf if o * math.log10(max(fs.grid_points, 1)) > 300 else float(fs.grid_points) ** o
-    if fs.kind == "particle":
+    if kind == "particle":
         return 20.0 * fs.particles  # the first, broad update uses a cloud 20 times larger
     return 2.0 * o + 1.0  # the Gaussian filters: sigma points
 

@@ -12,7 +12,7 @@ import dataclasses
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 
-__all__ = ["Scenario", "SECTIONS", "BUILTIN", "LIST_ELEMENTS", "CHOICES"]
+__all__ = ["Scenario", "SECTIONS", "BUILTIN", "LIST_ELEMENTS", "CHOICES", "filter_kind"]
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,7 @@ class SensorsSection:
 class FilterSection:
     """The recursive Bayesian filter over the POD coefficients."""
 
-    kind: str = "grid"  #: "grid" (dense, the thesis'), "moving_grid" (point mass following the posterior), "particle", "ukf", "ekf" or "kalman" (linear models)
+    kind: str = "auto"  #: "auto" (by the mode count: "grid" at 1-2 modes, "particle" at more), "grid" (dense, the thesis'), "moving_grid" (point mass following the posterior), "particle", "ukf", "ekf" or "kalman" (linear models)
     grid_points: int = 151  #: nodes per coefficient of the dense grid, and of the first update of the moving grid (4 modes: use ~31)
     margin: float = 0.10  #: grid extends this fraction of the library range beyond it
     diffusion: list = dc_field(default_factory=lambda: [0.002, 0.04])  #: random-walk std per sqrt(s), as a fraction of each coefficient's range; the last value repeats
@@ -328,10 +328,39 @@ CHOICES = {
     ("pod", "formulation"): ("components", "speed", "joint"),
     ("pod", "method"): ("auto", "svd", "snapshots", "randomized", "incremental", "dask"),
     ("filter", "likelihood"): ("correlated", "independent"),
-    ("filter", "kind"): ("grid", "moving_grid", "particle", "ukf", "ekf", "kalman"),
+    ("filter", "kind"): ("auto", "grid", "moving_grid", "particle", "ukf", "ekf", "kalman"),
     ("filter", "motion"): ("random_walk", "rotation", "linear"),
     ("mapping", "kind"): ("mlp", "interpolation"),
     ("truth", "reference"): ("potential", "none"),
     ("placement", "criterion"): ("trace_inv", "min_eig", "cond"),
     ("health", "residuals"): ("gaussian", "student-t"),
 }
+
+
+def filter_kind(kind, n_modes):
+    """The filter ``filter.kind`` names, with ``"auto"`` (the default) chosen by the model, and why.
+
+    The one place the default filter is decided: the exact grid where it runs in real time (1 or 2 modes:
+    151^2 nodes), else the particle filter, which at 4 modes measured Ē and α RMSE no worse than the dense
+    41^4 grid at over 500 updates per second, where the UKF and EKF did not (docs/performance.md).  An
+    explicit ``filter.kind`` always wins.
+
+    Parameters
+    ----------
+    kind : str
+        The setting (a key of ``CHOICES[("filter", "kind")]``).
+    n_modes : int
+        The number of POD modes the filter estimates.
+
+    Returns
+    -------
+    kind : str
+        The filter to build (never ``"auto"``).
+    reason : str
+        Empty for an explicit choice, else one phrase: why this filter.
+    """
+    if kind != "auto":
+        return kind, ""
+    if n_modes <= 2:
+        return "grid", f"filter.kind not set: the exact grid at {n_modes} mode{'s' if n_modes > 1 else ''}"
+    return "particle", f"filter.kind not set: the particle filter at {n_modes} modes (the grid is not real-time there)"

@@ -43,7 +43,7 @@ from .reproduce_viscous import placement_items, wake_items
 
 __all__ = ["Reproduction", "run_reproduction"]
 
-SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.grid_points=31", "filter.diffusion=[0.002, 0.04, 0.04, 0.04]"]
+SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.kind='grid'", "filter.grid_points=31", "filter.diffusion=[0.002, 0.04, 0.04, 0.04]"]
 QUICK = [
     "field.nx=61", "field.ny=31", "motion.duration_s=3", "mapping.restarts=1", "mapping.compare_hidden=[2, 10]",
     "mapping.test_points=100", "control.duration_s=8",
