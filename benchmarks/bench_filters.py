@@ -1,18 +1,21 @@
 """Benchmark: every filter, per case: update latency (median, p99), accuracy (Ē, alpha and Q RMSE), memory.
 
-Run the full table:   python benchmarks/bench_filters.py [--seeds 10] [--grid4 41] [--skip-rotation]   (an hour or more:
-                      at 41^4 the (alpha, Q) summary over 2.8 million nodes dominates each sample of the dense grids)
+Run the full table:   python benchmarks/bench_filters.py [--seeds 10] [--grid4 41] [--skip-rotation] [--skip-loop]
 CI smoke (seconds):   python benchmarks/bench_filters.py --smoke
 With pytest-benchmark: pytest benchmarks/bench_filters.py --benchmark-only   (LATERALLINE_BENCH_SMOKE=1 for the smoke cases)
 
-Every optimised path is timed in the same process as the plain reference
-written below (a numpy dense-grid point-mass step over the whole grid:
-Lindeberg diffusion per axis, log-space likelihood, normalisation, MAP and
-moments, i.e. the algorithm of the dense filter before the windowing), so
-each speed-up is a ratio that holds on a busy machine.  Latency is the
-filter's predict + update + estimate per sample (``Estimate.filter_seconds``);
-accuracy comes from the chapter-4 study (the robot rotating in a uniform
-stream) with each filter in the live ``Estimator``.  One BLAS thread.
+Every filter is timed in the same run as the fair plain reference written
+below (:class:`PlainGrid`: the simplest correct dense point-mass step in
+numpy/scipy, vectorised, predictions precomputed, a separable Gaussian blur
+for the random-walk predict), so each ratio holds on a busy machine.  Two
+measurements: :func:`replay` feeds each filter alone the study's
+measurements and times its predict + update + estimate per step (CPU time
+of the thread, and wall time; on a loaded machine the wall time of a
+millisecond step includes other processes' time slices, the CPU time does
+not); :func:`table` runs the chapter-4 study (the robot rotating in a
+uniform stream) with each filter in the live ``Estimator``, whose latency
+(``Estimate.filter_seconds``) also holds the sensor-health test, and gives
+the accuracy.  One BLAS thread.
 """
 
 from __future__ import annotations
@@ -170,42 +173,68 @@ def table(label, model, kinds, seeds, duration=None, settings=None, seeds_for=No
     return rows
 
 
-def head_to_head(model, seeds, duration=None, kind="grid"):
-    """The fair plain step and a filter, step by step on the same chapter-4 measurements, timed interleaved.
+def replay(model, seeds, kinds, duration=None, plain_seeds=None):
+    """The fair plain step and filters on the same chapter-4 measurements, each a whole run in turn, timed per step.
 
-    Returns ``(plain ms, filter ms, plain with gaussian_filter ms, samples, same MAP on every sample,
-    full-grid updates, largest outside-mass bound, CPU s, wall s)``: per-step medians over all seeds.
+    Per seed the study's measurements are fed to a fresh filter of each kind ("plain": :class:`PlainGrid`,
+    "plain-gaussian_filter": the same with ``scipy.ndimage.gaussian_filter``'s sampled kernel); the order of the
+    kinds rotates from seed to seed.  Returns ``{kind: dict(cpu_ms, wall_ms, steps, same_map, full_updates,
+    bound)}``: medians over every step but the first, ``same_map`` the MAP of every sample equal to the plain
+    step's (rtol 1e-9; None where the plain step did not run on that seed).
     """
     sc = model.scenario
     m = sc.motion
     lo, hi, n = model.filter_lower, model.filter_upper, model.filter_points
-    t_plain, t_fast, t_gauss, same, full, bound = [], [], [], True, 0, 0.0
-    cpu, wall = time.process_time(), time.perf_counter()
-    for seed in seeds:
+    dt = 1.0 / m.sample_rate_hz
+    out = {k: {"cpu": [], "wall": [], "same_map": None, "full_updates": 0, "bound": 0.0} for k in kinds}
+    for r, seed in enumerate(seeds):
         run = simulate_estimation(model, rotation_of(sc), speed=m.speed_m_s, duration=duration or m.duration_s,
                                   sample_rate=m.sample_rate_hz, rng=np.random.default_rng(seed), field_times=())
-        plain = PlainGrid(model.measurement, lo, hi, n, model.filter_diffusion)
-        gauss = PlainGrid(model.measurement, lo, hi, n, model.filter_diffusion, sampled=True)
-        fast = with_filter(model, kind).make_filter()
-        dt = 1.0 / m.sample_rate_hz
-        for k, z in enumerate(run.measurements):
-            steps = {}
-            for j in np.roll(np.arange(3), k):  # each in turn first: none gains from the others' cache traffic
-                filt = (plain, fast, gauss)[j]
-                tic = time.perf_counter()
+        maps = {}
+        order = list(kinds[r % len(kinds):]) + list(kinds[:r % len(kinds)])
+        for kind in order:
+            if kind.startswith("plain") and plain_seeds is not None and seed not in plain_seeds:
+                continue
+            if kind.startswith("plain"):
+                filt = PlainGrid(model.measurement, lo, hi, n, model.filter_diffusion, sampled=kind != "plain")
+            else:
+                filt = with_filter(model, kind).make_filter()
+            series = []
+            for k, z in enumerate(run.measurements):
+                tic, cpu = time.perf_counter(), time.thread_time()
                 if k:
                     filt.predict(dt)
                 est = filt.update(z)
-                steps[j] = (time.perf_counter() - tic, est)
-            if k:
-                t_plain.append(steps[0][0])
-                t_fast.append(steps[1][0])
-                t_gauss.append(steps[2][0])
-            same &= bool(np.allclose(steps[1][1].map, steps[0][1].map, rtol=1e-9, atol=1e-12 * np.abs(steps[0][1].map).max()))
-            bound = max(bound, getattr(fast, "outside_bound_", 0.0))
-        full += getattr(fast, "full_updates_", 0)
-    med = [float(np.median(t)) * 1e3 for t in (t_plain, t_fast, t_gauss)]
-    return (*med, len(t_plain), same, full, bound, time.process_time() - cpu, time.perf_counter() - wall)
+                if k:
+                    out[kind]["cpu"].append(time.thread_time() - cpu)
+                    out[kind]["wall"].append(time.perf_counter() - tic)
+                series.append(est.map)
+                out[kind]["bound"] = max(out[kind]["bound"], getattr(filt, "outside_bound_", 0.0))
+            out[kind]["full_updates"] += getattr(filt, "full_updates_", 0)
+            maps[kind] = np.array(series)
+        if "plain" in maps:
+            ref = maps["plain"]
+            for kind, mp in maps.items():
+                if kind != "plain":
+                    same = bool(np.allclose(mp, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max()))
+                    out[kind]["same_map"] = same if out[kind]["same_map"] is None else out[kind]["same_map"] and same
+    for kind, o in out.items():
+        o["steps"] = len(o["cpu"])
+        o["cpu_ms"] = float(np.median(o["cpu"])) * 1e3 if o["cpu"] else float("nan")
+        o["wall_ms"] = float(np.median(o["wall"])) * 1e3 if o["wall"] else float("nan")
+    return out
+
+
+def print_replay(label, res, ref="plain"):
+    """The replay as a markdown table: CPU and wall medians per step and the ratio to the plain step (CPU)."""
+    print(f"\n{label}:\n")
+    print("| filter | steps | CPU ms per step (median) | wall ms (median) | CPU time / plain step | same MAP as plain on every sample | whole-grid updates | largest bound on the mass left out |")
+    print("|---|---|---|---|---|---|---|---|")
+    base = res[ref]["cpu_ms"] if ref in res else float("nan")
+    for kind, o in res.items():
+        same = "-" if o["same_map"] is None else ("yes" if o["same_map"] else "no")
+        print(f"| {kind} | {o['steps']} | {o['cpu_ms']:.4f} | {o['wall_ms']:.4f} | {o['cpu_ms'] / base:.3f} | {same} | "
+              f"{o['full_updates']} | {o['bound']:.2g} |", flush=True)
 
 
 def control_case(model, seed):
@@ -220,14 +249,15 @@ def control_case(model, seed):
     return float(np.median(ms)), float(np.percentile(ms, 99)), float(np.degrees(worst))
 
 
-def print_rows(rows, ref_kind="plain"):
+def print_rows(rows, ref_kind="plain", header=True):
     ref = {r[0]: r[2] for r in rows if r[1] == ref_kind}
-    print("| case | filter | median ms | p99 ms | speed-up vs plain | Ē % | α RMSE deg | Q RMSE mm/s | peak MB | same MAP as plain |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    if header:
+        print("| case | filter | median ms | p99 ms | speed-up vs plain | Ē % | α RMSE deg | Q RMSE mm/s | peak MB | same MAP as plain |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
     for case, kind, med, p99, eb, ar, qr, mb, same in rows:
         ratio = f"{ref[case] / med:.1f}x" if case in ref else "-"
         print(f"| {case} | {kind} | {med:.3f} | {p99:.3f} | {ratio} | {eb:.2f} | {ar:.3f} | {qr * 1e3:.1f} | {mb:.1f} | "
-              f"{'-' if same is None else ('yes' if same else 'no')} |")
+              f"{'-' if same is None else ('yes' if same else 'no')} |", flush=True)
 
 
 def machine():
@@ -236,39 +266,43 @@ def machine():
 
 
 def main():
-    print("machine:", machine(), "| smoke" if SMOKE else "")
+    print("machine:", machine(), "| smoke" if SMOKE else "", "| load average", " ".join(f"{x:.1f}" for x in os.getloadavg()))
     n_seeds = int(sys.argv[sys.argv.index("--seeds") + 1]) if "--seeds" in sys.argv else 10
     seeds2 = (0,) if SMOKE else tuple(range(n_seeds))
     dur = 3.0 if SMOKE else None
+    cpu0, wall0 = time.process_time(), time.perf_counter()
     two = build_model(load_scenario("joukowski", QUICK + (["motion.duration_s=3"] if SMOKE else [])))
-    rows = table("2 modes, 151^2", two, ("plain",) + KINDS, seeds2, dur)
-    if not SMOKE:
+    print_replay(f"2 modes, 151^2, seeds {seeds2[0]}-{seeds2[-1]}: each filter alone on the study's measurements",
+                 replay(two, seeds2, ("plain", "plain-gaussian_filter", "grid", "moving_grid", "particle", "ukf", "ekf"), dur))
+    n4 = 15 if SMOKE else (int(sys.argv[sys.argv.index("--grid4") + 1]) if "--grid4" in sys.argv else 41)
+    four = build_model(load_scenario("joukowski", QUICK + SPEED4 + [f"filter.grid_points={n4}"]))
+    d4 = 2.0 if SMOKE else 5.0
+    print_replay(f"4 speed modes, {n4}^4, seeds {seeds2[0]}-{seeds2[-1]} (the plain step on seed 0), {d4:g} s",
+                 replay(four, seeds2, ("plain", "grid", "particle", "ukf", "ekf"), d4, plain_seeds=(0,)))
+    print("\nIn the live estimator (the chapter-4 study: the filter, the sensor-health test and the (alpha, Q) summary):\n")
+    print_rows(table("2 modes, 151^2", two, ("plain",) + KINDS, seeds2, dur), header=True)
+    if not SMOKE and "--skip-circle" not in sys.argv:
         circle = build_model(load_scenario("circle", QUICK))
-        rows += table("circle, 2 modes, 151^2", circle, ("plain",) + KINDS, seeds2)
-        n4 = int(sys.argv[sys.argv.index("--grid4") + 1]) if "--grid4" in sys.argv else 41
-        four = build_model(load_scenario("joukowski", QUICK + SPEED4 + [f"filter.grid_points={n4}"]))
-        rows += table(f"4 speed modes, {n4}^4", four, ("plain", "grid", "moving_grid", "particle", "ukf", "ekf"), seeds2[:3], 5.0,
-                      seeds_for={"plain": (0,)})
+        print_rows(table("circle, 2 modes, 151^2", circle, ("plain",) + KINDS, seeds2[:3]), header=False)
+    print_rows(table(f"4 speed modes, {n4}^4", four, ("grid", "particle", "ukf", "ekf"), seeds2, d4), header=False)
+    if not SMOKE:
         eight = build_model(load_scenario("joukowski", QUICK + ["pod.formulation='speed'", "pod.n_modes=8", "filter.grid_points=3"]))
-        rows += table("8 speed modes", eight, ("particle", "ukf", "ekf"), seeds2[:3], 5.0)
-        print_rows(rows)
-    else:
-        four = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=15", "motion.duration_s=2"]))
-        rows += table("4 speed modes, 15^4 (smoke)", four, ("plain", "grid", "moving_grid", "ukf"), (0,), 2.0)
-    if SMOKE:
-        print_rows(rows)
+        print_rows(table("8 speed modes", eight, ("particle", "ukf", "ekf"), seeds2[:3], 5.0), header=False)
     print()
     wake_rate()
     if not SMOKE:
         if "--skip-rotation" not in sys.argv:
             print(f"\nknown rotation against the random walk (chapter 4, components, 2 modes, {len(seeds2)} seeds):")
             rotation_gain(seeds2)
-        print("\nclosed loop, 4 speed modes (20 Hz: 50 ms per sample):")
-        loop = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=31"]))
-        for kind in ("grid", "moving_grid", "particle", "ukf", "ekf"):
-            med, p99, worst = control_case(with_filter(loop, kind), 0)
-            print(f"  {kind:12s} step median {med:.2f} ms, p99 {p99:.2f} ms, max |alpha| after 7 s {worst:.2f} deg, "
-                  f"real time: {'yes' if p99 < 50 else 'no'}")
+        if "--skip-loop" not in sys.argv:
+            print("\nclosed loop, 4 speed modes (20 Hz: 50 ms per sample):")
+            loop = build_model(load_scenario("joukowski", QUICK + SPEED4 + ["filter.grid_points=31"]))
+            for kind in ("grid", "moving_grid", "particle", "ukf", "ekf"):
+                med, p99, worst = control_case(with_filter(loop, kind), 0)
+                print(f"  {kind:12s} step median {med:.2f} ms, p99 {p99:.2f} ms, max |alpha| after 7 s {worst:.2f} deg, "
+                      f"real time: {'yes' if p99 < 50 else 'no'}")
+    print(f"\nthis run: {time.process_time() - cpu0:.0f} s CPU, {time.perf_counter() - wall0:.0f} s wall, load average now "
+          + " ".join(f"{x:.1f}" for x in os.getloadavg()))
 
 
 def wake_rate(path="/work/shared/data/cylinder-re100-nek5000/cyl_re100_nek_pod.npz"):
