@@ -162,7 +162,9 @@ def markdown(table, modes, sizes):
         "(floored log prior minus half the chi-square), subtracts its maximum, exponentiates and normalises; "
         "(4) reports the MAP (the best node and its sub-cell quadratic refinement), the mean and covariance (from "
         "the marginals) and the misfit. The `plain-gaussian_filter` row is the same step with "
-        "`scipy.ndimage.gaussian_filter` for (1), timed in the same run: it is no faster.", "",
+        "`scipy.ndimage.gaussian_filter` for (1), timed in the same run: 13 % faster here (its kernel is shorter), and "
+        "not the same filter below a cell (its MAP differs), so the ratios to it are given beside those to the plain "
+        "step. At 4 modes the 'same MAP' column covers seed 0, the one seed the plain 41⁴ step ran on.", "",
         "**Ratios.** Each filter alone is fed the same chapter-4 measurements (`replay`), and its predict + update + "
         "estimate is timed per step in the same run as the plain step: CPU time of the thread (what the step costs; "
         "on this loaded machine the wall time of a millisecond step also holds other processes' time slices) and "
