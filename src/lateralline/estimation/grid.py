@@ -41,6 +41,7 @@ docs/performance.md).
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -54,6 +55,8 @@ from .transition import diffuse_axis, discrete_gaussian_kernel
 
 __all__ = ["GridBayesFilter", "check_bounds"]
 
+#: Per measurement model (weakly held) and grid (bounds, shape): its whitened predictions and k-d trees by sensor set.
+_SHARED = weakref.WeakKeyDictionary()
 _FLOOR = 1e-300  # the prior's floor in log space
 _LOG_FLOOR = float(np.log(_FLOOR))
 _OUTSIDE = 1e-13  # the largest mass outside the box (relative to the kept mass) an update may leave out
@@ -159,7 +162,10 @@ class GridBayesFilter(RecursiveFilter):
         self._full = tuple(slice(0, k) for k in self.shape_)
         self._others = [tuple(a for a in range(o) if a != axis) for axis in range(o)]
         self._powers = [np.stack([np.ones(k), np.arange(k), np.arange(k) ** 2.0]) for k in self.shape_]  # (3, n) per axis
-        self._cache = {}
+        try:  # shared by the grids of this model over the same nodes; a model that cannot be weakly keyed keeps its own
+            self._cache = _SHARED.setdefault(model, {}).setdefault((lower.tobytes(), upper.tobytes(), self.shape_), {})
+        except TypeError:
+            self._cache = {}
         self._kernels = {}
         self.reset()
 
@@ -252,11 +258,18 @@ class GridBayesFilter(RecursiveFilter):
 
     # ------------------------------------------------------------ update
     def _whitened(self, available, w):
-        """Per sensor set: the whitened predictions (*shape, R), their squared norms (*shape) and a k-d tree of them."""
+        """Per sensor set: the whitened predictions (*shape, R), their squared norms (*shape) and a k-d tree of them.
+
+        Shared by the grids of one measurement model over the same nodes (a study makes one filter per run):
+        read-only arrays, built once.
+        """
         key = available.tobytes()
         if key not in self._cache:
             pw = (self._pred @ w.T).reshape(self.shape_ + (w.shape[0],))
-            self._cache[key] = (pw, np.einsum("...r,...r->...", pw, pw), cKDTree(pw.reshape(-1, w.shape[0])))
+            sq = np.einsum("...r,...r->...", pw, pw)
+            tree = cKDTree(pw.reshape(-1, w.shape[0]))
+            pw.flags.writeable = sq.flags.writeable = False
+            self._cache[key] = (pw, sq, tree)
         return self._cache[key]
 
     @staticmethod
