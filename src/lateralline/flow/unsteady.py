@@ -39,9 +39,11 @@ from typing import Protocol
 
 import numpy as np
 
+from ..bodies.panel_kernels import vortex_panel_velocity
 from ..errors import ConfigError
+from .unsteady_kernels import blob_velocity, patch_velocity, sheet_velocity
 
-__all__ = ["Signal", "Harmonic", "RigidMotion", "UnsteadyResult"]
+__all__ = ["Signal", "Harmonic", "RigidMotion", "FlowState", "UnsteadyResult"]
 
 
 class Signal(Protocol):
@@ -145,6 +147,92 @@ class RigidMotion:
 
 
 @dataclass(frozen=True, eq=False)
+class FlowState:
+    """Everything the flow field of one time step needs (kept by ``simulate_unsteady(..., keep=...)``).
+
+    Parameters
+    ----------
+    time : float
+        [s]
+    nodes : numpy.ndarray of complex, shape (N + 1,)
+        Panel nodes, body coordinates [m].
+    g : numpy.ndarray, shape (N + 1,)
+        Sheet strengths (relative surface speed along the counter-clockwise tangent) [m/s].
+    v_pivot : complex
+        Pivot velocity in body axes [m/s].
+    omega : float
+        Rotation rate, counter-clockwise positive [rad/s].
+    pivot : complex
+        Pivot in body coordinates [m].
+    te_panel : numpy.ndarray of complex, shape (2,)
+        Ends of the trailing-edge wake panel [m] (equal for a blunt body).
+    te_strength : float
+        Its uniform strength, counter-clockwise positive [m/s].
+    wake : numpy.ndarray of complex, shape (K,)
+        Wake vortices, body coordinates [m].
+    wake_gamma : numpy.ndarray, shape (K,)
+        Their circulations, counter-clockwise positive [m^2/s].
+    """
+
+    time: float
+    nodes: np.ndarray
+    g: np.ndarray
+    v_pivot: complex
+    omega: float
+    pivot: complex
+    te_panel: np.ndarray
+    te_strength: float
+    wake: np.ndarray
+    wake_gamma: np.ndarray
+
+    def perturbation(self, z, core=0.0):
+        """Perturbation velocity (fluid at rest at infinity) at points off the body, in body axes.
+
+        Parameters
+        ----------
+        z : array_like of complex, shape (M,)
+            Points in body coordinates [m], outside the body and off the wake panel.
+        core : float
+            Krasny core of the wake vortices [m].
+
+        Returns
+        -------
+        numpy.ndarray of complex, shape (M,)
+            ``w = u - i v`` [m/s].
+        """
+        z = np.atleast_1d(np.asarray(z, dtype=complex))
+        w = sheet_velocity(z, self.nodes, self.g) + blob_velocity(z, self.wake, self.wake_gamma, core)
+        if self.omega != 0.0:
+            w = w + 2.0 * self.omega * patch_velocity(z, self.nodes)
+        if self.te_strength != 0.0:
+            ca, cb = vortex_panel_velocity(z, self.te_panel)
+            w = w + self.te_strength * (ca + cb)[:, 0]
+        return w
+
+    def relative(self, z, rotating=False):
+        """Velocity relative to the body, in body axes.
+
+        Parameters
+        ----------
+        z : array_like of complex, shape (M,)
+            Points in body coordinates [m].
+        rotating : bool
+            Include the rotating frame's ``-Omega x (r - r_p)``; False: the
+            velocity relative to the translating pivot (the free stream far away).
+
+        Returns
+        -------
+        u, v : numpy.ndarray, shape (M,)
+            [m/s]
+        """
+        z = np.atleast_1d(np.asarray(z, dtype=complex))
+        vel = np.conj(self.perturbation(z)) - self.v_pivot
+        if rotating:
+            vel = vel - 1j * self.omega * (z - self.pivot)
+        return vel.real, vel.imag
+
+
+@dataclass(frozen=True, eq=False)
 class UnsteadyResult:
     """What :func:`simulate_unsteady` computed, at the times ``t_n = n dt``, ``n = 1..T``.
 
@@ -188,6 +276,16 @@ class UnsteadyResult:
         [kg/m^3]
     seconds_per_step : float
         Mean wall time of one step [s].
+    v_pivot : numpy.ndarray of complex, shape (T,)
+        Pivot velocity in body axes [m/s].
+    omega : numpy.ndarray, shape (T,)
+        Rotation rate, counter-clockwise positive [rad/s].
+    pivot : complex
+        Pivot in body coordinates [m].
+    tangent : numpy.ndarray of complex, shape (N + 1,)
+        Unit counter-clockwise tangent at the nodes (:attr:`PanelBody.node_tangent`).
+    states : tuple of FlowState
+        The full flow at the steps asked for by ``keep`` (empty by default).
     """
 
     times: np.ndarray
@@ -211,6 +309,11 @@ class UnsteadyResult:
     chord: float
     density: float
     seconds_per_step: float
+    v_pivot: np.ndarray
+    omega: np.ndarray
+    pivot: complex
+    tangent: np.ndarray
+    states: tuple = ()
 
     @property
     def cl(self):
@@ -223,7 +326,11 @@ class UnsteadyResult:
         return self.moment / (0.5 * self.density * self.speed ** 2 * self.chord ** 2)
 
     def pressure_at(self, theta):
-        """Gauge pressure at surface points (e.g. sensors), linear between nodes.
+        """Gauge pressure at surface points (e.g. sensors).
+
+        The relative velocity (``g`` along the node tangents) and ``dPhi/dt``
+        linear between nodes, the body velocity at the point itself: in the
+        steady limit the pressure of :meth:`PanelBody.surface_basis`.
 
         Parameters
         ----------
@@ -236,5 +343,10 @@ class UnsteadyResult:
             ``p - p_inf`` [Pa].
         """
         th = np.mod(np.asarray(theta, dtype=float), 2.0 * np.pi)
-        return np.stack([np.interp(th, self.theta, row) for row in self.pressure])
+        z = np.interp(th, self.theta, self.nodes.real) + 1j * np.interp(th, self.theta, self.nodes.imag)
+        q = self.surface_speed * np.conj(self.tangent)[None, :]
+        g2 = np.stack([np.abs(np.interp(th, self.theta, row.real) + 1j * np.interp(th, self.theta, row.imag)) ** 2 for row in q])
+        dphi = np.stack([np.interp(th, self.theta, row) for row in self.dphi_dt])
+        vb = self.v_pivot[:, None] + 1j * self.omega[:, None] * (z[None, :] - self.pivot)
+        return self.density * (0.5 * np.abs(vb) ** 2 - 0.5 * g2 - dphi)
 

@@ -11,7 +11,7 @@ from ..bodies.panel import PanelBody
 from ..bodies.panel_kernels import _assemble, vortex_panel_velocity
 from ..constants import WATER_DENSITY
 from ..errors import ConfigError, GeometryError
-from .unsteady import RigidMotion, UnsteadyResult
+from .unsteady import FlowState, RigidMotion, UnsteadyResult
 from .unsteady_kernels import (
     _uniform_panel_psi, blob_psi, blob_velocity, body_moments, local_psi, multipole_velocity, patch_psi, patch_velocity,
     ray_rule, sheet_velocity,
@@ -138,7 +138,7 @@ def _check(body, motion, dt, n_steps, start, core, far_wake):
 
 
 def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far_wake=20.0, circulation=0.0,
-                      density=WATER_DENSITY, ray_points=64):
+                      density=WATER_DENSITY, ray_points=64, keep=()):
     """Time-step the unsteady flow past ``body`` in the rigid ``motion``.
 
     Parameters
@@ -167,6 +167,9 @@ def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far
         [kg/m^3]
     ray_points : int
         Quadrature points of the ray from the head to infinity upstream.
+    keep : sequence of int
+        Steps (1..n_steps) whose full flow (:class:`FlowState`) is kept in
+        ``states``, to evaluate the field there.
 
     Returns
     -------
@@ -185,6 +188,7 @@ def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far
     out = {k: np.zeros((n_steps, nn)) for k in ("pressure", "cp", "surface_speed", "potential", "dphi_dt")}
     out.update({k: np.zeros(n_steps) for k in ("lift", "drag", "moment", "circulation", "wake_circulation", "alpha", "speed")})
     out["force"] = np.zeros(n_steps, dtype=complex)
+    out["v_pivot"], out["omega"] = np.zeros(n_steps, dtype=complex), np.zeros(n_steps)
     wake_x, wake_g, wake_u = np.zeros(0, complex), np.zeros(0), np.zeros(0, complex)  # inertial positions, ccw, velocity
     alpha, vp, omega, _ = motion.kinematics(0.0)
     total = -circulation if not sysm.kutta else 0.0
@@ -195,6 +199,7 @@ def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far
             total = float(sysm.weights @ g0 + 2.0 * omega * sysm.area)
         phi_hist = [sysm.potential(g0, vp, omega, pivot, 0.0, 0.0, wake_x, wake_g)] * 2
     x_pivot, t0 = 1j * float(motion.heave.value(0.0)), time.perf_counter()
+    keep, states = set(int(k) for k in keep), []
     for i in range(n_steps):
         t_prev, t = i * dt, (i + 1) * dt
         q3 = [float(motion.speed.value(s)) for s in (t_prev, t_prev + 0.5 * dt, t)]
@@ -219,9 +224,13 @@ def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far
         row = dict(pressure=p, cp=p / (0.5 * density * speed ** 2), surface_speed=g, potential=phi, dphi_dt=dphi,
                    force=force, lift=f_in.imag, drag=f_in.real, moment=-np.sum((np.conj(mid) * f_panel).imag),
                    circulation=-(sysm.weights @ g + 2.0 * omega * sysm.area), wake_circulation=-(gw * ell + wake_g.sum()),
-                   alpha=alpha, speed=speed)
+                   alpha=alpha, speed=speed, v_pivot=vp, omega=omega)
         for k, v in row.items():
             out[k][i] = v
+        if i + 1 in keep:
+            states.append(FlowState(time=t, nodes=body.nodes, g=g, v_pivot=vp, omega=omega, pivot=pivot,
+                                    te_panel=body.nodes[0] + np.array([0.0, ell]) * (sysm.downstream if sysm.kutta else 0.0),
+                                    te_strength=gw, wake=wake.copy(), wake_gamma=wake_g.copy()))
         if not sysm.kutta:
             continue
         # the wake panel becomes a vortex at its midpoint; every wake vortex moves with the local velocity
@@ -241,5 +250,6 @@ def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far
     seconds = (time.perf_counter() - t0) / n_steps
     return UnsteadyResult(
         times=dt * np.arange(1, n_steps + 1), nodes=body.nodes.copy(), theta=body.node_theta, wake=(wake_x - x_origin) / rot,
-        wake_gamma=-wake_g, chord=body.length, density=float(density), seconds_per_step=seconds, **out,
+        wake_gamma=-wake_g, chord=body.length, density=float(density), seconds_per_step=seconds, pivot=pivot, tangent=body.node_tangent,
+        states=tuple(states), **out,
     )

@@ -126,6 +126,9 @@ BOUNDS = {
     ("filter", "particles"): Bound(10, 1e8, noun="number of particles"),
     ("filter", "roughening"): Bound(0.0, 10.0, noun="factor"),
     ("filter", "seed"): Bound(0, math.inf, noun="seed"),
+    ("truth", "panels"): Bound(16, 5000, noun="number of panels"),
+    ("truth", "steps_per_sample"): Bound(1, 1000, noun="number of steps"),
+    ("truth", "pivot_fraction"): Bound(-2.0, 3.0, noun="fraction", why="of the chord from the head, on the chord line"),
     ("motion", "speed_m_s"): Bound(**_POS, hi=100.0, unit="m/s", noun="speed"),
     ("motion", "amplitude_deg"): Bound(-180.0, 180.0, unit="deg", noun="angle"),
     ("motion", "frequency_hz"): Bound(0.0, 1e4, unit="Hz", noun="frequency"),
@@ -242,6 +245,8 @@ def check_relations(scenario):
                         f"sensors {j + 1} and {i + 1} are {what} ({values[j]:g} and {values[i]:g} deg; "
                         f"sensors.angles_deg must be at least {MIN_SENSOR_SEPARATION_DEG:g} deg apart)"
                     )
+    if scenario.truth.kind == "unsteady_panel" and scenario.truth.file:
+        raise ConfigError(f"truth.kind = 'unsteady_panel' computes its own flow: leave truth.file empty (got {scenario.truth.file!r})")
     if s.noise_pa == 0 and scenario.motion.speed_m_s <= 0:
         raise ConfigError("sensors.noise_fraction needs a positive motion.speed_m_s (the noise is a fraction of rho Q^2 / 2)")
     if mp.validation_fraction + mp.test_fraction >= 0.9:

@@ -57,6 +57,10 @@ class TruthSection:
     file: str = ""  #: empty: the closed-form potential flow; else a viscous library (.npz of the CFD sweep, or our .nc) or a shipped one, "library:joukowski_viscous"
     reference: str = "potential"  #: "potential": interpolate the viscous correction to the body's potential flow between library cases; "none": the cases themselves
     include_unconverged: bool = False  #: also use the library cases flagged not converged (never by default)
+    kind: str = "steady"  #: "steady": the closed-form potential flow (or truth.file's library); "unsteady_panel": the unsteady panel method with a free wake along the motion (docs/unsteady.md)
+    panels: int = 160  #: panels of the unsteady panel truth
+    steps_per_sample: int = 4  #: time steps of the unsteady panel truth per sensor sample
+    pivot_fraction: float = 0.5  #: pitch axis of the unsteady panel truth on the chord line, fraction of the chord from the head
 
 
 @dataclass(frozen=True)
@@ -332,6 +336,7 @@ CHOICES = {
     ("filter", "motion"): ("random_walk", "rotation", "linear"),
     ("mapping", "kind"): ("mlp", "interpolation"),
     ("truth", "reference"): ("potential", "none"),
+    ("truth", "kind"): ("steady", "unsteady_panel"),
     ("placement", "criterion"): ("trace_inv", "min_eig", "cond"),
     ("health", "residuals"): ("gaussian", "student-t"),
 }

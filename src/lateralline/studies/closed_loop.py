@@ -284,6 +284,9 @@ def run_control_study(sc: Scenario, progress=None, model: OfflineModel | None = 
         For invalid settings, unstable gains, or angles outside the library.
     """
     c = sc.control
+    if sc.truth.kind == "unsteady_panel":
+        raise ConfigError("truth.kind = 'unsteady_panel' needs a prescribed motion (the estimate study's); "
+                          "in the closed loop the controller sets alpha(t): use truth.kind = 'steady'")
     ranges = [(sc.motion.speed_m_s, getattr(c, name), getattr(c, name), f"control.{name}") for name in ("alpha0_deg", "alpha_desired_deg")]
     for r in ranges:
         check_within_library(sc, *r)

@@ -195,15 +195,16 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
         "speed_true_frames": np.empty((frames.size, model.snapshots.n_points)),
         "speed_est_frames": np.empty((frames.size, model.snapshots.n_points)),
     }
+    at = (lambda t: {"t": t}) if getattr(truth, "time_dependent", False) else (lambda t: {})  # an unsteady truth wants the time
     for k, (t, a) in enumerate(zip(times, alpha)):
-        p = model.noise.sample(truth.sensor_pressure(speed, a, density), rng)
+        p = model.noise.sample(truth.sensor_pressure(speed, a, density, **at(t)), rng)
         # the robot knows its own rotation (the commanded motion): the mean turn rate since the last sample
         turn = (a - alpha[k - 1]) / (t - times[k - 1]) if k else 0.0
         est = estimator.update(t, p, control=turn)
-        u, v = truth.field(speed, a)
+        u, v = truth.field(speed, a, **at(t))
         true_speed = np.hypot(u, v)
         est_speed = pod.reconstruct_speed(est.coefficients)
-        c_true = pod.transform(np.nan_to_num(pod.field_vectors(u, v, truth.pressure_field(speed, a, density) if joint else None)), n_modes)
+        c_true = pod.transform(np.nan_to_num(pod.field_vectors(u, v, truth.pressure_field(speed, a, density, **at(t)) if joint else None)), n_modes)
         out["pressures"][k] = p
         out["measurements"][k] = estimator.observe(p)
         out["coeff_true"][k] = c_true

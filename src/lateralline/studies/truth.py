@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bodies import Body, make_body
+from ..bodies import Body, from_conformal, make_body, panel_body
+from ..bodies.panel import PanelBody
 from ..errors import ConfigError, GeometryError
-from ..flow import SnapshotSet, TrueFlow, ViscousTruth, wall_projection
+from ..flow import SinusoidalRotation, SnapshotSet, TrueFlow, UnsteadyTruth, ViscousTruth, wall_projection
 from ..io.viscous import library_path, read_truth_library
 from ..scenario import Scenario
 
-__all__ = ["SENSOR_WALL_TOLERANCE", "truth_library", "check_on_wall", "make_truth", "viscous_truth"]
+__all__ = ["SENSOR_WALL_TOLERANCE", "truth_library", "check_on_wall", "make_truth", "viscous_truth", "unsteady_truth"]
 
 #: Largest distance of a sensor from a truth library's wall polyline, as a fraction of the body length.
 SENSOR_WALL_TOLERANCE = 2e-3
@@ -161,9 +162,52 @@ def make_truth(model, lib=None):
 
     Returns
     -------
-    TrueFlow or ViscousTruth
+    TrueFlow, ViscousTruth or UnsteadyTruth
+        ``truth.kind = "unsteady_panel"``: the unsteady panel method along
+        the scenario's motion (:func:`unsteady_truth`).
     """
     points = model.snapshots.points()
+    if model.scenario.truth.kind == "unsteady_panel":
+        return unsteady_truth(model)
     if lib is None:
         return TrueFlow(model.body, points, model.layout.theta, model.circulation)
     return viscous_truth(model.scenario, lib, model.body, model.layout.z, points=points)
+
+
+def unsteady_truth(model):
+    """The unsteady panel method along the scenario's motion, at its sample times (``truth.kind = "unsteady_panel"``).
+
+    The body's panels: the contour body's own, or ``truth.panels`` panels on
+    a conformal body's outline; the sensors are placed on them by their
+    coordinates; the pitch axis is on the chord line at ``truth.pivot_fraction``
+    of the chord from the head.
+
+    Parameters
+    ----------
+    model : OfflineModel
+        With its body, sensors, library (the field points) and scenario.
+
+    Returns
+    -------
+    UnsteadyTruth
+
+    Raises
+    ------
+    ConfigError
+        For a joint POD (the truth has no field pressure).
+    GeometryError
+        For a trailing edge with a gap.
+    """
+    sc = model.scenario
+    if model.pod.formulation == "joint":
+        raise ConfigError("truth.kind = 'unsteady_panel' has no field pressure: use pod.formulation = 'components' or 'speed'")
+    body = model.body if isinstance(model.body, PanelBody) else panel_body(from_conformal(model.body), n_panels=sc.truth.panels)
+    m = sc.motion
+    times = np.arange(int(np.floor(m.duration_s * m.sample_rate_hz + 1e-9)) + 1) / m.sample_rate_hz
+    x = body.nodes.real
+    head = body.nodes[int(np.argmin(x))]
+    pivot = complex(x.min() + sc.truth.pivot_fraction * np.ptp(x), head.imag)
+    rotation = SinusoidalRotation(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
+    return UnsteadyTruth(body, rotation, m.speed_m_s, times, body.angles_from_coordinates(model.layout.z),
+                         model.snapshots.points(), pivot=pivot, steps_per_sample=sc.truth.steps_per_sample,
+                         density=sc.fluid.density_kg_m3)
