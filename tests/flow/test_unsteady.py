@@ -221,3 +221,36 @@ def test_result_api_and_bad_input(thin):
     assert gap.kutta and open_te.nodes[0] != open_te.nodes[-1]
     with pytest.raises(GeometryError, match="gap"):
         simulate_unsteady(open_te, RigidMotion(), 0.1, 3)
+
+
+def test_pressure_lift_equals_the_vortex_impulse_rate_on_a_thick_foil():
+    """F = i rho d/dt (sum Gamma z) + rho A d2 z_centroid/dt2: the force from the vorticity's impulse (all of it, body
+    sheet, filling vorticity, wake) and the fluid filling the body, against the integrated unsteady Bernoulli pressure."""
+    body = panel_body("naca0012", n_panels=120, chord=1.0)
+    k, spp = 0.4, 60
+    f = k / np.pi
+    dt, n = 1.0 / (f * spp), 3 * spp
+    motion = RigidMotion(alpha=Harmonic(amplitude=np.radians(2.0), frequency=f), speed=Harmonic(mean=1.0, amplitude=0.1, frequency=0.5 * f),
+                         heave=Harmonic(amplitude=0.02, frequency=f, phase=0.5), pivot=-0.2 + 0j)
+    run = simulate_unsteady(body, motion, dt, n, start="rest", density=1.0, keep=range(1, n + 1))
+    z = body.nodes
+    lengths = np.abs(np.diff(z))
+    area = 0.5 * np.sum((np.conj(z[:-1]) * z[1:]).imag)
+    centroid = np.sum((z[:-1] + z[1:]) * (np.conj(z[:-1]) * z[1:]).imag) / (6.0 * area)
+    first = []
+    for s in run.states:
+        gm = 0.5 * (s.g[:-1] + s.g[1:]) * lengths  # sheet: midpoint rule per panel, then the filling vorticity 2 omega
+        gz = np.sum(gm * s.to_inertial(0.5 * (z[:-1] + z[1:]))) + 2.0 * s.omega * area * s.to_inertial(centroid)
+        ell = abs(s.te_panel[1] - s.te_panel[0])
+        gz += s.te_strength * ell * s.to_inertial(s.te_panel.mean()) + np.sum(s.wake_gamma * s.to_inertial(s.wake))
+        first.append((gz, s.to_inertial(centroid)))
+    gz, zc = np.array(first).T
+    lift = (1j * np.gradient(gz, dt) + area * np.gradient(np.gradient(zc, dt), dt)).imag
+    last = slice(2 * spp, 3 * spp)
+    t, om = run.times[last], 2.0 * np.pi * f
+    basis = np.stack([np.ones_like(t), np.cos(om * t), np.sin(om * t)], 1)
+    fit = lambda y: np.linalg.lstsq(basis, y[last], rcond=None)[0]  # noqa: E731
+    a, b = fit(run.lift), fit(lift)
+    assert abs(complex(b[2], b[1])) == pytest.approx(abs(complex(a[2], a[1])), rel=0.01)
+    assert np.degrees(np.angle(complex(b[2], b[1]) / complex(a[2], a[1]))) == pytest.approx(0.0, abs=1.0)
+    assert np.sqrt(np.mean((run.lift[last] - lift[last]) ** 2)) < 0.03 * np.max(np.abs(run.lift[last]))

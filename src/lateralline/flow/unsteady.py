@@ -172,6 +172,10 @@ class FlowState:
         Wake vortices, body coordinates [m].
     wake_gamma : numpy.ndarray, shape (K,)
         Their circulations, counter-clockwise positive [m^2/s].
+    alpha : float
+        Pitch [rad]: body axes are at ``-alpha`` from the inertial ones.
+    origin : complex
+        Inertial position of the body-frame origin [m] (the pivot starts at 0).
     """
 
     time: float
@@ -184,6 +188,12 @@ class FlowState:
     te_strength: float
     wake: np.ndarray
     wake_gamma: np.ndarray
+    alpha: float = 0.0
+    origin: complex = 0j
+
+    def to_inertial(self, z):
+        """Inertial positions of body-frame points ``z`` (M,), complex [m]."""
+        return self.origin + np.asarray(z, dtype=complex) * np.exp(-1j * self.alpha)
 
     def perturbation(self, z, core=0.0):
         """Perturbation velocity (fluid at rest at infinity) at points off the body, in body axes.

@@ -230,7 +230,7 @@ def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far
         if i + 1 in keep:
             states.append(FlowState(time=t, nodes=body.nodes, g=g, v_pivot=vp, omega=omega, pivot=pivot,
                                     te_panel=body.nodes[0] + np.array([0.0, ell]) * (sysm.downstream if sysm.kutta else 0.0),
-                                    te_strength=gw, wake=wake.copy(), wake_gamma=wake_g.copy()))
+                                    te_strength=gw, wake=wake.copy(), wake_gamma=wake_g.copy(), alpha=alpha, origin=x_origin))
         if not sysm.kutta:
             continue
         # the wake panel becomes a vortex at its midpoint; every wake vortex moves with the local velocity
