@@ -254,3 +254,9 @@ def test_pressure_lift_equals_the_vortex_impulse_rate_on_a_thick_foil():
     assert abs(complex(b[2], b[1])) == pytest.approx(abs(complex(a[2], a[1])), rel=0.01)
     assert np.degrees(np.angle(complex(b[2], b[1]) / complex(a[2], a[1]))) == pytest.approx(0.0, abs=1.0)
     assert np.sqrt(np.mean((run.lift[last] - lift[last]) ** 2)) < 0.03 * np.max(np.abs(run.lift[last]))
+
+
+def test_progress_is_reported_every_step(thin):
+    seen = []
+    simulate_unsteady(thin, RigidMotion(), 0.05, 5, progress=lambda k, n: seen.append((k, n)))
+    assert seen == [(k, 5) for k in range(1, 6)]

@@ -138,7 +138,7 @@ def _check(body, motion, dt, n_steps, start, core, far_wake):
 
 
 def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far_wake=20.0, circulation=0.0,
-                      density=WATER_DENSITY, ray_points=64, keep=()):
+                      density=WATER_DENSITY, ray_points=64, keep=(), progress=None):
     """Time-step the unsteady flow past ``body`` in the rigid ``motion``.
 
     Parameters
@@ -170,6 +170,8 @@ def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far
     keep : sequence of int
         Steps (1..n_steps) whose full flow (:class:`FlowState`) is kept in
         ``states``, to evaluate the field there.
+    progress : callable, optional
+        Called as ``progress(k, n_steps)`` after each step.
 
     Returns
     -------
@@ -231,6 +233,8 @@ def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far
             states.append(FlowState(time=t, nodes=body.nodes, g=g, v_pivot=vp, omega=omega, pivot=pivot,
                                     te_panel=body.nodes[0] + np.array([0.0, ell]) * (sysm.downstream if sysm.kutta else 0.0),
                                     te_strength=gw, wake=wake.copy(), wake_gamma=wake_g.copy(), alpha=alpha, origin=x_origin))
+        if progress is not None:
+            progress(i + 1, n_steps)
         if not sysm.kutta:
             continue
         # the wake panel becomes a vortex at its midpoint; every wake vortex moves with the local velocity

@@ -52,12 +52,14 @@ class UnsteadyTruth:
         Time steps of the panel method per sample interval.
     density : float
         [kg/m^3]
+    progress : callable, optional
+        Called as ``progress(k, n)`` after each time step of the panel method.
     """
 
     time_dependent = True
 
     def __init__(self, body: PanelBody, rotation, speed, sample_times, sensor_theta, points, pivot=0j,
-                 steps_per_sample=4, density=WATER_DENSITY):
+                 steps_per_sample=4, density=WATER_DENSITY, progress=None):
         times = np.asarray(sample_times, dtype=float)
         if times.size < 2 or times[0] != 0.0 or not np.allclose(np.diff(times), times[1] - times[0]):
             raise ConfigError("the unsteady truth needs uniform sample times starting at 0")
@@ -68,7 +70,7 @@ class UnsteadyTruth:
                              speed=Harmonic(mean=self.speed), pivot=complex(pivot))
         keep = self.n * np.arange(1, times.size)
         run = simulate_unsteady(body, motion, self.dt_sample / self.n, int(keep[-1]), start="steady",
-                                density=density, keep=keep)
+                                density=density, keep=keep, progress=progress)
         self.run = run
         steady = body.solve(float(rotation.alpha(0.0)))
         th = np.asarray(sensor_theta, dtype=float)
