@@ -78,3 +78,17 @@ def test_scenario_settings_and_refusals():
         load_scenario("naca0012", ["truth.kind=urans"])
     with pytest.raises(ConfigError, match="closed loop"):
         run_control_study(load_scenario("naca0012", ["truth.kind=unsteady_panel"]))
+
+
+def test_a_blunt_body_keeps_its_circulation():
+    disc = panel_body("circle", n_panels=120, chord=0.1)
+    theta = np.radians([30.0, 100.0, 180.0, 260.0])
+    pts = np.array([0.1 + 0.02j, -0.07 - 0.05j])
+    still = SinusoidalRotation(0.0, 0.2, np.radians(10.0))
+    truth = UnsteadyTruth(disc, still, 0.3, TIMES, theta, pts, steps_per_sample=2, circulation=0.02)
+    steady = TrueFlow(disc, pts, theta, circulation=0.02)
+    a = np.radians(10.0)
+    for t in (0.0, 0.5):
+        np.testing.assert_allclose(truth.sensor_pressure(0.3, a, t=t), steady.sensor_pressure(0.3, a), atol=1e-6 * 45.0)
+        np.testing.assert_allclose(truth.field(0.3, a, t=t), steady.field(0.3, a), atol=1e-6 * 0.3)
+    assert truth.run.circulation == pytest.approx(0.02, abs=1e-12)

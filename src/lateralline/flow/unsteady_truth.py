@@ -17,6 +17,7 @@ from .._docstrings import fill
 from ..bodies.panel import PanelBody
 from ..constants import WATER_DENSITY
 from ..errors import ConfigError
+from .potential import gauge_pressure
 from .truth import FLOW_ARGS
 from .unsteady import Harmonic, RigidMotion
 from .unsteady_solver import simulate_unsteady
@@ -52,6 +53,8 @@ class UnsteadyTruth:
         Time steps of the panel method per sample interval.
     density : float
         [kg/m^3]
+    circulation : float
+        Clockwise circulation of a body without trailing edge [m^2/s] (Kelvin keeps it).
     progress : callable, optional
         Called as ``progress(k, n)`` after each time step of the panel method.
     """
@@ -59,7 +62,7 @@ class UnsteadyTruth:
     time_dependent = True
 
     def __init__(self, body: PanelBody, rotation, speed, sample_times, sensor_theta, points, pivot=0j,
-                 steps_per_sample=4, density=WATER_DENSITY, progress=None):
+                 steps_per_sample=4, density=WATER_DENSITY, circulation=0.0, progress=None):
         times = np.asarray(sample_times, dtype=float)
         if times.size < 2 or times[0] != 0.0 or not np.allclose(np.diff(times), times[1] - times[0]):
             raise ConfigError("the unsteady truth needs uniform sample times starting at 0")
@@ -70,17 +73,20 @@ class UnsteadyTruth:
                              speed=Harmonic(mean=self.speed), pivot=complex(pivot))
         keep = self.n * np.arange(1, times.size)
         run = simulate_unsteady(body, motion, self.dt_sample / self.n, int(keep[-1]), start="steady",
-                                density=density, keep=keep, progress=progress)
+                                density=density, keep=keep, circulation=circulation, progress=progress)
         self.run = run
-        steady = body.solve(float(rotation.alpha(0.0)))
+        self._alpha0, self._circulation = float(rotation.alpha(0.0)), 0.0 if body.kutta else float(circulation)
         th = np.asarray(sensor_theta, dtype=float)
-        w0 = body.surface_basis(th)
-        w0 = np.cos(steady.alpha) * w0[0] + np.sin(steady.alpha) * w0[1]
-        p0 = 0.5 * density * self.speed ** 2 * (1.0 - np.abs(w0) ** 2)
+        p0 = gauge_pressure(np.abs(self._steady(body.surface_basis(th))), self.speed, density)
         self._sensor = np.vstack([p0, run.pressure_at(th)[keep - 1]])
         self._states = (None,) + run.states
-        self._body, self._alpha0 = body, float(rotation.alpha(0.0))
+        self._body = body
         self._fields = {}
+
+    def _steady(self, basis):
+        """The steady flow at alpha(0) from basis velocities (3, ...), ``w`` [m/s]."""
+        q, a = self.speed, self._alpha0
+        return q * np.cos(a) * basis[0] + q * np.sin(a) * basis[1] + self._circulation * basis[2]
 
     def _index(self, speed, alpha, t):
         k = int(round(t / self.dt_sample))
@@ -128,8 +134,7 @@ class UnsteadyTruth:
         k = self._index(speed, alpha, t)
         if k not in self._fields:
             if k == 0:
-                w = self._body.field_basis(self.points)
-                w = speed * np.cos(self._alpha0) * w[0] + speed * np.sin(self._alpha0) * w[1]
+                w = self._steady(self._body.field_basis(self.points))
                 self._fields[k] = (w.real, -w.imag)
             else:
                 self._fields[k] = self._states[k].relative(self.points)

@@ -210,4 +210,4 @@ def unsteady_truth(model):
     rotation = SinusoidalRotation(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
     return UnsteadyTruth(body, rotation, m.speed_m_s, times, body.angles_from_coordinates(model.layout.z),
                          model.snapshots.points(), pivot=pivot, steps_per_sample=sc.truth.steps_per_sample,
-                         density=sc.fluid.density_kg_m3)
+                         density=sc.fluid.density_kg_m3, circulation=model.circulation)
