@@ -141,7 +141,7 @@ def scenario_inputs(source, sc=None):
     out = [("the scenario file", source)] if source and Path(source).is_file() else []
     if sc is not None:
         out += [("the contour file body.contour", sc.body.contour), ("the mapping file mapping.file", sc.mapping.file),
-                ("the truth library truth.file", sc.truth.file)]
+                ("the snapshot library library.file", sc.library.file), ("the truth library truth.file", sc.truth.file)]
     return out
 
 

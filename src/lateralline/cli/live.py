@@ -71,9 +71,11 @@ def build(
     _check_stdout()
     tic = time.perf_counter()
     model = build_model(sc, progress=_progress("training the mapping"))
+    sc = model.scenario  # from a viscous library.file: the joint POD and the library's rectangle
+
     def save_checked(path):
         save_model(model, path)
-        load_model(path, sc)  # the file written must pass every check of `track` before it replaces the old one
+        load_model(path, model.scenario)  # the file written must pass every check of `track` before it replaces the old one
 
     atomic_write(out, save_checked)
     seconds = time.perf_counter() - tic

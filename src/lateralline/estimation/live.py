@@ -39,6 +39,12 @@ Health flag of an estimate, in order of precedence:
     The readings of the last ``health.window_s`` disagree with one another
     beyond noise, but no single sensor can be blamed (too few redundant
     sensors to isolate it): treat the estimate with suspicion.
+``"model-mismatch"``
+    The parity residuals (the part of the readings no flow of the model can
+    produce) of the last ``health.mismatch_window_s`` exceed their
+    chi-square level: the model does not describe these readings; the
+    credible intervals are widened by the residual excess
+    (``health.on_mismatch``; :mod:`~lateralline.estimation.adequacy`).
 ``"missing:<i>,<j>..."``
     Those sensors (1-based, the column numbers of ``p1 ... pN``) gave no
     reading (NaN); the others were used.
@@ -53,7 +59,7 @@ timestamps) is refused with a :class:`~lateralline.errors.StreamError`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -61,6 +67,7 @@ from scipy.special import chdtri
 
 from ..errors import ModelFileError, StreamError
 from ..scenario.sections import HealthSection
+from .adequacy import ModelAdequacy
 from .health import SensorHealth
 
 __all__ = ["MISFIT_PROBABILITY", "MAX_TIME_S", "Estimate", "Estimator", "LiveModel"]
@@ -101,7 +108,7 @@ class Estimate:
     credibility : float
         Probability inside the intervals.
     health : str
-        ``"ok"``, ``"missing:<i>,..."``, ``"inconsistent"``, ``"fault:<i>,..."``,
+        ``"ok"``, ``"missing:<i>,..."``, ``"model-mismatch"``, ``"inconsistent"``, ``"fault:<i>,..."``,
         ``"outside-envelope"``, ``"reset:gap"`` or ``"no-data"`` (see the
         module docstring).
     missing : tuple of int
@@ -121,11 +128,14 @@ class Estimate:
     alpha_density : numpy.ndarray, shape (B,)
         Marginal posterior density of alpha on the model's bins [1/rad].
     faults : dict of int to str
-        0-based sensor -> ``"stuck"``, ``"inconsistent"`` or ``"spike"``.
+        0-based sensor -> ``"stuck"``, ``"inconsistent"``, ``"spike"`` or ``"offset"`` (the fault ratios with memory).
     excluded : tuple of int
         0-based sensors left out of this update because they were found faulty.
     reset : bool
         The filter was reset to its prior before this sample (a time gap).
+    inflation : float
+        Factor the credible intervals were widened by on a model mismatch
+        (1: none; :mod:`~lateralline.estimation.adequacy`).
     """
 
     time: float
@@ -150,6 +160,7 @@ class Estimate:
     faults: dict | None = None
     excluded: tuple = ()
     reset: bool = False
+    inflation: float = 1.0
 
     def to_dict(self):
         """JSON-ready summary (angles in degrees, as ``lateralline track`` prints it).
@@ -231,6 +242,8 @@ class Estimator:
         self.parameters = model.make_parameters(self.filter)
         self.settings = getattr(model.scenario, "health", None) or HealthSection()  # stand-in models may have no health section
         self.health = SensorHealth(model.measurement, self.settings, model.layout.n_sensors)
+        self.adequacy = ModelAdequacy(model.measurement, self.settings, model.layout.n_sensors)
+        self._named = set()  # sensors the fault ratios named, left out while named (with health.exclude)
         self.reset()
 
     @property
@@ -241,6 +254,8 @@ class Estimator:
         """Forget all samples: uniform prior, no previous time, empty health windows."""
         self.filter.reset()
         self.health.reset()
+        self.adequacy.reset()
+        self._named = set()
         self._t_prev = None
 
     def observe(self, pressures):
@@ -318,6 +333,8 @@ class Estimator:
         if gap:
             filt.reset()
             self.health.reset()
+            self.adequacy.reset()
+            self._named = set()
         elif self._t_prev is not None:
             filt.predict(t - self._t_prev, control)
         self._t_prev = t
@@ -325,10 +342,17 @@ class Estimator:
         verdict = self.health.assess(t, readings, prior.points, prior.weights)
         used = readings.copy()
         used[list(verdict.exclude)] = np.nan
+        if self.settings.exclude:
+            used[sorted(self._named)] = np.nan
+        if np.isfinite(used).sum() < 2:
+            used = readings.copy()  # never exclude down to no data
+            used[list(verdict.exclude)] = np.nan
         est = filt.update(self.observe(used))
         filter_seconds = time.perf_counter() - tic_filter
         summary = self.parameters.summarise(filt.posterior_points())
         alpha, speed = self.model.mapping.predict(est.map)
+        verdict, fit = self._adequacy(t, readings, used, est.map, verdict, float(alpha), control)
+        summary = _widened(summary, fit, self.settings.on_mismatch)
         missing = tuple(int(i) for i in np.flatnonzero(~np.isfinite(readings)))
         misfit, dof, on_edge = est.misfit, est.dof, est.on_boundary
         if dof == 0:
@@ -339,8 +363,10 @@ class Estimator:
             health = "outside-envelope"
         elif verdict.faults:
             health = "fault:" + ",".join(str(i + 1) for i in sorted(verdict.faults))
-        elif verdict.inconsistent:
+        elif verdict.inconsistent or fit.suspect:
             health = "inconsistent"
+        elif fit.mismatch:
+            health = "model-mismatch"
         elif missing:
             health = "missing:" + ",".join(str(i + 1) for i in missing)
         else:
@@ -352,4 +378,55 @@ class Estimator:
             credibility=self.parameters.credibility, health=health, missing=missing, misfit=misfit, dof=dof,
             on_edge=on_edge, latency_s=time.perf_counter() - tic, filter_seconds=filter_seconds,
             alpha_density=summary.alpha_density, faults=verdict.faults, excluded=verdict.exclude, reset=bool(gap),
+            inflation=fit.inflation,
         )
+
+    def _adequacy(self, t, readings, used, coefficients, verdict, alpha, rate):
+        """The model-adequacy and fault-memory tests after the update; the sensors they name join the verdict."""
+        stuck = [s for s, kind in verdict.faults.items() if kind == "stuck"]
+        tested = readings.copy()
+        tested[stuck] = np.nan
+        fit = self.model_adequacy(t, tested, used, coefficients, alpha, rate)
+        self._named = set(fit.faults)
+        if not fit.faults:
+            return verdict, fit
+        faults = {**fit.faults, **verdict.faults}
+        exclude = tuple(sorted(set(verdict.exclude) | set(fit.faults))) if self.settings.exclude else verdict.exclude
+        return replace(verdict, faults=faults, exclude=exclude, inconsistent=False), fit
+
+    def model_adequacy(self, t, readings, used, coefficients, alpha=float("nan"), rate=None):
+        """The :class:`~lateralline.estimation.adequacy.ModelAdequacy` test of one update (a hook for other front ends).
+
+        Parameters
+        ----------
+        t : float
+            Sample time [s].
+        readings, used : numpy.ndarray, shape (N,)
+            The sample's readings (stuck sensors NaN) and those the update used [Pa].
+        coefficients : numpy.ndarray, shape (O,)
+            MAP coefficients after the update.
+        alpha : float
+            Their angle of attack [rad].
+        rate : float, optional
+            The known rate of change of alpha (the ``control`` of :meth:`update`) [rad/s].
+
+        Returns
+        -------
+        Adequacy
+        """
+        return self.adequacy.assess(t, readings, used, coefficients, alpha, rate)
+
+
+def _widened(summary, fit, mode):
+    """The credible intervals widened about the median by ``fit.inflation`` and to the gyro's angle (or withheld) on a model mismatch."""
+    if not fit.mismatch or mode == "flag":
+        return summary
+    if mode == "withhold":
+        nan = np.full(2, np.nan)
+        return replace(summary, alpha_interval=nan, speed_interval=nan.copy())
+    k = fit.inflation
+    a = summary.alpha_median + k * (summary.alpha_interval - summary.alpha_median)
+    if np.isfinite(fit.alpha_gyro):  # hold the gyro's angle too, with the interval's width
+        half = 0.5 * (a[1] - a[0])
+        a = np.array([min(a[0], fit.alpha_gyro - half), max(a[1], fit.alpha_gyro + half)])
+    return replace(summary, alpha_interval=a, speed_interval=summary.speed_median + k * (summary.speed_interval - summary.speed_median))

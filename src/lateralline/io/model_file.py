@@ -23,10 +23,10 @@ import numpy as np
 from ..errors import ConfigError, LateralLineError, ModelFileError
 from ..estimation import MAPPINGS, LinearDynamics, OfflineModel
 from ..scenario import Scenario, scenario_from_toml, scenario_to_toml
-from ..sensors import NoiseModel, PressureDifferences, SensorLayout
+from ..sensors import NoiseModel, PressureDifferences, QuadraticTaps, SensorLayout, difference_matrix
 from .files import write_netcdf
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "OFFLINE_SECTIONS", "save_model", "load_model", "is_model_file"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "MEASUREMENTS", "OFFLINE_SECTIONS", "save_model", "load_model", "is_model_file"]
 
 FORMAT_NAME = "lateralline-model"
 FORMAT_VERSION = 1
@@ -38,7 +38,6 @@ _VARIABLES = {
     "sensor_theta": ("sensor",),
     "sensor_x": ("sensor",),
     "sensor_y": ("sensor",),
-    "sensor_modes": ("sensor", "channel", "term"),
     "measurement_forms": ("pair", "term", "term2"),
     "noise_sigma": ("sensor",),
     "filter_lower": ("mode",),
@@ -57,16 +56,38 @@ _VARIABLES = {
     "library_alpha": ("snapshot",),
     "library_speed": ("snapshot",),
 }
+#: The measurement models a model file holds (attribute ``measurement``; absent: ``"bernoulli"``) and the array of each:
+#: the thesis' Bernoulli differences of a velocity POD keep the modes at the sensors, the quadratic taps fitted to CFD
+#: data (``library.file`` a viscous library) one quadratic form per tap [Pa].
+MEASUREMENTS = {"bernoulli": ("sensor_modes", ("sensor", "channel", "term")), "quadratic_taps": ("tap_forms", ("sensor", "term", "term2"))}
+_OWN = {name for name, _ in MEASUREMENTS.values()}
+
+
+def _variables(kind):
+    """The arrays of a model file with measurement ``kind``, name -> dimensions."""
+    own, dims = MEASUREMENTS[kind]
+    return {**{k: v for k, v in _VARIABLES.items() if k not in _OWN}, own: dims}
+
+
+def _measurement_kind(measurement):
+    return "quadratic_taps" if isinstance(measurement, QuadraticTaps) else "bernoulli"
+
+
+def _difference_forms(forms):
+    """Pairwise difference forms ``A_i - A_j`` (i < j), shape (N, T, T) -> (N(N-1)/2, T, T)."""
+    return np.einsum("kn,nab->kab", difference_matrix(forms.shape[0]), forms)
 
 
 # ---------------------------------------------------------------- writing
 def _arrays(model: OfflineModel):
-    derived = {
-        "sensor_theta": model.layout.theta, "sensor_x": model.layout.z.real, "sensor_y": model.layout.z.imag,
-        "sensor_modes": model.measurement.sensor_modes_, "measurement_forms": model.measurement.forms_,
-        "noise_sigma": model.noise.sigma,
-    }
-    out = {name: derived[name] if name in derived else getattr(model, name) for name in _VARIABLES}
+    m = model.measurement
+    derived = {"sensor_theta": model.layout.theta, "sensor_x": model.layout.z.real, "sensor_y": model.layout.z.imag,
+               "noise_sigma": model.noise.sigma}
+    if isinstance(m, QuadraticTaps):
+        derived.update(tap_forms=m.forms, measurement_forms=_difference_forms(m.forms))
+    else:
+        derived.update(sensor_modes=m.sensor_modes_, measurement_forms=m.forms_)
+    out = {name: derived[name] if name in derived else getattr(model, name) for name in _variables(_measurement_kind(m))}
     return {name: np.ascontiguousarray(value, dtype=np.float64) for name, value in out.items()}
 
 
@@ -110,7 +131,9 @@ def save_model(model: OfflineModel, path):
     import xarray as xr
 
     arrays = _arrays(model)
-    data = {name: (_VARIABLES[name], arr, {"sha256": _array_digest(name, arr)}) for name, arr in arrays.items()}
+    kind = _measurement_kind(model.measurement)
+    variables = _variables(kind)
+    data = {name: (variables[name], arr, {"sha256": _array_digest(name, arr)}) for name, arr in arrays.items()}
     if model.dynamics is not None:  # fitted linear dynamics (filter.motion = "linear"), prefixed "dynamics_"
         for name, arr in model.dynamics.to_arrays().items():
             arr = np.ascontiguousarray(arr, dtype=np.float64)
@@ -125,8 +148,9 @@ def save_model(model: OfflineModel, path):
     attrs = {
         "format": FORMAT_NAME, "format_version": FORMAT_VERSION, "lateralline_version": model.version,
         "created": model.created, "scenario_name": model.scenario.name, "formulation": model.scenario.pod.formulation,
-        "n_modes": int(model.n_modes), "n_sensors": int(model.n_sensors), "density_kg_m3": float(model.measurement.density),
-        "correlated_noise": int(bool(model.measurement.correlated)), "credibility": float(model.credibility),
+        "n_modes": int(model.n_modes), "n_sensors": int(model.n_sensors), "measurement": kind,
+        "density_kg_m3": float(getattr(model.measurement, "density", model.scenario.fluid.density_kg_m3)),
+        "correlated_noise": int(bool(getattr(model.measurement, "correlated", False))), "credibility": float(model.credibility),
         "mapping_kind": model.mapping.kind, "circulation_m2_s": float(model.circulation),
         **{f"mapping_attr_{k}": v for k, v in mapping_attrs.items()},
     }
@@ -191,24 +215,32 @@ def _check_header(ds, where):
             raise ModelFileError(f"{where} lacks the attribute {key!r} (truncated or edited by hand?)")
 
 
+def _kind(ds, where):
+    kind = str(ds.attrs.get("measurement", "bernoulli"))
+    if kind not in MEASUREMENTS:
+        raise ModelFileError(f"{where} has an unknown measurement model {kind!r} (known: {', '.join(MEASUREMENTS)})")
+    return kind
+
+
 def _check_arrays(ds, where):
     """Every array present, float64, with the format's dimensions; checksums match."""
     mapping_vars = [n for n in ds.data_vars if n.startswith(("mapping_", "dynamics_"))]
-    for name in list(_VARIABLES) + mapping_vars:
+    variables = _variables(_kind(ds, where))
+    for name in list(variables) + mapping_vars:
         if name not in ds.data_vars:
             raise ModelFileError(f"{where} lacks the array {name!r} (truncated or edited by hand?)")
         var = ds[name]
         if var.dtype != np.float64:
             raise ModelFileError(f"{where}: array {name!r} has dtype {var.dtype}, expected float64")
-        if name in _VARIABLES and var.dims != _VARIABLES[name]:
-            raise ModelFileError(f"{where}: array {name!r} has dimensions {var.dims}, expected {_VARIABLES[name]}")
+        if name in variables and var.dims != variables[name]:
+            raise ModelFileError(f"{where}: array {name!r} has dimensions {var.dims}, expected {variables[name]}")
         if _array_digest(name, var.values) != var.attrs.get("sha256"):
             raise ModelFileError(
                 f"{where}: array {name!r} does not match its checksum: the file was changed after lateralline build wrote it"
             )
         if not np.all(np.isfinite(var.values)):
             raise ModelFileError(f"{where}: array {name!r} holds non-finite values")
-    extra = sorted(set(ds.data_vars) - set(_VARIABLES) - set(mapping_vars))
+    extra = sorted(set(ds.data_vars) - set(variables) - set(mapping_vars))
     if extra:
         raise ModelFileError(f"{where} holds arrays that a model file does not have: {', '.join(extra)}")
     if _attrs_digest(ds.attrs) != ds.attrs["sha256_attrs"]:
@@ -220,14 +252,14 @@ def _check_arrays(ds, where):
 def _check_sizes(ds, where, sc: Scenario):
     size = dict(ds.sizes)
     o, n = int(ds.attrs["n_modes"]), int(ds.attrs["n_sensors"])
-    channels = 1 if ds.attrs["formulation"] == "speed" else 2
+    channels = {"speed": 1, "joint": 3}.get(str(ds.attrs["formulation"]), 2)
     mask = ds["field_mask"].values
     checks = [
         (size["mode"] == o, f"the filter arrays have {size['mode']} modes, the attribute n_modes is {o}"),
         (size["term"] == size["term2"] == o + 1, f"the measurement forms are {size['term']} x {size['term2']}, expected {o + 1} for {o} modes"),
         (size["sensor"] == n, f"the sensor arrays have {size['sensor']} sensors, the attribute n_sensors is {n}"),
         (size["pair"] == n * (n - 1) // 2, f"{size['pair']} measurement forms for {n} sensors (expected {n * (n - 1) // 2} pairs)"),
-        (size["channel"] == channels, f"{size['channel']} velocity channels for the {ds.attrs['formulation']!r} formulation"),
+        (size.get("channel", channels) == channels, f"{size.get('channel')} velocity channels for the {ds.attrs['formulation']!r} formulation"),
         (np.all((mask == 0) | (mask == 1)), "field_mask holds values other than 0 and 1"),
         (size["vector"] == channels * int(mask.sum()), f"field modes of length {size['vector']} for {int(mask.sum())} fluid points"),
         (size["rank"] >= o, f"{size['rank']} singular values for {o} modes"),
@@ -301,9 +333,15 @@ def load_model(path, expected: Scenario | None = None) -> OfflineModel:
     try:
         layout = SensorLayout(theta=v["sensor_theta"], z=v["sensor_x"] + 1j * v["sensor_y"])
         noise = NoiseModel(v["noise_sigma"])
-        measurement = PressureDifferences.from_sensor_modes(
-            v["sensor_modes"], layout, noise, float(ds.attrs["density_kg_m3"]), sc.pod.formulation, bool(ds.attrs["correlated_noise"]),
-        )
+        if _kind(ds, where) == "quadratic_taps":
+            measurement = QuadraticTaps(v["tap_forms"], noise.sigma, differences=True,
+                                        labels=[f"tap at {np.degrees(t):.4g} deg" for t in layout.theta])
+            recomputed = _difference_forms(measurement.forms)
+        else:
+            measurement = PressureDifferences.from_sensor_modes(
+                v["sensor_modes"], layout, noise, float(ds.attrs["density_kg_m3"]), sc.pod.formulation, bool(ds.attrs["correlated_noise"]),
+            )
+            recomputed = measurement.forms_
         prefix = "mapping_attr_"
         dyn = {k[len("dynamics_"):]: a for k, a in v.items() if k.startswith("dynamics_")}
         dynamics = LinearDynamics.from_arrays(dyn) if dyn else None
@@ -314,8 +352,8 @@ def load_model(path, expected: Scenario | None = None) -> OfflineModel:
     except (KeyError, LateralLineError) as exc:
         raise ModelFileError(f"{where} is inconsistent: {exc}") from None
     forms = v["measurement_forms"]
-    if not np.allclose(measurement.forms_, forms, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(forms).max())):
-        raise ModelFileError(f"{where} is inconsistent: the measurement forms differ from those of the stored sensor modes")
+    if not np.allclose(recomputed, forms, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(forms).max())):
+        raise ModelFileError(f"{where} is inconsistent: the measurement forms differ from those of the stored sensor modes or tap forms")
     if mapping.n_inputs_ != sc.pod.n_modes:
         raise ModelFileError(f"{where} is inconsistent: the mapping takes {mapping.n_inputs_} coefficients, the model has {sc.pod.n_modes}")
     if expected is not None:

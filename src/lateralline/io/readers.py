@@ -389,18 +389,21 @@ def import_snapshots(source, out, format=None, parameters=None, pattern=None, dt
     (speed, alpha: the mapping is trained on them) or no field grid (a
     model file stores the field on a grid).
 """)
-def read_library(path) -> SnapshotSet:
+def read_library(path, viscous_scattered=False) -> SnapshotSet:
     """A snapshot library read from a file (``library.file``) through :func:`read_snapshots`.
 
     Parameters
     ----------
     path : str or pathlib.Path
         Our netCDF layout or any format ``lateralline import`` reads.
+    viscous_scattered : bool
+        Accept scattered points for viscous (no-slip) data, which the offline
+        stage interpolates onto the scenario's field grid.
     """
     snaps = read_snapshots(path)
     if snaps.speed is None:
         raise ModelFileError(f"library.file {str(path)!r} has no flow parameters (speed, alpha) per snapshot; the mapping needs them")
-    if not snaps.is_structured:
+    if not snaps.is_structured and not (viscous_scattered and snaps.attrs.get("no_slip")):
         raise ModelFileError(
             f"library.file {str(path)!r} has scattered points; the estimation studies and model files need a field grid "
             "(interpolate the snapshots onto a grid, or use the POD and sensor models directly)"

@@ -41,7 +41,7 @@ SHIPPED_LIBRARIES = {
 _CFD_KEYS = ("speed", "alpha_deg", "x", "y", "u", "v", "surface_theta")
 
 
-def library_path(name, base=None):
+def library_path(name, base=None, setting="truth.file"):
     """The file behind a ``truth.file`` value: ``library:<name>`` for a shipped library, else a path.
 
     Parameters
@@ -51,6 +51,8 @@ def library_path(name, base=None):
         file path.
     base : pathlib.Path, optional
         Directory a relative path is taken from (the scenario file's).
+    setting : str
+        The setting named in an error (``truth.file``, ``library.file``).
 
     Returns
     -------
@@ -65,16 +67,16 @@ def library_path(name, base=None):
     if text.startswith("library:"):
         key = text.split(":", 1)[1]
         if key not in SHIPPED_LIBRARIES:
-            raise ConfigError(f"truth.file = {text!r}: unknown shipped library; choose from {', '.join(SHIPPED_LIBRARIES)}")
+            raise ConfigError(f"{setting} = {text!r}: unknown shipped library; choose from {', '.join(SHIPPED_LIBRARIES)}")
         path = Path(__file__).resolve().parent.parent / "data" / SHIPPED_LIBRARIES[key]
         if not path.is_file():
-            raise ConfigError(f"truth.file = {text!r}: the library file {path.name} is not installed with this version")
+            raise ConfigError(f"{setting} = {text!r}: the library file {path.name} is not installed with this version")
         return path
     path = Path(text)
     if base is not None and not path.is_absolute():
         path = Path(base) / path
     if not path.exists():
-        raise ConfigError(f"truth.file = {text!r}: no such file")
+        raise ConfigError(f"{setting} = {text!r}: no such file")
     return path
 
 

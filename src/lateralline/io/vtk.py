@@ -14,6 +14,9 @@ pressure (OpenFOAM's ``p`` of incompressible solvers, [m^2/s^2]) to Pa.
 
 from __future__ import annotations
 
+import contextlib
+import io
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -83,15 +86,23 @@ def read_vtk(path, extra=None, names=None, density=None):
     density : float, optional
         Multiplies ``p`` (a kinematic pressure) into Pa [kg/m^3].
     """
-    import meshio
+    try:
+        import meshio
+    except ImportError:
+        raise ModelFileError("reading VTK files needs meshio: pip install 'lateralline[io]' (or [cfd])") from None
 
     path = Path(path)
-    where = str(path)
+    where = repr(str(path))
     names = dict(names or {})
+    said = io.StringIO()
     try:
-        mesh = meshio.read(path)
-    except Exception as exc:  # meshio raises many types (ReadError, ValueError, struct.error...) for bad files
-        raise ModelFileError(f"{where}: not a readable VTK file ({type(exc).__name__}: {exc})") from None
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said), warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # meshio prints and warns on its own: only the one line below is said
+            mesh = meshio.read(path)
+    except (Exception, SystemExit) as exc:  # meshio raises many types (ReadError, ValueError, struct.error...), sys.exit on an empty file
+        text = str(exc) if not isinstance(exc, SystemExit) else said.getvalue()
+        reason = text.strip().splitlines()[0] if text.strip() else ""
+        raise ModelFileError(f"{where}: not a readable VTK file ({type(exc).__name__}{': ' + reason if reason else ''})") from None
     pkey = names.get("p", "p")
     uv = _velocity(where, mesh.point_data, names)
     if uv is not None:

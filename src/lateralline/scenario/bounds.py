@@ -154,6 +154,10 @@ BOUNDS = {
     ("health", "stuck_samples"): Bound(3, 1e6, noun="number of samples"),
     ("health", "student_dof"): Bound(0.5, 1e6, noun="number", why="Student-t degrees of freedom"),
     ("health", "max_gap_s"): Bound(**_POS, unit="s", noun="time", hi=1e9),
+    ("health", "mismatch_window_s"): Bound(**_POS, hi=3600.0, unit="s", noun="time"),
+    ("health", "mismatch_false_alarm"): Bound(0.0, 0.5, lo_open=True, noun="probability"),
+    ("health", "rate_tolerance"): Bound(**_POS, hi=10.0, noun="fraction"),
+    ("health", "fault_memory_s"): Bound(**_POS, hi=3600.0, unit="s", noun="time"),
     ("run", "memory_limit_gb"): Bound(**_POS, noun="size"),
     ("run", "time_limit_s"): Bound(**_POS, noun="time"),
 }

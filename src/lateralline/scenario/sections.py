@@ -202,6 +202,11 @@ class HealthSection:
     residuals: str = "gaussian"  #: likelihood of the whitened residuals: "gaussian" or "student-t" (robust to outliers)
     student_dof: float = 4.0  #: degrees of freedom of the Student-t likelihood
     max_gap_s: float = 10.0  #: a gap between two samples longer than this resets the filter to its prior [s]
+    mismatch_window_s: float = 5.0  #: window of the model-adequacy test (chi-square of the parity residuals) [s]
+    mismatch_false_alarm: float = 1e-6  #: probability that a model that fits is flagged model-mismatch in one window
+    on_mismatch: str = "widen"  #: on model-mismatch: "widen" the credible intervals by the residual excess, "withhold" them (NaN) or only "flag"
+    rate_tolerance: float = 0.1  #: with a gyro (the known turn rate): relative error of the angle's slope against it flagged model-mismatch
+    fault_memory_s: float = 5.0  #: memory of the per-sensor offset likelihood ratios (exponential forgetting) [s]
 
 
 SECTIONS = {
@@ -334,4 +339,5 @@ CHOICES = {
     ("truth", "reference"): ("potential", "none"),
     ("placement", "criterion"): ("trace_inv", "min_eig", "cond"),
     ("health", "residuals"): ("gaussian", "student-t"),
+    ("health", "on_mismatch"): ("widen", "withhold", "flag"),
 }

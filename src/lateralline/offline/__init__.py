@@ -16,16 +16,17 @@ from datetime import datetime, timezone
 
 import numpy as np
 
-from .bodies import Body, make_body, prism_inertia
-from .errors import ConfigError, ModelFileError
-from .estimation import MAPPINGS, OfflineModel, check_representable
-from .flow.snapshots import FieldGrid, SnapshotSet, default_field_grid, generate_library, parameter_grid
-from .io.netcdf import load_mapping
-from .io.readers import read_library
-from .pod import POD
-from .scenario import Scenario, read_scenario
-from .sensors import NoiseModel, PressureDifferences, SensorLayout
-from .version import __version__
+from ..bodies import Body, make_body, prism_inertia
+from ..errors import ConfigError, ModelFileError
+from ..estimation import MAPPINGS, OfflineModel, check_representable
+from ..flow.snapshots import FieldGrid, SnapshotSet, default_field_grid, generate_library, parameter_grid
+from ..io.netcdf import load_mapping
+from ..io.readers import read_library
+from ..io.viscous import library_path, read_truth_library
+from ..pod import POD
+from ..scenario import Scenario, read_scenario
+from ..sensors import NoiseModel, PressureDifferences, SensorLayout
+from ..version import __version__
 
 __all__ = [
     "OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout",
@@ -175,7 +176,9 @@ def build_library(sc: Scenario, body: Body, layout: SensorLayout) -> SnapshotSet
         One snapshot per flow condition of :func:`parameter_grid`; probes at
         the N sensors followed by a ring every ``library.probe_step_deg``
         degrees from polar angle 0.  With ``library.file`` set, the snapshots
-        of that file instead (:func:`~lateralline.io.readers.read_library`).
+        of that file instead (:func:`~lateralline.io.readers.read_library`; a
+        shipped CFD library by name, ``library:joukowski_viscous``, or a CFD
+        ``.npz``: :func:`~lateralline.io.viscous.read_truth_library`).
 
     Raises
     ------
@@ -184,7 +187,8 @@ def build_library(sc: Scenario, body: Body, layout: SensorLayout) -> SnapshotSet
     """
     lib = sc.library
     if lib.file:
-        return read_library(lib.file)
+        path = library_path(lib.file, setting="library.file")
+        return read_truth_library(path) if path.suffix.lower() == ".npz" else read_library(path, viscous_scattered=True)
     speed, alpha = parameter_grid(
         lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg
     )
@@ -459,6 +463,8 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
     -------
     OfflineModel
         With its body, snapshot library and POD (which a model file does not keep).
+        From a viscous ``library.file`` (no-slip CFD data): the CFD-trained model,
+        joint POD and fitted quadratic taps (:func:`lateralline.offline.viscous.build_library_model`).
 
     Raises
     ------
@@ -466,6 +472,13 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
         If a setting is invalid.
     """
     sc = resolve_scenario(sc)
+    if sc.library.file:
+        body = make_body(sc.body)
+        snaps = build_library(sc, body, None)
+        if snaps.attrs.get("no_slip"):
+            from .viscous import build_library_model
+
+            return build_library_model(sc, snaps, progress=progress)
     body, layout, snaps, pod = build_reduced_model(sc)
     o = sc.pod.n_modes
     mapping = build_mapping(sc, pod, snaps, progress=progress)
