@@ -50,9 +50,12 @@ def test_stuck_sensor_is_named_excluded_and_the_error_restored(four):
 def test_offset_is_isolated_with_six_sensors_and_detected_with_four(four, six):
     t, a, p = _data(six)
     bad = inject_fault(t, p, "offset", 2, 30.0, 0.0, np.random.default_rng(0))
-    on, off, clean = run_fault_trial(six, t, a, bad, 2), run_fault_trial(six, t, a, bad, 2, exclude=False), run_fault_trial(six, t, a, p)
+    on, clean = run_fault_trial(six, t, a, bad, 2), run_fault_trial(six, t, a, p)
+    off = run_fault_trial(six, t, a, bad, 2, exclude=False, on_mismatch="flag")
     assert on.named[t >= 1.0].mean() > 0.9
     assert off.alpha_rmse_deg > 3 * clean.alpha_rmse_deg and off.coverage < 0.5
+    # left in the update, the fault inflates the parity residuals: model-mismatch widens the intervals (issue 25)
+    assert run_fault_trial(six, t, a, bad, 2, exclude=False).coverage > off.coverage + 0.1
     assert on.alpha_rmse_deg < 1.5 * clean.alpha_rmse_deg and on.coverage > 0.85
     # four sensors and two modes leave one redundant difference: the fault is seen, not pinned on a sensor
     t, a, p = _data(four)

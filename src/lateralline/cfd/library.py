@@ -15,7 +15,10 @@ an unconverged field is never used silently.
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
+from contextlib import contextmanager
 from dataclasses import asdict
 from pathlib import Path
 
@@ -27,9 +30,10 @@ from ..io.files import MARKER, _marker_kind, write_json, write_text
 from ..io.viscous import library_path, read_truth_library
 from .case import SteadyRANS
 from .mesh import resolution
+from .run import require_openfoam
 from .sweep import Body, check_scheduler, library_cases, load_library, run_sweep
 
-__all__ = ["cfd_body", "library_settings", "run_library", "library_snapshots", "shipped_library"]
+__all__ = ["cfd_body", "library_settings", "run_library", "library_snapshots", "shipped_library", "check_workers", "WORKER_GB", "LOCK"]
 
 #: kind stored in the marker of a sweep directory (``lateralline cfd --out``)
 KIND = "cfd"
@@ -78,6 +82,60 @@ def library_settings(quick=False, iterations=None):
     n = iterations if iterations is not None else (400 if quick else 1200)
     solver = SteadyRANS(iterations=n, min_iterations=min(200 if quick else 500, n), stop_window=100 if quick else 300)
     return res, solver
+
+
+#: memory of one local worker with its OpenFOAM case (a 2-D simpleFoam run and the Dask process) [GB]
+WORKER_GB = 0.5
+
+
+def check_workers(n_workers, memory_limit_gb):
+    """Refuse a local cluster larger than the machine or the memory budget, before anything starts.
+
+    Parameters
+    ----------
+    n_workers : int or None
+        ``--workers`` (None: one per core).
+    memory_limit_gb : float
+        ``run.memory_limit_gb`` [GB].
+
+    Raises
+    ------
+    ConfigError
+        Naming the option, the estimate and the limit.
+    """
+    if n_workers is None:
+        return
+    cores = os.cpu_count() or 1
+    need = n_workers * WORKER_GB
+    if n_workers > 64 * cores or need > memory_limit_gb:
+        raise ConfigError(f"--workers {n_workers}: {n_workers} OpenFOAM workers need about {need:.3g} GB "
+                          f"({WORKER_GB:g} GB each), over run.memory_limit_gb = {memory_limit_gb:g} "
+                          f"(this machine has {cores} cores)")
+
+
+#: the lock file of a sweep directory: one `lateralline cfd` at a time in it
+LOCK = ".lateralline-cfd.lock"
+
+
+@contextmanager
+def _locked(out):
+    """Hold the sweep directory's lock for the run; a second run into it is refused in one line."""
+    try:
+        fd = os.open(out / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise ConfigError(f"--out {str(out)!r} is not writable: {exc.strerror or exc}") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            other = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+            raise ConfigError(f"--out {str(out)!r} is in use by another `lateralline cfd` (process {other}); "
+                              "wait for it, or choose another directory") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 def _claim(out, setup, force):
@@ -175,14 +233,16 @@ def run_library(body, grid, speeds, alphas_deg, probe_theta, out_dir, nu=1.0e-6,
              "rho": float(rho), "field_grid": [float(grid.x_min), float(grid.x_max), float(grid.y_min), float(grid.y_max),
                                                int(grid.nx), int(grid.ny)],
              "probe_theta_sha": _digest(theta)}
+    require_openfoam()  # OpenFOAM missing: one line, nothing written
     check_scheduler(scheduler)  # a cluster that does not answer: one line, nothing written
     _claim(out, setup, force)
-    cases = library_cases(cb, speeds, alphas, res=res, solver=solver, field_points=np.column_stack([X.ravel(), Y.ravel()]),
-                          surface_points=np.column_stack([surf.real, surf.imag]), nu=nu, rho=rho)
-    if announce is not None:
-        announce(len(cases))
-    summary = run_sweep(cases, out, scheduler=scheduler, n_workers=n_workers, progress=progress)
-    snaps, table = library_snapshots(out, [c.name for c in cases], body, grid, theta, rho)
+    with _locked(out):
+        cases = library_cases(cb, speeds, alphas, res=res, solver=solver, field_points=np.column_stack([X.ravel(), Y.ravel()]),
+                              surface_points=np.column_stack([surf.real, surf.imag]), nu=nu, rho=rho)
+        if announce is not None:
+            announce(len(cases))
+        summary = run_sweep(cases, out, scheduler=scheduler, n_workers=n_workers, progress=progress)
+        snaps, table = library_snapshots(out, [c.name for c in cases], body, grid, theta, rho)
     summary["table"] = table
     return snaps, summary
 

@@ -20,6 +20,7 @@ import errno
 import hashlib
 import json
 import os
+import re
 import shutil
 import socket
 import sys
@@ -285,8 +286,17 @@ def check_scheduler(scheduler, timeout=5.0):
     """
     if scheduler is None or scheduler == "serial":
         return
+    _check_address(scheduler)
     client, _ = _connect(scheduler, None, timeout)
     client.close()
+
+
+def _check_address(scheduler):
+    """Refuse in one line an address that is not ``tcp://host:port`` (other schemes need set-up this command does not do)."""
+    m = re.fullmatch(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.\-]+):(\d{1,5})", str(scheduler))
+    if m is None or not 0 < int(m.group(2)) < 65536:
+        raise ConfigError(f"--scheduler {str(scheduler)!r} is not an address tcp://HOST:PORT (an IPv6 host in brackets, "
+                          "tcp://[::1]:8786); other schemes (tls, ucx, inproc) are not supported")
 
 
 def run_sweep(cases, out_dir, scheduler=None, n_workers=None, progress=True, connect_timeout=5.0):

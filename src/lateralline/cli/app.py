@@ -67,8 +67,8 @@ def _friendly(func):
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except LateralLineError as exc:
-            typer.echo(f"error: {exc}", err=True)
+        except LateralLineError as exc:  # one line even when a file name holds a newline
+            typer.echo("error: " + str(exc).replace("\r", "\\r").replace("\n", "\\n"), err=True)
             raise typer.Exit(2) from None
         except BrokenPipeError:
             _quiet_stdout()

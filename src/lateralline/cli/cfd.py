@@ -38,6 +38,7 @@ def cfd(
     """
     from ..bodies import make_body
     from ..cfd.library import run_library
+    from ..cfd.library import check_workers
     from ..flow.snapshots import parameter_grid
     from ..io.files import check_not_input, write_json
     from ..io.snapshot_file import save_snapshots
@@ -48,6 +49,7 @@ def cfd(
     if workers is not None and scheduler is not None:
         raise ConfigError("--workers is for the local cluster; the cluster at --scheduler has its own workers")
     sc = load_scenario(scenario, set_)
+    check_workers(workers, sc.run.memory_limit_gb)
     check_not_input(out, scenario_inputs(scenario, sc))
     body = make_body(sc.body)
     lib = sc.library

@@ -58,6 +58,10 @@ def wake_lines(study, case):
     return lines
 
 
+#: most tracking runs of one `wake` study (each keeps its results in memory until the study ends)
+MAX_RUNS = 1e5
+
+
 @app.command()
 @_friendly
 def wake(
@@ -81,6 +85,10 @@ def wake(
         raise ConfigError(f"--noise levels must be in (0, 10), got {levels}")
     if seeds < 1:
         raise ConfigError(f"--seeds must be at least 1, got {seeds}")
+    runs = seeds * len(counts) * len(levels)
+    if runs > MAX_RUNS:  # the work and the results grow with every run: refuse before any of it
+        raise ConfigError(f"--seeds {seeds} x {len(counts)} sensor counts x {len(levels)} noise levels is {runs:.3g} tracking runs, "
+                          f"over the limit of {MAX_RUNS:g} (each keeps its results in memory); use fewer seeds")
     if data is not None and not data.is_file():
         raise ConfigError(f"--data {str(data)!r} is not a file")
     _check_stdout()

@@ -4,14 +4,20 @@ from __future__ import annotations
 
 import inspect
 import textwrap
+import warnings
+from contextlib import contextmanager
+from dataclasses import fields
 
 import numpy as np
 
 from .._docstrings import append
-from ..errors import ConfigError, ModelFileError
+from ..errors import ConfigError, LateralLineError, ModelFileError
 from ..flow.snapshots import SnapshotSet
 
-__all__ = ["snapshot_set", "reads_file"]
+__all__ = ["snapshot_set", "reads_file", "reading", "validate_snapshots", "MAX_ALPHA_RAD"]
+
+#: largest |alpha| an imported snapshot may have [rad] (one turn: a larger value is not an angle, or in degrees)
+MAX_ALPHA_RAD = 2 * np.pi
 
 
 def reads_file(raises, returns="SnapshotSet"):
@@ -55,3 +61,99 @@ def snapshot_set(where, **arrays):
         return SnapshotSet(**arrays)
     except (ModelFileError, ConfigError) as exc:
         raise ModelFileError(f"{where}: {exc}") from None
+
+
+@contextmanager
+def reading(where):
+    """The one handler of every reader: any failure inside becomes one line naming the file; warnings wait for success.
+
+    Parameters
+    ----------
+    where : str
+        The file (or case) being read; named (escaped) in the error.
+
+    Yields
+    ------
+    None
+        Inside, the reader runs (lazy parsers must be forced inside it).
+        Warnings raised inside are held back and re-issued only when the
+        block succeeds, so that nothing is printed before an error line; a
+        complex value cast to real (numpy's ComplexWarning) is an error.
+
+    Raises
+    ------
+    ModelFileError
+        For any exception of the reader other than the package's own
+        (passed on as they are), a ``SystemExit`` of a library included;
+        ``MemoryError`` as "too large".
+    """
+    name = repr(str(where))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            yield
+        except LateralLineError:
+            raise
+        except MemoryError:
+            raise ModelFileError(f"{name}: too large to read into memory (it declares more data than run.memory_limit_gb allows)") from None
+        except (Exception, SystemExit) as exc:  # parsers raise many types; some libraries call sys.exit
+            text = str(exc).strip()
+            reason = f"{type(exc).__name__}: {text.splitlines()[0][:200]}" if text else type(exc).__name__
+            raise ModelFileError(f"{name}: cannot be read ({reason})") from None
+    for w in caught:
+        if issubclass(w.category, np.exceptions.ComplexWarning):
+            raise ModelFileError(f"{name}: complex values where real ones are expected (the imaginary part would be lost)")
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
+def validate_snapshots(s: SnapshotSet, where) -> SnapshotSet:
+    """Refuse, in one line, a snapshot set that no flow can be: non-finite or complex numbers, bad speeds, angles, grids.
+
+    Parameters
+    ----------
+    s : SnapshotSet
+        As a reader returns it.
+    where : str
+        The file, named (escaped) in the error.
+
+    Returns
+    -------
+    SnapshotSet
+        ``s`` itself.
+
+    Raises
+    ------
+    ModelFileError
+        On a non-finite or complex value in any array (positions may be
+        complex numbers ``x + iy``), a speed that is not positive, an angle
+        beyond one turn (:data:`MAX_ALPHA_RAD`), grid coordinates that do not
+        increase, no field points, a weight that is not positive, or a
+        density that is not positive.
+    """
+    name = repr(str(where))
+    for f in fields(s):
+        value = getattr(s, f.name)
+        if not isinstance(value, np.ndarray) or value.dtype.kind not in "fciub":
+            continue
+        if value.dtype.kind == "c" and f.name not in ("field_points", "probe_z"):
+            raise ModelFileError(f"{name}: array {f.name!r} holds complex values; snapshot arrays are real")
+        bad = ~np.isfinite(value) if value.dtype.kind in "fc" else np.zeros(value.shape, bool)
+        if bad.any():
+            raise ModelFileError(f"{name}: {int(bad.sum())} non-finite (NaN or inf) values in {f.name!r}")
+    if s.n_points == 0:
+        raise ModelFileError(f"{name}: no field points")
+    if s.speed is not None and np.any(np.asarray(s.speed) <= 0):
+        raise ModelFileError(f"{name}: speed {float(np.min(s.speed)):g} m/s; flow speeds must be positive")
+    if s.alpha is not None and np.any(np.abs(s.alpha) > MAX_ALPHA_RAD):
+        raise ModelFileError(f"{name}: alpha {float(np.max(np.abs(s.alpha))):g} rad is beyond one turn (angles in radians)")
+    for axis in ("x", "y"):
+        v = getattr(s, axis)
+        if v is not None and v.size > 1 and np.any(np.diff(v) <= 0):
+            raise ModelFileError(f"{name}: grid coordinates {axis!r} do not increase")
+    if s.weights is not None and np.any(np.asarray(s.weights) <= 0):
+        raise ModelFileError(f"{name}: point weights must be positive")
+    rho = s.attrs.get("density_kg_m3") if isinstance(s.attrs, dict) else None
+    if rho is not None and not (isinstance(rho, (int, float, np.number)) and np.isfinite(rho) and rho > 0):
+        raise ModelFileError(f"{name}: density {rho!r} kg/m^3 must be a positive number")
+    return s

@@ -66,6 +66,11 @@ def _sweep(path: Path):
             entry.unlink(missing_ok=True)
 
 
+def _through_link(path: Path) -> Path:
+    """The file or directory a symbolic link names (followed to the end), so that a linked output stays a link."""
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
 def _fsync_dir(directory: Path):
     try:
         fd = os.open(directory, os.O_RDONLY)
@@ -85,7 +90,8 @@ def atomic_write(path, writer):
     The temporary file lies next to ``path`` (same directory, so the final
     ``os.replace`` is an atomic rename on the same file system) under a
     hidden name unique to this process; it is flushed to disk before the
-    rename and removed if ``writer`` fails or the run is interrupted.
+    rename and removed if ``writer`` fails or the run is interrupted.  A
+    symbolic link ``path`` stays a link: the file it points to is replaced.
 
     Parameters
     ----------
@@ -105,7 +111,7 @@ def atomic_write(path, writer):
     OSError
         As the writer or the file system raise it, naming ``path`` (not the temporary).
     """
-    path = Path(path)
+    path = _through_link(Path(path))
     _sweep(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.part")
     try:
@@ -344,7 +350,8 @@ def output_directory(out, kind, inputs=(), force=False, option="--out"):
     ------
     pathlib.Path or None
         The temporary directory; when the block ends without an exception it
-        replaces ``out`` (the previous ``out`` is removed), otherwise it is
+        replaces ``out`` (the previous ``out`` is removed; a symbolic link is
+        kept and the directory it points to replaced), otherwise it is
         removed and ``out`` is left as it was.
 
     Raises
@@ -358,6 +365,7 @@ def output_directory(out, kind, inputs=(), force=False, option="--out"):
         return
     out = Path(out)
     check_not_input(out, inputs, option)
+    out = _through_link(out)  # a linked --out stays a link: the directory it points to is replaced
     _sweep(out)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"{option} {str(out)!r} exists and is not a directory")

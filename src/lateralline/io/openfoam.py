@@ -46,14 +46,57 @@ def _foamlib():
     return foamlib
 
 
+#: a list of OpenFOAM's own layout: its length alone on a line, the opening parenthesis on the next
+_LIST = re.compile(rb"^[ \t]*(\d+)[ \t]*\r?\n[ \t]*\(", re.MULTILINE)
+
+
+def _check_lists(path):
+    """Refuse a file whose lists declare more entries than it holds or never close (truncated), before any parsing.
+
+    A truncated or huge-count file would otherwise keep foamlib's parser busy
+    for minutes.  Each list written as ``N`` on a line and ``(`` on the next
+    needs at least 2 bytes per entry in ascii (4 in binary) and, in ascii,
+    its closing parenthesis.
+
+    Raises
+    ------
+    ModelFileError
+        Naming the file and the list's declared length.
+    """
+    data = path.read_bytes()
+    where = repr(str(path))
+    binary = re.search(rb"format\s+binary\s*;", data[:4096]) is not None
+    depth = None
+    for m in _LIST.finditer(data):
+        n, start = int(m.group(1)), m.end() - 1
+        rest = len(data) - start
+        if n * (4 if binary else 2) > rest:
+            raise ModelFileError(f"{where}: a list declares {n} entries but only {rest} bytes follow (truncated or not an OpenFOAM file)")
+        if binary or n == 0:
+            continue
+        if depth is None:
+            b = np.frombuffer(data, dtype=np.uint8)
+            depth = np.cumsum((b == ord("(")).astype(np.int64) - (b == ord(")")))
+        base = depth[start] - 1
+        if not np.any(depth[start:] == base):
+            raise ModelFileError(f"{where}: the list of {n} entries never closes (the file is truncated)")
+
+
 def _parse(path, field=False):
     if not path.is_file():
         raise ModelFileError(f"{str(path)!r}: missing")
     fl = _foamlib()
+    _check_lists(path)
     try:
-        return fl.FoamFieldFile(path) if field else fl.FoamFile(path)[None]
+        if not field:
+            return fl.FoamFile(path)[None]
+        parsed = fl.FoamFieldFile(path)
+        parsed.internal_field, parsed.boundary_field, parsed.dimensions  # foamlib parses lazily: force it here
+        return parsed
     except Exception as exc:  # foamlib's parse errors are of several types
-        raise ModelFileError(f"{str(path)!r}: not a readable OpenFOAM file ({type(exc).__name__}: {str(exc).splitlines()[0][:200]})") from None
+        text = str(exc).strip()
+        reason = f"{type(exc).__name__}: {text.splitlines()[0][:200]}" if text else type(exc).__name__
+        raise ModelFileError(f"{str(path)!r}: not a readable OpenFOAM file ({reason})") from None
 
 
 def time_directories(case, include_zero=False):

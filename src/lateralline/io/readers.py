@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import ConfigError, ModelFileError
 from ..flow.snapshots import SnapshotSet
-from .checked import reads_file, snapshot_set
+from .checked import reading, reads_file, snapshot_set, validate_snapshots
 from .snapshot_file import load_snapshots, write_snapshot_stream
 
 __all__ = ["FORMATS", "detect_format", "source_files", "iter_snapshots", "read_snapshots", "import_snapshots", "FileParameters",
@@ -186,6 +186,10 @@ class FileParameters:
             text = path.read_text(encoding="utf-8-sig")
         except OSError as exc:
             raise ModelFileError(f"parameter table {str(path)!r}: {exc.strerror or exc}") from None
+        except UnicodeDecodeError:
+            raise ModelFileError(f"parameter table {str(path)!r} is not UTF-8 text (a CSV of file, speed, alpha_deg)") from None
+        if not text.strip():
+            raise ModelFileError(f"parameter table {str(path)!r} is empty (a CSV of file, speed, alpha_deg)")
         dialect = csv.excel_tab if "\t" in text.splitlines()[0] else csv.excel
         reader = csv.DictReader(text.splitlines(), dialect=dialect)
         fields = [f.strip() for f in (reader.fieldnames or [])]
@@ -274,21 +278,41 @@ def iter_snapshots(source, format=None, parameters=None, pattern=None, **options
         ``(where, set)``, read lazily.
     """
     format, files = source_files(source, format)
-    params = FileParameters(parameters, pattern)
+    density = options.get("density")
+    if density is not None and not (isinstance(density, (int, float)) and np.isfinite(density) and density > 0):
+        raise ConfigError(f"--density {density!r} must be a positive number of kg/m^3 (water: 1000)")
+    with reading(parameters if parameters is not None else "the file-name pattern"):
+        params = FileParameters(parameters, pattern)
     reader = _reader(format)
     if format == "openfoam":
         if len(files) != 1:
             raise ModelFileError(f"give one OpenFOAM case directory, got {len(files)}")
-        return reader(files[0], **options)
+        with reading(files[0]):
+            count, case_items = reader(files[0], **options)
+        return count, _guarded(case_items, str(files[0]))
     if format not in PER_FILE and (parameters is not None or pattern is not None):
         raise ConfigError(f"the {format} format stores its own flow parameters; --parameters and --pattern are for one-snapshot files")
 
     def items():
         for f in files:
-            extra = params(f) if format in PER_FILE else {}
-            yield str(f), reader(f, extra=extra, **options) if format in PER_FILE else reader(f, **options)
+            with reading(f):
+                extra = params(f) if format in PER_FILE else {}
+                s = reader(f, extra=extra, **options) if format in PER_FILE else reader(f, **options)
+            yield str(f), validate_snapshots(s, f)
 
     return len(files), items()
+
+
+def _guarded(items, where):
+    """The items of a lazy reader, each read inside the one handler and validated."""
+    it = iter(items)
+    while True:
+        with reading(where):
+            try:
+                name, s = next(it)
+            except StopIteration:
+                return
+        yield name, validate_snapshots(s, name)
 
 
 def concatenate(sets, where="input"):

@@ -19,7 +19,7 @@ from ..errors import ConfigError
 from ..estimation import Estimator, OfflineModel
 from ..flow import SinusoidalRotation, TrueFlow
 
-__all__ = ["FAULTS", "inject_fault", "FaultTrial", "clean_readings", "run_fault_trial"]
+__all__ = ["FAULTS", "inject_fault", "FaultTrial", "clean_readings", "gyro_rates", "viscous_readings", "run_fault_trial"]
 
 #: The fault kinds and what ``magnitude`` means for each.
 FAULTS = {
@@ -110,6 +110,51 @@ def clean_readings(model: OfflineModel, rng: np.random.Generator, duration_s=Non
     return times, alpha, model.noise.sample(clean, rng)
 
 
+def gyro_rates(times, alpha):
+    """What a gyro tells the estimator: the mean rate of change of alpha over the interval before each sample.
+
+    Parameters
+    ----------
+    times, alpha : numpy.ndarray, shape (T,)
+        Sample times [s] and the true angle [rad].
+
+    Returns
+    -------
+    numpy.ndarray, shape (T,)
+        [rad/s] (0 for the first sample).
+    """
+    return np.r_[0.0, np.diff(alpha) / np.diff(times)]
+
+
+def viscous_readings(model: OfflineModel, times, alpha, rng: np.random.Generator, library="library:joukowski_viscous"):
+    """Noisy readings of the rotation in viscous flow (a shipped CFD library), at the model's sensors.
+
+    Parameters
+    ----------
+    model : OfflineModel
+        Its sensors, noise, speed (``motion.speed_m_s``) and density.
+    times, alpha : numpy.ndarray, shape (T,)
+        Sample times [s] and angles [rad] (within the library's range).
+    rng : numpy.random.Generator
+        Sensor noise.
+    library : str
+        A ``truth.file`` value.
+
+    Returns
+    -------
+    numpy.ndarray, shape (T, N)
+        Gauge pressures [Pa].
+    """
+    from ..flow import ViscousTruth, wall_projection
+    from ..io.viscous import library_path, read_truth_library
+
+    lib = read_truth_library(library_path(library))
+    theta, _ = wall_projection(lib.probe_z, lib.probe_theta, model.layout.z)
+    truth = ViscousTruth(lib, theta)
+    q = model.scenario.motion.speed_m_s
+    return model.noise.sample(np.array([truth.sensor_pressure(q, a) for a in alpha]), rng)
+
+
 @dataclass(frozen=True)
 class FaultTrial:
     """What the live estimator made of one corrupted recording.
@@ -123,9 +168,9 @@ class FaultTrial:
     first_detection_s : float
         First time after the onset the health was not ``"ok"``, minus the onset [s] (NaN: never).
     alpha_rmse_deg, speed_rmse : float
-        RMS errors of the MAP mapping over ``t >= 1 s`` [deg], [m/s].
+        RMS errors of the MAP mapping over ``t >= start_s`` [deg], [m/s].
     coverage : float
-        Fraction of samples (``t >= 1 s``) whose alpha interval holds the true alpha.
+        Fraction of samples (``t >= start_s``) whose alpha interval holds the true alpha.
     health : list of str
         The health of every sample.
     """
@@ -139,7 +184,7 @@ class FaultTrial:
     health: list
 
 
-def run_fault_trial(model: OfflineModel, times, alpha, readings, sensor=None, onset_s=0.0, **health):
+def run_fault_trial(model: OfflineModel, times, alpha, readings, sensor=None, onset_s=0.0, rates=None, start_s=1.0, **health):
     """Feed readings to the live estimator and score its health flags and estimates.
 
     Parameters
@@ -154,6 +199,12 @@ def run_fault_trial(model: OfflineModel, times, alpha, readings, sensor=None, on
         The faulty sensor (0-based; None for clean data).
     onset_s : float
         When the fault started [s].
+    rates : numpy.ndarray, shape (T,), optional
+        The gyro: the rate of change of alpha over the interval before each
+        sample [rad/s] (the ``control`` of the update; the adequacy test
+        compares the estimated angle with it).  None: no gyro.
+    start_s : float
+        Errors and coverage are scored over ``t >= start_s`` [s].
     **health
         Settings of the ``health`` section to use instead of the model's
         (``exclude=False``, ``residuals="student-t"``...).
@@ -165,7 +216,8 @@ def run_fault_trial(model: OfflineModel, times, alpha, readings, sensor=None, on
     sc = model.scenario
     live = replace(model, scenario=replace(sc, health=replace(sc.health, **health)))
     est = Estimator(live)
-    rows = [est.update(t, p) for t, p in zip(times, readings)]
+    rates = [None] * len(times) if rates is None else rates
+    rows = [est.update(t, p, control=r) for t, p, r in zip(times, readings, rates)]
     speed = sc.motion.speed_m_s
     label = None if sensor is None else str(sensor + 1)
     flagged = np.array([r.health != "ok" for r in rows])
@@ -174,7 +226,7 @@ def run_fault_trial(model: OfflineModel, times, alpha, readings, sensor=None, on
     after = times >= onset_s - 1e-12
     hit = np.flatnonzero(flagged & after)
     first = float(times[hit[0]] - onset_s) if hit.size else float("nan")
-    sel = times >= 1.0 - 1e-12
+    sel = times >= start_s - 1e-12
     a = np.array([r.alpha for r in rows])
     q = np.array([r.speed for r in rows])
     lo, hi = np.array([r.alpha_interval for r in rows]).T
