@@ -25,7 +25,7 @@ S = ["--set", "field.nx=41", "--set", "field.ny=21", "--set", "filter.grid_point
 STUDIES = ("estimate", "control", "pod", "mapping", "place-sensors")
 
 
-def _cases(full_disk):
+def _cases(full_disk, have_case=False):
     c = []
     for cmd in ("config show", *STUDIES, "build"):
         out = [] if cmd == "config show" else (["--out", "new.nc"] if cmd == "build" else ["--out", "new"])
@@ -112,6 +112,35 @@ def _cases(full_disk):
         ("reproduce", "--out is a directory of other files", ["--quick", "--out", "mine"]),
         ("reproduce", "--out holds the working directory", ["--quick", "--out", ".."]),
     ]
+    c += [  # issue 25: malformed files, nonsense values, unbounded work (at the end: the earlier rows keep their numbers)
+        ("import", "empty .mat", ["empty.mat", "--out", "new.nc"]),
+        ("import", ".npz members that are strings", ["str.npz", "--out", "new.nc"]),
+        ("import", ".npz member of Python objects (pickle)", ["obj.npz", "--out", "new.nc"]),
+        ("import", "empty VTK file", ["empty.vtk", "--out", "new.nc"]),
+        ("import", "empty --parameters file", ["good.nc", "--parameters", "empty.csv", "--out", "new.nc"]),
+        ("import", "binary --parameters file", ["good.nc", "--parameters", "binary.csv", "--out", "new.nc"]),
+        ("import", "NaN in a netCDF u", ["nan.nc", "--out", "new.nc"]),
+        ("import", "negative speed", ["negspeed.nc", "--out", "new.nc"]),
+        ("import", "alpha = 1e308", ["bigalpha.nc", "--out", "new.nc"]),
+        ("import", "NaN coordinate", ["nanx.nc", "--out", "new.nc"]),
+        ("import", "file name with a newline", ["$'new\\nline.csv'", "--out", "new.nc"]),
+        ("wake", "--seeds 1000000000", ["--sensors", "2", "--noise", "0.05", "--seeds", "1000000000", "--out", "new"]),
+        ("cfd", "--workers 1000000", ["joukowski", "--workers", "1000000", "--out", "new"]),
+        ("cfd", "scheduler ucx://", ["joukowski", "--scheduler", "ucx://127.0.0.1:1", "--out", "new"]),
+        ("cfd", "scheduler tls://", ["joukowski", "--scheduler", "tls://127.0.0.1:1", "--out", "new"]),
+        ("cfd", "scheduler http://", ["joukowski", "--scheduler", "http://127.0.0.1:1", "--out", "new"]),
+        ("cfd", "scheduler ''", ["joukowski", "--scheduler", "''", "--out", "new"]),
+        ("cfd", "scheduler tcp://[::1:1", ["joukowski", "--scheduler", "tcp://[::1:1", "--out", "new"]),
+    ]
+    if have_case:
+        c += [
+            ("import", "OpenFOAM field truncated (head -c 3000 U)", ["trU", "--out", "new.nc"]),
+            ("import", "OpenFOAM points truncated", ["trP", "--out", "new.nc"]),
+            ("import", "OpenFOAM points count 999999999999", ["huge", "--out", "new.nc"]),
+            ("import", "OpenFOAM field of random bytes", ["rand", "--out", "new.nc"]),
+            ("import", "--density -1", ["cav", "--density", "-1", "--out", "new.nc"]),
+            ("import", "--density 0", ["cav", "--density", "0", "--out", "new.nc"]),
+        ]
     if full_disk:
         c.append(("build", "full disk", ["s.toml", "--out", f"{full_disk}/m.nc"]))
         c.append(("estimate", "full disk", ["s.toml", "--out", f"{full_disk}/est"]))
@@ -145,6 +174,52 @@ def _sandbox(root: Path):
     (root / "mine").mkdir()
     (root / "mine" / "notes.txt").write_text("my own notes\n")
     (root / "scenario.toml").write_text((root / "s.toml").read_text())
+    return _bad_files(root)
+
+
+def _bad_files(root: Path):
+    """The malformed inputs of issue 25; an OpenFOAM cavity and damaged copies of it where OpenFOAM is installed."""
+    import re
+    import shutil
+
+    import h5py
+    import numpy as np
+
+    from lateralline.flow import SnapshotSet
+    from lateralline.io import save_snapshots
+
+    (root / "empty.mat").write_bytes(b"")
+    np.savez(root / "str.npz", u=np.array(["a", "b"]), v=np.array(["c"]))
+    np.savez(root / "obj.npz", u=np.array([{"a": 1}], dtype=object))
+    (root / "empty.vtk").write_bytes(b"")
+    (root / "empty.csv").write_bytes(b"")
+    (root / "binary.csv").write_bytes(bytes(range(256)))
+    x, y = np.linspace(0, 1, 5), np.linspace(0, 1, 4)
+    save_snapshots(SnapshotSet(speed=np.array([0.3, 0.4]), alpha=np.array([0.0, 0.1]), x=x, y=y, mask=np.ones((4, 5), bool),
+                               u=np.ones((2, 20)), v=np.zeros((2, 20))), root / "good.nc")
+    for name, key, value in (("nan", "u", np.nan), ("negspeed", "speed", -1.0), ("bigalpha", "alpha", 1e308), ("nanx", "x", np.nan)):
+        (root / f"{name}.nc").write_bytes((root / "good.nc").read_bytes())
+        with h5py.File(root / f"{name}.nc", "r+") as f:
+            a = f[key][...]
+            a.flat[0] = value
+            f[key][...] = a
+    (root / "new\nline.csv").write_text("t,p1\n0,1\n")
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "io"))
+    from foam_cases import have_openfoam, run, write_cavity
+
+    if not have_openfoam():
+        return False
+    case = write_cavity(root / "cav", n=10, end=0.02, every=2)
+    run(case, "blockMesh")
+    run(case, "icoFoam")
+    for name in ("trU", "trP", "huge", "rand"):
+        shutil.copytree(case, root / name)
+    (root / "trU" / "0.02" / "U").write_bytes((case / "0.02" / "U").read_bytes()[:3000])
+    pts = (case / "constant" / "polyMesh" / "points").read_bytes()
+    (root / "trP" / "constant" / "polyMesh" / "points").write_bytes(pts[:3000])
+    (root / "huge" / "constant" / "polyMesh" / "points").write_bytes(re.sub(rb"\n(\d+)\n\(", b"\n999999999999\n(", pts, count=1))
+    (root / "rand" / "0.02" / "U").write_bytes(np.random.default_rng(0).bytes(16000))
+    return True
 
 
 def _full_disk():
@@ -160,9 +235,9 @@ def main(argv):
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp) / "work"
         root.mkdir()
-        _sandbox(root)
+        have_case = _sandbox(root)
         sub = root / "mine" / "sub"
-        for cmd, kind, args in _cases(full):
+        for cmd, kind, args in _cases(full, have_case):
             before = _state(root), (_state(full) if full else {})
             redirect = " ".join(a for a in args if a.startswith((">&", "<&", "<")))
             plain = [a for a in args if not a.startswith((">&", "<&", "<"))]
@@ -184,7 +259,7 @@ def main(argv):
             if full:
                 message = message.replace(str(full), "<full disk>")
                 shell = shell.replace(str(full), "<full disk>")
-            rows.append(f"| `{cmd}` | {kind} | `{(shell + ' ' + redirect).strip().replace('|', '/')}` | {res.returncode} | {len(lines)} | "
+            rows.append(f"| `{cmd}` | {kind} | `{(shell + ' ' + redirect).strip().replace('|', '/').replace(chr(10), chr(92) + 'n')}` | {res.returncode} | {len(lines)} | "
                         f"{'unchanged' if before == after else '**CHANGED**'} | {message} |")
     if full:
         subprocess.run(["umount", str(full)], capture_output=True)

@@ -27,6 +27,7 @@ import numpy as np
 
 from lateralline.errors import ConfigError, GeometryError
 
+from .canonical import canonical_msh
 from .foamdict import write_foam_dict
 from .geometry import as_outline, polygon_area, polygon_centroid, resample_outline
 from ..io.files import write_json, write_text
@@ -173,6 +174,11 @@ class MeshInfo:
     far_radius: float = float("nan")
     first_layer: float = float("nan")
     generator: str = ""
+
+
+#: gmsh options that keep a mesh a function of its inputs alone (one thread, a fixed seed); the order is canonical_msh's
+_DETERMINISTIC = {"General.NumThreads": 1, "Mesh.MaxNumThreads1D": 1, "Mesh.MaxNumThreads2D": 1, "Mesh.MaxNumThreads3D": 1,
+                  "Mesh.RandomSeed": 1}
 
 
 def _minimal_system(case):
@@ -342,6 +348,8 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
     gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
+        for k, v in _DETERMINISTIC.items():  # the same outline gives the same mesh, bit for bit (issue 25)
+            gmsh.option.setNumber(k, v)
         gmsh.model.add(name)
         geo = gmsh.model.geo
         pts = [geo.addPoint(float(x), float(y), 0.0) for x, y in wall]
@@ -444,6 +452,7 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
         import shutil
 
         shutil.rmtree(poly)
+    canonical_msh(msh)  # gmsh numbers its nodes and elements differently each run
     try:
         run_foam("gmshToFoam", case, [str(msh.resolve())])
     except OpenFOAMError as exc:
