@@ -66,6 +66,17 @@ def files(tmp_path_factory):
             a.flat[index] = value
             f[key][...] = a
     (root / "new\nline.csv").write_text("t,p1\n0,1\n")
+    # small files that declare huge arrays: an .npz member header of 1e6 x 1e6 doubles, a compressed HDF5 dataset of 800 GB
+    import io
+    import zipfile
+
+    hdr = io.BytesIO()
+    np.lib.format.write_array_header_1_0(hdr, {"descr": "<f8", "fortran_order": False, "shape": (1000000, 1000000)})
+    with zipfile.ZipFile(root / "huge.npz", "w") as z:
+        z.writestr("u.npy", b"\x93NUMPY\x01\x00" + hdr.getvalue()[8:] + b"\0" * 64)
+    with h5py.File(root / "huge.nc", "w") as f:
+        f.attrs["lateralline_kind"] = "SnapshotSet"
+        f.create_dataset("u", shape=(100000, 1000000), dtype="f8", chunks=(1, 1000), compression="gzip")
     return root
 
 
@@ -80,6 +91,8 @@ def files(tmp_path_factory):
     (["import", "bigalpha.nc", "--out", "o.nc"], r"beyond one turn"),
     (["import", "nanx.nc", "--out", "o.nc"], r"non-finite .* in 'x'"),
     (["import", "new\nline.csv", "--out", "o.nc"], r"new\\nline.csv"),
+    (["import", "huge.npz", "--out", "o.nc"], r"declare 8e\+03 GB, over the read budget of 4 GB"),
+    (["import", "huge.nc", "--out", "o.nc"], r"declare 800 GB, over the read budget of 4 GB"),
     (["wake", "--sensors", "2", "--noise", "0.05", "--seeds", "1000000000", "--out", "o"], r"--seeds 1000000000 .* over the limit"),
     (["cfd", "joukowski", "--workers", "1000000", "--out", "o"], r"--workers 1000000: .* GB.* run.memory_limit_gb"),
     (["cfd", "joukowski", "--scheduler", "ucx://127.0.0.1:1", "--out", "o"], r"not an address tcp://HOST:PORT"),

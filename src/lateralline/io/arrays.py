@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelFileError
-from .checked import reads_file, snapshot_set
+from .checked import check_declared, reads_file, snapshot_set
 
 __all__ = ["ARRAY_NAMES", "read_array_file", "read_mat", "read_npz"]
 
@@ -43,6 +43,7 @@ def read_mat(path):
     import scipy.io
 
     try:
+        check_declared(path, sum(8.0 * float(np.prod(shape)) for _, shape, _ in scipy.io.whosmat(path)))
         raw = scipy.io.loadmat(path, squeeze_me=False)
         return {k: np.asarray(v) for k, v in raw.items() if not k.startswith("__")}
     except NotImplementedError:  # v7.3: HDF5
@@ -53,13 +54,30 @@ def read_mat(path):
 
     try:
         with h5py.File(path, "r") as f:
+            check_declared(path, sum(8.0 * f[k].size for k in f.keys() if isinstance(f[k], h5py.Dataset)))
             # HDF5 stores MATLAB's column-major arrays with the axes reversed
             return {k: np.asarray(f[k][()]).T for k in f.keys() if isinstance(f[k], h5py.Dataset) and not k.startswith("#")}
     except OSError as exc:
         raise ModelFileError(f"{str(path)!r}: not a readable MATLAB v7.3 file ({exc})") from None
 
 
-@reads_file("If the file is truncated, not an archive, or holds objects (which would need pickle).", returns="dict of str to numpy.ndarray")
+def _npz_bytes(path):
+    """Bytes the members of a ``.npz`` declare in their headers (read without reading the arrays)."""
+    total = 0.0
+    with zipfile.ZipFile(path) as z:
+        for name in z.namelist():
+            if not name.endswith(".npy"):
+                continue
+            with z.open(name) as f:
+                version = np.lib.format.read_magic(f)
+                read = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+                shape, _, dtype = read(f)
+                total += float(np.prod(shape)) * dtype.itemsize
+    return total
+
+
+@reads_file("If the file is truncated, not an archive, declares more than the read budget, or holds objects (which would need pickle).",
+            returns="dict of str to numpy.ndarray")
 def read_npz(path):
     """Every array of a ``.npz`` file, read with allow_pickle=False.
 
@@ -69,8 +87,11 @@ def read_npz(path):
         A ``.npz`` file.
     """
     try:
+        check_declared(path, _npz_bytes(path))
         with np.load(path, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
+    except ModelFileError:
+        raise
     except ValueError as exc:
         raise ModelFileError(f"{str(path)!r}: holds Python objects, which are never unpickled ({exc})") from None
     except (OSError, EOFError, zipfile.BadZipFile) as exc:

@@ -14,7 +14,10 @@ from .._docstrings import append
 from ..errors import ConfigError, LateralLineError, ModelFileError
 from ..flow.snapshots import SnapshotSet
 
-__all__ = ["snapshot_set", "reads_file", "reading", "validate_snapshots", "MAX_ALPHA_RAD"]
+__all__ = ["snapshot_set", "reads_file", "reading", "validate_snapshots", "check_declared", "MAX_ALPHA_RAD", "READ_LIMIT_GB"]
+
+#: the most a file may declare before it is read [GB] (the default of run.memory_limit_gb; a small file can declare more)
+READ_LIMIT_GB = 4.0
 
 #: largest |alpha| an imported snapshot may have [rad] (one turn: a larger value is not an angle, or in degrees)
 MAX_ALPHA_RAD = 2 * np.pi
@@ -157,3 +160,26 @@ def validate_snapshots(s: SnapshotSet, where) -> SnapshotSet:
     if rho is not None and not (isinstance(rho, (int, float, np.number)) and np.isfinite(rho) and rho > 0):
         raise ModelFileError(f"{name}: density {rho!r} kg/m^3 must be a positive number")
     return s
+
+
+def check_declared(where, nbytes, limit_gb=None):
+    """Refuse a file whose arrays, as its header declares them, would not fit the memory budget, before reading them.
+
+    Parameters
+    ----------
+    where : str
+        The file, named (escaped) in the error.
+    nbytes : float
+        Bytes its arrays take once read (from the header's shapes and types).
+    limit_gb : float, optional
+        The budget [GB]; default :data:`READ_LIMIT_GB`.
+
+    Raises
+    ------
+    ModelFileError
+        Naming the estimate and the budget.
+    """
+    limit = READ_LIMIT_GB if limit_gb is None else float(limit_gb)
+    if nbytes > limit * 1e9:
+        raise ModelFileError(f"{str(where)!r}: its arrays declare {nbytes / 1e9:.3g} GB, over the read budget of {limit:g} GB "
+                             "(run.memory_limit_gb's default); split the data or check the file")

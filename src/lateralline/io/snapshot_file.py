@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import ModelFileError
 from ..flow.snapshots import SnapshotSet
+from .checked import check_declared
 from .files import atomic_write
 
 __all__ = ["LAYOUT_VERSION", "SnapshotWriter", "write_snapshot_stream", "save_snapshots", "load_snapshots", "snapshots_dataset"]
@@ -254,7 +255,10 @@ def load_snapshots(path):
 
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
+            check_declared(path, sum(float(v.size) * v.dtype.itemsize for v in ds.variables.values()))
             ds.load()
+    except ModelFileError:
+        raise
     except (OSError, ValueError, KeyError) as exc:
         raise ModelFileError(f"cannot read snapshot file {str(path)!r}: {exc}") from None
     if ds.attrs.get("lateralline_kind") != "SnapshotSet":
