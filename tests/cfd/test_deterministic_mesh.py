@@ -73,3 +73,28 @@ def test_gmsh_mesh_twice_gives_identical_polymesh(tmp_path):
         poly = tmp_path / f"m{k}" / "constant" / "polyMesh"
         digests.append({f: hashlib.sha256((poly / f).read_bytes()).hexdigest() for f in ("points", "faces", "owner", "neighbour", "boundary")})
     assert digests[0] == digests[1]
+
+
+@needs_cfd
+def test_a_full_disk_is_named_as_such_and_leaves_no_mesh(tmp_path):
+    import errno
+    import subprocess
+
+    from lateralline.bodies import make_body
+    from lateralline.cfd.library import cfd_body, library_settings
+    from lateralline.cfd.mesh import gmsh_mesh
+    from lateralline.offline import load_scenario
+
+    mnt = tmp_path / "full"
+    mnt.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=96k", "tmpfs", str(mnt)], capture_output=True).returncode != 0:
+        pytest.skip("mounting a small tmpfs needs root")
+    try:
+        cb = cfd_body(make_body(load_scenario("joukowski").body))
+        res, _ = library_settings(quick=True)
+        with pytest.raises(OSError) as info:
+            gmsh_mesh(mnt / "case", cb.outline, cb.length, cb.sharp_te, res, name=cb.name)
+        assert info.value.errno == errno.ENOSPC and "no space left" in str(info.value)
+        assert not (mnt / "case" / "constant" / "polyMesh").exists()
+    finally:
+        subprocess.run(["umount", str(mnt)], capture_output=True)

@@ -18,8 +18,10 @@ Both leave patches ``body`` (``wall``), ``farfield`` (``patch``) and
 
 from __future__ import annotations
 
+import errno
 import json
 import re
+import shutil
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -179,6 +181,16 @@ class MeshInfo:
 #: gmsh options that keep a mesh a function of its inputs alone (one thread, a fixed seed); the order is canonical_msh's
 _DETERMINISTIC = {"General.NumThreads": 1, "Mesh.MaxNumThreads1D": 1, "Mesh.MaxNumThreads2D": 1, "Mesh.MaxNumThreads3D": 1,
                   "Mesh.RandomSeed": 1}
+
+
+def _no_space(case):
+    """The real cause of a failed mesh write on a full disk (gmsh and gmshToFoam only say that they failed)."""
+    try:
+        free = shutil.disk_usage(case).free
+    except OSError:
+        return
+    if free < 4 * 2**20:
+        raise OSError(errno.ENOSPC, f"no space left on the device ({free / 2**20:.2g} MB free) while meshing", str(case))
 
 
 def _minimal_system(case):
@@ -444,18 +456,23 @@ def gmsh_mesh(case_dir, outline, length, sharp_te=False, res=None, name="body", 
         gmsh.model.mesh.generate(3)
         gmsh.write(str(msh))
     except Exception as exc:  # gmsh raises plain Exception with its message
+        _no_space(case)
         raise GeometryError(f"{name}: gmsh could not mesh the outline: {' '.join(str(exc).split())[:200]}") from None
     finally:
         gmsh.finalize()
     poly = case / "constant" / "polyMesh"
     if poly.exists():
-        import shutil
-
         shutil.rmtree(poly)
-    canonical_msh(msh)  # gmsh numbers its nodes and elements differently each run
+    try:
+        canonical_msh(msh)  # gmsh numbers its nodes and elements differently each run
+    except GeometryError:  # a truncated file: gmsh writes what fits on a full disk without a word
+        _no_space(case)
+        raise
     try:
         run_foam("gmshToFoam", case, [str(msh.resolve())])
     except OpenFOAMError as exc:
+        shutil.rmtree(poly, ignore_errors=True)  # no partial mesh left behind
+        _no_space(case)
         raise GeometryError(f"{name}: mesh conversion failed: {exc}") from None
     msh.unlink()
     outer = {"farfield": "patch"} if channel is None else {"inlet": "patch", "outlet": "patch", "sides": "patch"}
