@@ -67,8 +67,8 @@ def _friendly(func):
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except LateralLineError as exc:
-            typer.echo(f"error: {exc}", err=True)
+        except LateralLineError as exc:  # one line even when a file name holds a newline
+            typer.echo("error: " + str(exc).replace("\r", "\\r").replace("\n", "\\n"), err=True)
             raise typer.Exit(2) from None
         except BrokenPipeError:
             _quiet_stdout()
@@ -141,7 +141,7 @@ def scenario_inputs(source, sc=None):
     out = [("the scenario file", source)] if source and Path(source).is_file() else []
     if sc is not None:
         out += [("the contour file body.contour", sc.body.contour), ("the mapping file mapping.file", sc.mapping.file),
-                ("the truth library truth.file", sc.truth.file)]
+                ("the snapshot library library.file", sc.library.file), ("the truth library truth.file", sc.truth.file)]
     return out
 
 
