@@ -1,6 +1,8 @@
-"""The package's layout is its architecture: stages import only earlier stages, numerics no file formats, the top level stays light."""
+"""The package's layout is its architecture: the import-linter contracts of pyproject.toml (stages import only earlier
+stages, numerics no file formats, no cycles), small modules, and a light top level."""
 
-import ast
+import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -10,122 +12,62 @@ import pytest
 import lateralline
 
 SRC = Path(lateralline.__file__).parent
-
-#: The stages in the order the data flows; a module may import its own stage and earlier ones only.
-LAYERS = [
-    ("errors", "version", "_docstrings"),
-    ("constants", "checks"),
-    ("scenario",),
-    ("bodies",),
-    ("flow",),
-    ("pod",),
-    ("sensors",),
-    ("estimation",),
-    ("placement", "control"),
-    ("io",),
-    ("cfd",),  # runs external programs (OpenFOAM, gmsh) and writes case files: after io (its readers, atomic writes), before offline
-    ("offline",),
-    ("studies",),
-    ("viz",),
-    ("cli",),
-]
-RANK = {stage: i for i, stages in enumerate(LAYERS) for stage in stages}
-#: Libraries of files, pictures and the command line, which the numerical stages never import.
-FRONT_END_LIBRARIES = ("xarray", "h5netcdf", "h5py", "netCDF4", "matplotlib", "typer", "tqdm", "meshio", "scipy.io")
-NUMERICS = {s for s in RANK if RANK[s] <= RANK["control"]}
+ROOT = Path(__file__).resolve().parents[1]
+NUMERICS = ("errors.py", "version.py", "_docstrings.py", "constants.py", "checks.py", "scenario", "bodies", "flow",
+            "pod", "sensors", "estimation", "placement", "control")
 
 
-def _modules():
-    for path in sorted(SRC.rglob("*.py")):
-        rel = path.relative_to(SRC).with_suffix("")
-        parts = list(rel.parts)
-        if parts[-1] == "__init__":
-            parts = parts[:-1]
-        yield ".".join(["lateralline", *parts]), path
+def _lint_imports(package_parent, cwd):
+    """Run ``lint-imports`` (import-linter) on the lateralline found in ``package_parent``, with ROOT's contracts."""
+    exe = Path(sys.executable).with_name("lint-imports")
+    cmd = [str(exe) if exe.exists() else shutil.which("lint-imports"), "--no-cache", "--no-logo",
+           str(ROOT / "pyproject.toml")]
+    env = {"PATH": str(Path(sys.executable).parent), "PYTHONPATH": str(package_parent), "PYTHONIOENCODING": "utf-8"}
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, env=env)
 
 
-def _imports(name, path):
-    """Absolute names of the lateralline modules (and other libraries) a module imports, anywhere in it."""
-    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
-    out = []
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            out += [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[: len(base) - node.level + 1]
-                target = ".".join(base + ([node.module] if node.module else []))
-            else:
-                target = node.module
-            out.append(target)
-            if node.module is None or node.level:  # "from . import x": x may be a module
-                out += [f"{target}.{a.name}" for a in node.names]
-    return out
+def test_import_contracts_are_kept():
+    """The stage layers, the numerics' forbidden libraries and the acyclic packages hold for the source tree."""
+    out = _lint_imports(SRC.parent, ROOT)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "3 kept, 0 broken" in out.stdout, out.stdout
 
 
-def _stage(module):
-    parts = module.split(".")
-    return parts[1] if len(parts) > 1 else None
+PLANTS = {
+    "upward import": ("flow/potential.py", "from lateralline.viz import common as _planted\n",
+                      "lateralline.flow.potential -> lateralline.viz.common"),
+    "front-end library in numerics": ("pod/decompose.py", "import matplotlib as _planted\n",
+                                      "lateralline.pod.decompose -> matplotlib"),
+    "cycle": ("estimation/base.py", "from . import kalman as _planted\n",
+              "No cycles are allowed in lateralline.estimation."),
+}
 
 
-MODULES = dict(_modules())
-GRAPH = {name: [m for m in _imports(name, path) if m.startswith("lateralline")] for name, path in MODULES.items()}
+@pytest.mark.parametrize("plant", sorted(PLANTS))
+def test_a_planted_violation_breaks_a_contract(plant, tmp_path):
+    """A temporary copy of the package with one planted import: lint-imports fails and names the import."""
+    rel, line, shown = PLANTS[plant]
+    shutil.copytree(SRC, tmp_path / "lateralline", ignore=shutil.ignore_patterns("__pycache__", "data"))
+    target = tmp_path / "lateralline" / rel
+    target.write_text(target.read_text() + "\n" + line)
+    out = _lint_imports(tmp_path, tmp_path)
+    assert out.returncode == 1, out.stdout + out.stderr
+    assert "BROKEN" in out.stdout and shown in out.stdout, out.stdout
 
 
-@pytest.mark.parametrize("name", [n for n in MODULES if n != "lateralline"])
-def test_stages_import_only_earlier_stages(name):
-    own = _stage(name)
-    assert own in RANK, f"{name} is in no stage: add its folder to LAYERS"
-    for target in GRAPH[name]:
-        stage = _stage(target)
-        if stage is None:
-            continue  # the top-level facade (the version)
-        if target == "lateralline" or stage == own:
-            continue
-        assert RANK[stage] < RANK[own], f"{name} imports {target}: stage {stage!r} does not come before {own!r}"
+def test_numerics_never_import_scipy_io():
+    """import-linter sees external packages at the top level only (``scipy``): scipy.io is checked in the text."""
+    files = [p for n in NUMERICS for p in ([SRC / n] if n.endswith(".py") else sorted((SRC / n).rglob("*.py")))]
+    pattern = re.compile(r"^\s*(import scipy\.io|from scipy\.io\b|from scipy import .*\bio\b)", re.M)
+    assert len(files) > 30
+    found = [str(p.relative_to(SRC)) for p in files if pattern.search(p.read_text())]
+    assert found == [], found
 
 
-@pytest.mark.parametrize("name", sorted(n for n in MODULES if _stage(n) in NUMERICS))
-def test_numerics_import_no_files_pictures_or_cli(name):
-    for target in _imports(name, MODULES[name]):
-        assert not any(target == lib or target.startswith(lib + ".") for lib in FRONT_END_LIBRARIES), f"{name} imports {target}"
-
-
-def test_no_import_cycles():
-    """Depth-first search over the module-level and function-level imports of every module."""
-    known = set(MODULES)
-
-    def resolve(target):
-        while target not in known and "." in target:
-            target = target.rsplit(".", 1)[0]
-        return target if target in known else None
-
-    edges = {n: {resolve(t) for t in GRAPH[n]} - {None, n, "lateralline"} for n in MODULES}
-    # a package's __init__ re-exports its own modules: that is not a cycle
-    edges = {n: {t for t in ts if not t.startswith(n + ".")} for n, ts in edges.items()}
-    state, stack = {}, []
-
-    def visit(n):
-        state[n] = "open"
-        stack.append(n)
-        for t in sorted(edges[n]):
-            if state.get(t) == "open":
-                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(t):] + [t]))
-            elif t not in state:
-                visit(t)
-        stack.pop()
-        state[n] = "done"
-
-    for n in sorted(MODULES):
-        if n not in state:
-            visit(n)
-
-
-@pytest.mark.parametrize("name", sorted(MODULES))
-def test_modules_stay_small(name):
-    lines = MODULES[name].read_text().count("\n")
-    assert lines <= 500, f"{name} has {lines} lines: split it"
+@pytest.mark.parametrize("path", sorted(SRC.rglob("*.py")), ids=lambda p: str(p.relative_to(SRC)))
+def test_modules_stay_small(path):
+    lines = path.read_text().count("\n")
+    assert lines <= 500, f"{path.relative_to(SRC)} has {lines} lines: split it"
 
 
 def test_import_lateralline_is_light():

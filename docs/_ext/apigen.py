@@ -4,7 +4,7 @@ Every top-level module and subpackage of ``lateralline`` gets ``api/<name>.rst``
 its docstring, a summary table of its ``__all__`` and the documentation of each
 name (names another stage defines and re-exports are linked to where they are
 documented). A new module or subpackage appears without editing anything here;
-only its place in the order below (the layers of tests/test_architecture.py)
+only its place in the stage layers of pyproject.toml (the import-linter contract ``stages``)
 may need adding, otherwise it is listed after the known stages.
 """
 
@@ -15,9 +15,19 @@ import inspect
 import pkgutil
 from pathlib import Path
 
-#: the stages in the order the data flows (tests/test_architecture.py LAYERS)
-ORDER = ["errors", "version", "constants", "checks", "scenario", "bodies", "flow", "pod", "sensors", "estimation",
-         "placement", "control", "io", "cfd", "offline", "studies", "viz", "cli"]
+
+
+def _layers():
+    """The stages in the order the data flows: the import-linter ``stages`` contract of pyproject.toml, reversed."""
+    import tomllib
+
+    config = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())
+    (stages,) = [c for c in config["tool"]["importlinter"]["contracts"] if c["id"] == "stages"]
+    return [name.strip() for layer in reversed(stages["layers"]) for name in layer.split(":")]
+
+
+#: the stages in the order the data flows
+ORDER = _layers()
 
 
 def stages():
