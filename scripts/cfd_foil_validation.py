@@ -135,7 +135,7 @@ def main(argv=None):
         xf = {tag: _xfoil(pts, cmds, tmp) for tag, cmds in XFOIL_VARIANTS.items()}
 
     rows = []
-    for i, al in enumerate(ALPHAS):
+    for al in ALPHAS:
         cl_inv, _, _ = inviscid(a, eps, al, np.array([1.0]))
         row = {"alpha_deg": al, "cl_inviscid_exact": float(cl_inv)}
         for m, v in cfd.items():

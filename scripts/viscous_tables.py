@@ -69,7 +69,7 @@ def leave_out(studies):
                 rs = [r for r in st["leave_out"] if r["held_out"] == kind and r["reference"] == ref]
                 if not rs:
                     continue
-                col = lambda k, f=np.median: f([r[k] for r in rs])  # noqa: E731
+                col = lambda k, f=np.median, rs=rs: f([r[k] for r in rs])  # noqa: E731
                 print(f"| {body} | {kind} | {ref} | {len(rs)} | {col('wall_cp_rms'):.3f} (max {col('wall_cp_rms', np.max):.3f}) | "
                       f"{col('wall_cp_max', np.max):.3f} | {col('field_cp_rms'):.4f} | {col('ebar'):.2f} (max {col('ebar', np.max):.2f}) |")
     for body, st in studies.items():

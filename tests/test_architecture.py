@@ -80,4 +80,4 @@ def test_the_workflow_api_resolves():
     for name in lateralline.__all__:
         assert getattr(lateralline, name) is not None, name
     with pytest.raises(AttributeError):
-        lateralline.no_such_name
+        _ = lateralline.no_such_name

@@ -149,7 +149,7 @@ def generate(outdir):
     names = stages()
     pages = {"index.rst": index_page(names), "lateralline.rst": top_page()}
     pages.update({f"{n}.rst": stage_page(n) for n in names})
-    for stale in set(p.name for p in outdir.glob("*.rst")) - set(pages):
+    for stale in {p.name for p in outdir.glob("*.rst")} - set(pages):
         (outdir / stale).unlink()
     for fname, text in pages.items():
         _write(outdir / fname, text)

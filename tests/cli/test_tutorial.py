@@ -53,7 +53,8 @@ def test_tutorial_runs_as_written(tmp_path, monkeypatch):
     assert langs.count("bash") >= 5 and langs.count("python") >= 3 and "toml" in langs
     placement = _has_command("place-sensors")
     if not placement:
-        warnings.warn("`lateralline place-sensors` is not available (issue 4 not merged): the tutorial's placement step was skipped")
+        warnings.warn("`lateralline place-sensors` is not available (issue 4 not merged): the tutorial's placement step was skipped",
+                      stacklevel=1)
     monkeypatch.chdir(tmp_path)
     ran = []
     for marker, lang, code in blocks:

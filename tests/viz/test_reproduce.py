@@ -98,7 +98,7 @@ def test_parallel_report_equals_a_serial_run(quick):
     """
     from lateralline.viz.reproduce import default_workers
 
-    code = ("import json, sys; from lateralline.cli.app import _json_default; from lateralline.viz.reproduce import run_reproduction; "
+    code = ("import json, sys; from lateralline.io.files import _json_default; from lateralline.viz.reproduce import run_reproduction; "
             "print(json.dumps(run_reproduction(quick=True, workers={w}).results, default=_json_default))")
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 

@@ -11,9 +11,8 @@ import numpy as np
 import typer
 
 from ..errors import ConfigError
-from ..io.files import output_directory, write_text
-from ..io.files import write_netcdf
-from .app import CONTOUR_HELP, ForceOpt, JsonOpt, OutOpt, ScenarioArg, SetOpt, _check_stdout, _emit, _friendly, _json_default, _progress, _save_fig, _study, app
+from ..io.files import _json_default, output_directory, write_netcdf, write_text
+from .app import CONTOUR_HELP, ForceOpt, JsonOpt, OutOpt, ScenarioArg, SetOpt, _check_stdout, _emit, _friendly, _progress, _save_fig, _study, app
 from .text import control_lines, cp_lines, estimate_lines, mapping_lines, placement_lines, pod_lines
 
 __all__ = []

@@ -10,7 +10,8 @@ import typer
 
 from ..errors import ConfigError
 from ..io.files import output_directory, write_text
-from .app import ForceOpt, _check_stdout, _friendly, _json_default, _print, _progress, _save_fig, app
+from ..io.files import _json_default
+from .app import ForceOpt, _check_stdout, _friendly, _print, _progress, _save_fig, app
 
 __all__ = ["wake_lines"]
 

@@ -41,7 +41,7 @@ def _parse_header(cells):
 
 
 def _split(line, delimiter):
-    return [c for c in (line.split(delimiter) if delimiter else line.split())]
+    return line.split(delimiter) if delimiter else line.split()
 
 
 def read_vector_file(path, extra=None, columns=None, delimiter=None):
@@ -76,7 +76,7 @@ def read_vector_file(path, extra=None, columns=None, delimiter=None):
         text = path.read_text(encoding="utf-8-sig", errors="strict")
     except UnicodeDecodeError:
         raise ModelFileError(f"{where}: not a text table") from None
-    lines = [ln for ln in text.splitlines()]
+    lines = text.splitlines()
     start = next((i for i, ln in enumerate(lines) if ln.strip() and not ln.lstrip().startswith(("#", "%"))), None)
     if start is None:
         raise ModelFileError(f"{where}: empty table")

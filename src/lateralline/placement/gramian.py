@@ -392,7 +392,7 @@ def thesis_indices(gramians, weights=(1.0, 1.0, 1.0)):
     out = {"I1": _neg_log(w11), "I2": _neg_log(w22), "I3": _neg_log(w11 + w22)}
     if len(weights) != 3:
         raise ConfigError(f"I_c needs three weights l1, l2, l3, got {list(weights)!r}")
-    out["Ic"] = sum(float(l) * out[k] for l, k in zip(weights, ("I1", "I2", "I3")) if l != 0)
+    out["Ic"] = sum(float(lam) * out[k] for lam, k in zip(weights, ("I1", "I2", "I3")) if lam != 0)
     out["Ic"] = np.broadcast_to(out["Ic"], w11.shape).astype(float)
     return out
 
