@@ -13,15 +13,32 @@ import lateralline
 
 SRC = Path(lateralline.__file__).parent
 ROOT = Path(__file__).resolve().parents[1]
-NUMERICS = ("errors.py", "version.py", "_docstrings.py", "constants.py", "checks.py", "scenario", "bodies", "flow",
-            "pod", "sensors", "estimation", "placement", "control")
+NUMERICS = (
+    "errors.py",
+    "version.py",
+    "_docstrings.py",
+    "constants.py",
+    "checks.py",
+    "scenario",
+    "bodies",
+    "flow",
+    "pod",
+    "sensors",
+    "estimation",
+    "placement",
+    "control",
+)
 
 
 def _lint_imports(package_parent, cwd):
     """Run ``lint-imports`` (import-linter) on the lateralline found in ``package_parent``, with ROOT's contracts."""
     exe = Path(sys.executable).with_name("lint-imports")
-    cmd = [str(exe) if exe.exists() else shutil.which("lint-imports"), "--no-cache", "--no-logo",
-           str(ROOT / "pyproject.toml")]
+    cmd = [
+        str(exe) if exe.exists() else shutil.which("lint-imports"),
+        "--no-cache",
+        "--no-logo",
+        str(ROOT / "pyproject.toml"),
+    ]
     env = {"PATH": str(Path(sys.executable).parent), "PYTHONPATH": str(package_parent), "PYTHONIOENCODING": "utf-8"}
     return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, env=env)
 
@@ -34,12 +51,21 @@ def test_import_contracts_are_kept():
 
 
 PLANTS = {
-    "upward import": ("flow/potential.py", "from lateralline.viz import common as _planted\n",
-                      "lateralline.flow.potential -> lateralline.viz.common"),
-    "front-end library in numerics": ("pod/decompose.py", "import matplotlib as _planted\n",
-                                      "lateralline.pod.decompose -> matplotlib"),
-    "cycle": ("estimation/base.py", "from . import kalman as _planted\n",
-              "No cycles are allowed in lateralline.estimation."),
+    "upward import": (
+        "flow/potential.py",
+        "from lateralline.viz import common as _planted\n",
+        "lateralline.flow.potential -> lateralline.viz.common",
+    ),
+    "front-end library in numerics": (
+        "pod/decompose.py",
+        "import matplotlib as _planted\n",
+        "lateralline.pod.decompose -> matplotlib",
+    ),
+    "cycle": (
+        "estimation/base.py",
+        "from . import kalman as _planted\n",
+        "No cycles are allowed in lateralline.estimation.",
+    ),
 }
 
 

@@ -7,6 +7,7 @@ from .kalman import ExtendedKalmanFilter, KalmanFilter, UnscentedKalmanFilter
 from .particle import ParticleFilter
 from .pointmass import MovingGridFilter
 from .registry import FILTERS
+from .runner import run_filter
 from .interpolation import InterpolationMapping
 from .live import MISFIT_PROBABILITY, Estimate, Estimator, LiveModel
 from .model import OfflineModel
@@ -21,7 +22,7 @@ MAPPINGS = {"mlp": MLPMapping, "interpolation": InterpolationMapping}
 __all__ = [
     "Filter", "FilterEstimate", "PosteriorPoints", "Mapping", "TransitionModel", "RecursiveFilter",
     "GridBayesFilter", "MovingGridFilter", "ParticleFilter", "KalmanFilter", "ExtendedKalmanFilter", "UnscentedKalmanFilter",
-    "FILTERS", "LinearStep", "RandomWalk", "Static", "KnownRotation", "LinearDynamics",
+    "FILTERS", "run_filter", "LinearStep", "RandomWalk", "Static", "KnownRotation", "LinearDynamics",
     "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "check_representable", "pod_fingerprint", "rmse_report",
     "ParameterPosterior", "ParameterSummary",
     "Estimator", "Estimate", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel",

@@ -165,6 +165,32 @@ FilterEstimate
     The posterior's summary after the update (:meth:`estimate`).
 """
 
+#: The sections of every filter's ``from_settings`` (:data:`lateralline.estimation.FILTERS`).
+FROM_SETTINGS_SECTIONS = """
+Parameters
+----------
+model : MeasurementModel
+    The measurement.
+lower, upper : numpy.ndarray, shape (O,)
+    The library's coefficient bounds (with the grid margin).
+n_points : numpy.ndarray of int, shape (O,)
+    Dense-grid nodes per coefficient (also the moving grid's first lattice).
+transition : TransitionModel
+    Prior over one step.
+section : lateralline.scenario.sections.FilterSection
+    The scenario's ``filter`` settings (moving-grid and particle settings).
+branch : numpy.ndarray, shape (O,), optional
+    The side of ``D(Lambda) = D(-Lambda)`` the library occupies (Gaussian filters).
+residuals : object, optional
+    The likelihood of the whitened residuals (:mod:`~lateralline.estimation.health`;
+    Gaussian by default; the Kalman filters are Gaussian by construction).
+
+Returns
+-------
+Filter
+    The filter, at its prior.
+"""
+
 
 #: The parameters of every mapping's ``fit`` but ``progress``: the library it is trained on.
 LIBRARY_PARAMETERS = """

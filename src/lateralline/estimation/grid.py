@@ -27,7 +27,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import PosteriorPoints, RecursiveFilter
+from .._docstrings import fill
+from .base import FROM_SETTINGS_SECTIONS, PosteriorPoints, RecursiveFilter
 from .health import GaussianResiduals
 from .lattice import lattice_moments, refine_peak
 from .transition import diffuse_axis, discrete_gaussian_kernel
@@ -134,6 +135,15 @@ class GridBayesFilter(RecursiveFilter):
         self._cache = {}
         self._reach = (None, None, None)
         self.reset()
+
+    @classmethod
+    @fill(sections=FROM_SETTINGS_SECTIONS)
+    def from_settings(cls, model, lower, upper, n_points, transition, section, branch=None, residuals=None):
+        """The dense grid of ``n_points`` nodes over the bounds.
+
+        {sections}
+        """
+        return cls(model, lower, upper, n_points, transition, residuals=residuals)
 
     @property
     def nodes(self):

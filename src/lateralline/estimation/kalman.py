@@ -28,7 +28,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import PosteriorPoints, RecursiveFilter
+from .._docstrings import fill
+from .base import FROM_SETTINGS_SECTIONS, PosteriorPoints, RecursiveFilter
 from .grid import check_bounds
 
 __all__ = ["KalmanFilter", "ExtendedKalmanFilter", "UnscentedKalmanFilter", "standard_points"]
@@ -79,6 +80,15 @@ class _Gaussian(RecursiveFilter):
         self.lower_, self.upper_ = check_bounds(model, lower, upper)
         self.branch = None if branch is None else np.asarray(branch, dtype=float) / np.linalg.norm(branch)
         self.reset()
+
+    @classmethod
+    @fill(sections=FROM_SETTINGS_SECTIONS)
+    def from_settings(cls, model, lower, upper, n_points, transition, section, branch=None, residuals=None):
+        """The Gaussian filter over the bounds' moments on the library's ``branch`` (Gaussian by construction: ``residuals`` unused).
+
+        {sections}
+        """
+        return cls(model, lower, upper, transition, branch=branch)
 
     def reset(self, prior=None):
         """Start again from ``prior = (mean, cov)``, or the uniform density over the bounds' moments.

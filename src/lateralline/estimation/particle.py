@@ -17,7 +17,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import PosteriorPoints, RecursiveFilter
+from .._docstrings import fill
+from .base import FROM_SETTINGS_SECTIONS, PosteriorPoints, RecursiveFilter
 from .grid import check_bounds
 from .health import GaussianResiduals
 from .lattice import chi_square, reweight, weighted_moments
@@ -103,6 +104,16 @@ class ParticleFilter(RecursiveFilter):
         self.resample_below = float(resample_below)
         self.init_factor = max(int(init_factor), 1)
         self.reset()
+
+    @classmethod
+    @fill(sections=FROM_SETTINGS_SECTIONS)
+    def from_settings(cls, model, lower, upper, n_points, transition, section, branch=None, residuals=None):
+        """``section.particles`` particles, seeded by ``section.seed``, roughened by ``section.roughening``.
+
+        {sections}
+        """
+        return cls(model, lower, upper, transition, np.random.default_rng(section.seed), n_particles=section.particles,
+                   roughening=section.roughening, residuals=residuals)
 
     def reset(self, prior=None):
         """Start again from particles ``prior`` (shape (N, O), equal weights), or uniform draws over the bounds.

@@ -31,7 +31,8 @@ from scipy.ndimage import map_coordinates
 
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .base import PosteriorPoints, RecursiveFilter
+from .._docstrings import fill
+from .base import FROM_SETTINGS_SECTIONS, PosteriorPoints, RecursiveFilter
 from .grid import check_bounds
 from .health import GaussianResiduals
 from .lattice import chi_square, refine_peak, reweight, weighted_moments
@@ -101,6 +102,17 @@ class MovingGridFilter(RecursiveFilter):
         self.sigma_factor = float(sigma_factor)
         self.reset()
 
+    @classmethod
+    @fill(sections=FROM_SETTINGS_SECTIONS)
+    def from_settings(cls, model, lower, upper, n_points, transition, section, branch=None, residuals=None):
+        """The moving grid of ``section.moving_points`` nodes (0: :func:`default_moving_points`), first over ``n_points``.
+
+        {sections}
+        """
+        n = section.moving_points or default_moving_points(model.n_modes)
+        return cls(model, lower, upper, transition, n_points=n, init_points=int(np.max(n_points)),
+                   sigma_factor=section.sigma_factor, residuals=residuals)
+
     # ------------------------------------------------------------ lattice
     def _set_lattice(self, centre, frame, half_widths, n):
         self.centre_ = centre
@@ -139,6 +151,8 @@ class MovingGridFilter(RecursiveFilter):
         """Re-place the lattice for the prediction through ``step`` and spread the transition noise over it."""
         f, c = step.matrix, step.cov
         o = f.shape[0]
+        if not np.any(c) and not np.any(step.offset) and np.array_equal(f, np.eye(o)):
+            return  # nothing moves (dt = 0): re-placing the lattice would only blur the posterior by interpolation
         mean, cov = weighted_moments(self._nodes, self.weights_.ravel())
         f_inv = np.linalg.inv(f)
         q = f_inv @ c @ f_inv.T  # the noise, mapped back before the transition

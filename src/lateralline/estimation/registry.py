@@ -1,51 +1,28 @@
-"""The filters by ``filter.kind`` (the names of :data:`lateralline.scenario.CHOICES`), each built from a scenario's settings.
+"""The filter classes by ``filter.kind`` (the names of :data:`lateralline.scenario.CHOICES`), each built from a scenario's settings.
 
-Every entry has ``from_settings(model, lower, upper, n_points, transition,
-section, branch=None)``; :meth:`lateralline.estimation.OfflineModel.make_filter`
-is the one caller.
+Every class has the same ``from_settings(model, lower, upper, n_points,
+transition, section, branch=None, residuals=None)``;
+:meth:`lateralline.estimation.OfflineModel.make_filter` is the one caller, and
+``lateralline.testing.check_filter`` runs the conformance checks on each.
 """
 
 from __future__ import annotations
 
-import numpy as np
-
 from .grid import GridBayesFilter
 from .kalman import ExtendedKalmanFilter, KalmanFilter, UnscentedKalmanFilter
 from .particle import ParticleFilter
-from .pointmass import MovingGridFilter, default_moving_points
+from .pointmass import MovingGridFilter
 
 __all__ = ["FILTERS", "make_filter"]
 
-
-def _grid(model, lower, upper, n_points, transition, section, branch, residuals):
-    return GridBayesFilter(model, lower, upper, n_points, transition, residuals=residuals)
-
-
-def _moving(model, lower, upper, n_points, transition, section, branch, residuals):
-    n = section.moving_points or default_moving_points(model.n_modes)
-    return MovingGridFilter(model, lower, upper, transition, n_points=n, init_points=int(np.max(n_points)),
-                            sigma_factor=section.sigma_factor, residuals=residuals)
-
-
-def _particle(model, lower, upper, n_points, transition, section, branch, residuals):
-    return ParticleFilter(model, lower, upper, transition, np.random.default_rng(section.seed), n_particles=section.particles,
-                          roughening=section.roughening, residuals=residuals)
-
-
-def _gaussian(cls):
-    def build(model, lower, upper, n_points, transition, section, branch, residuals):
-        return cls(model, lower, upper, transition, branch=branch)  # Gaussian by construction: residuals unused
-    return build
-
-
-#: ``filter.kind`` -> builder ``(model, lower, upper, n_points, transition, section, branch, residuals) -> Filter``.
+#: ``filter.kind`` -> filter class (its ``from_settings`` builds it from a ``filter`` section).
 FILTERS = {
-    "grid": _grid,
-    "moving_grid": _moving,
-    "particle": _particle,
-    "ukf": _gaussian(UnscentedKalmanFilter),
-    "ekf": _gaussian(ExtendedKalmanFilter),
-    "kalman": _gaussian(KalmanFilter),
+    "grid": GridBayesFilter,
+    "moving_grid": MovingGridFilter,
+    "particle": ParticleFilter,
+    "ukf": UnscentedKalmanFilter,
+    "ekf": ExtendedKalmanFilter,
+    "kalman": KalmanFilter,
 }
 
 
@@ -76,4 +53,4 @@ def make_filter(kind, model, lower, upper, n_points, transition, section, branch
     -------
     Filter
     """
-    return FILTERS[kind](model, lower, upper, n_points, transition, section, branch, residuals)
+    return FILTERS[kind].from_settings(model, lower, upper, n_points, transition, section, branch, residuals)

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConfigError, ModelFileError
-from ..estimation import KalmanFilter, Static
+from ..estimation import KalmanFilter, Static, run_filter
 from ..flow import TrueFlow, subset
 from ..flow.snapshots import SnapshotSet
 from ..io.viscous import library_path, read_truth_library
@@ -167,11 +167,9 @@ def leave_one_out_errors(lib: SnapshotSet, layouts, n_modes, sigma_pa, seeds, sa
                 meas = PressureTaps(pod, lib.probe_theta[ii], n_modes, sigma_pa)
                 kf = KalmanFilter(meas, c.min(axis=0) - 3 * span, c.max(axis=0) + 3 * span, Static(n_modes))
                 clean = lib.probe_p[j, ii] if readings == "cfd" else meas.readings(truth)
-                est = []
-                for r in clean + sigma_pa * draw[:, ii]:
-                    kf.reset(prior)
-                    est.append(kf.update(meas.observe(r)).mean)
-                ebar[k, s] += float(np.median(percent_error(speed, pod.reconstruct_speed(np.array(est))))) / m
+                z = [meas.observe(r) for r in clean + sigma_pa * draw[:, ii]]
+                est = run_filter(kf, z, None, prior=prior, independent=True, record=("mean",))["mean"]
+                ebar[k, s] += float(np.median(percent_error(speed, pod.reconstruct_speed(est)))) / m
     return ebar, floor
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..estimation import KalmanFilter, LinearDynamics, RandomWalk
+from ..estimation import KalmanFilter, LinearDynamics, RandomWalk, run_filter
 from ..errors import ConfigError, ModelFileError
 from ..flow.scattered import interpolate_scattered
 from ..flow.snapshots import SnapshotSet
@@ -37,7 +37,7 @@ from ..pod import POD, percent_error
 from ..sensors import LinearSensors, VelocityProbes
 
 __all__ = ["NEK5000_FILE", "find_nek5000", "load_nek5000", "wake_snapshots", "probe_ring", "leading_phase_deg", "relative_rms_error",
-           "track", "WakeRun", "WakeStudy", "run_wake_study"]
+           "WakeRun", "WakeStudy", "run_wake_study"]
 
 NEK5000_FILE = "cylinder-re100-nek5000/cyl_re100_nek_pod.npz"
 
@@ -248,34 +248,6 @@ def leading_phase_deg(c):
     return np.degrees(np.arctan2(c[:, 1], c[:, 0]))
 
 
-def track(kf, meas, readings, dt):
-    """Run a filter over a sequence of readings: update at the first sample, then predict and update.
-
-    Parameters
-    ----------
-    kf : Filter
-        A reset filter (e.g. :class:`~lateralline.estimation.KalmanFilter`).
-    meas : MeasurementModel
-        Turns one sample's readings into outputs (:meth:`observe`).
-    readings : numpy.ndarray, shape (T, N)
-        Noisy readings.
-    dt : float
-        Sample interval [s].
-
-    Returns
-    -------
-    numpy.ndarray, shape (T, O)
-        Posterior means.
-    """
-    est = []
-    for t in range(readings.shape[0]):
-        if t:
-            kf.predict(dt)
-        est.append(kf.update(meas.observe(readings[t])).mean)
-    return np.array(est)
-
-
-
 def _vorticity_grid(points, values, x, y):
     """Vorticity dv/dx - du/dy on a grid from scattered (u, v) by linear interpolation; NaN outside/inside the body."""
     from scipy.interpolate import LinearNDInterpolator
@@ -369,9 +341,8 @@ def run_wake_study(path=None, n_probes=(2, 4, 8), sigmas=(0.01, 0.05, 0.1), n_mo
         model, readings = models[n]
         meas = LinearSensors(model.rows, sigma, labels=model.labels)
         kf = KalmanFilter(meas, lower, upper, fitted if motion == "fitted" else walk)
-        kf.reset((prior_mean, prior_cov))
         noisy = readings + sigma * rng.normal(size=readings.shape)
-        est = track(kf, meas, noisy, dt)
+        est = run_filter(kf, [meas.observe(r) for r in noisy], dt, prior=(prior_mean, prior_cov), record=("mean",))["mean"]
         recon = pod.reconstruct_speed(est)
         ebar = percent_error(test_set.speed_field, recon, weights)
         dphase = (leading_phase_deg(est) - leading_phase_deg(true_c) + 180.0) % 360.0 - 180.0

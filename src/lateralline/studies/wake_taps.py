@@ -35,13 +35,13 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, ModelFileError
-from ..estimation import KalmanFilter, LinearDynamics
+from ..estimation import KalmanFilter, LinearDynamics, run_filter
 from ..flow.snapshots import SnapshotSet
 from ..io.arrays import read_npz
 from ..placement import COSTS, circular_distance_deg, linear_sensitivity, optimise_placement, output_gramians, placement_costs
 from ..pod import POD, percent_error
 from ..sensors import PressureTaps
-from .wake import leading_phase_deg, relative_rms_error, track
+from .wake import leading_phase_deg, relative_rms_error
 
 __all__ = [
     "OPENFOAM_WAKE_FILE", "load_openfoam_wake", "dynamics_strouhal", "wall_pressure_strouhal", "even_layout",
@@ -402,8 +402,8 @@ def run_wake_taps_study(path=None, n_taps=(2, 3, 4, 5, 6, 7, 8), noise=(0.01, 0.
         for kind, idx in chosen[n].items():
             meas = PressureTaps(pod, snaps.probe_theta[idx], n_modes, sigma)
             kf = KalmanFilter(meas, lower, upper, dyn)
-            kf.reset(prior)
-            est = track(kf, meas, test.probe_p[:, idx] + sigma * draw, dt)
+            z = [meas.observe(r) for r in test.probe_p[:, idx] + sigma * draw]
+            est = run_filter(kf, z, dt, prior=prior, record=("mean",))["mean"]
             dphase = (leading_phase_deg(est) - leading_phase_deg(true_c) + 180.0) % 360.0 - 180.0
             ebar = percent_error(test.speed_field[settle:], pod.reconstruct_speed(est[settle:]))
             runs.append(TapRun(kind, int(n), float(level), int(seed), relative_rms_error(est[settle:], true_c[settle:]),
