@@ -42,6 +42,9 @@ templates_path = []
 # MyST: the Markdown pages are also read on GitHub, so they stay plain CommonMark + tables
 myst_enable_extensions = ["dollarmath", "colon_fence"]
 myst_heading_anchors = 3
+# ASCII as written: docutils' smart quotes would turn "--set" into an en dash and quotes into curly ones, so a
+# command copied from a page would fail (tests/test_docs_ascii.py)
+smartquotes = False
 
 # autodoc + numpydoc: the docstrings are numpydoc (tests/test_docstrings.py checks them)
 autodoc_default_options = {"member-order": "bysource"}

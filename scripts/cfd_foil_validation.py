@@ -35,7 +35,7 @@ from lateralline.cfd.case import SteadyRANS
 from lateralline.cfd.geometry import joukowski_outline
 from lateralline.cfd.mesh import resolution
 from lateralline.io.files import write_bytes, write_json, write_text
-from lateralline.cfd.sweep import Body, library_cases, load_library, run_sweep
+from lateralline.cfd.sweep import BodyOutline, library_cases, load_library, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 CHORD, THICK, Q, NU, RHO = 0.192, 0.038, 0.3, 1.0e-6, 1000.0
@@ -105,7 +105,7 @@ def main(argv=None):
     if shutil.which("xfoil") is None:
         sys.exit("xfoil not found: apt-get install -y xfoil")
     xy, a, eps = joukowski_outline(CHORD, THICK, n=800)
-    body = Body(xy, CHORD, True, "joukowski")
+    body = BodyOutline(xy, CHORD, True, "joukowski")
     x_le = xy[:, 0].min()
 
     # OpenFOAM

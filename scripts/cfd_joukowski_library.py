@@ -38,7 +38,7 @@ from lateralline.cfd.case import SteadyRANS
 from lateralline.cfd.geometry import joukowski_outline, naca4_outline
 from lateralline.cfd.mesh import resolution
 from lateralline.io.files import write_json, write_npz
-from lateralline.cfd.sweep import Body, library_cases, load_library, run_sweep
+from lateralline.cfd.sweep import BodyOutline, library_cases, load_library, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 CHORD, THICK, NU, RHO = 0.192, 0.038, 1.0e-6, 1000.0
@@ -60,7 +60,7 @@ def _joukowski():
     zs = zeta + a * a / zeta
     meta = {"shape": "symmetric Joukowski", "chord_m": CHORD, "thickness_m": THICK, "a_m": a, "eps": eps,
             "frame": "map frame z = zeta + a^2/zeta, trailing edge at z = 2a, x head to tail"}
-    return (Body(xy, CHORD, True, "joukowski"), th, np.column_stack([zs.real, zs.imag]), meta,
+    return (BodyOutline(xy, CHORD, True, "joukowski"), th, np.column_stack([zs.real, zs.imag]), meta,
             "circle-plane angles 0..359 deg (0 = trailing edge, counter-clockwise), p [Pa]")
 
 
@@ -74,7 +74,7 @@ def _naca0012():
     meta = {"shape": "NACA 0012 (closed trailing edge, x^4 coefficient -0.1036)", "chord_m": CHORD,
             "thickness_m": 0.12 * CHORD, "perimeter_m": float(s[-1]),
             "frame": "mid-chord at the origin, leading edge at x = -c/2, trailing edge at x = +c/2, x head to tail"}
-    return (Body(xy, CHORD, True, "naca0012"), 2.0 * np.pi * frac, surf, meta,
+    return (BodyOutline(xy, CHORD, True, "naca0012"), 2.0 * np.pi * frac, surf, meta,
             "360 points uniform in arc length s from the trailing edge, counter-clockwise (upper surface first); "
             "surface_theta = 2 pi s / S [rad], S the perimeter; p [Pa]")
 

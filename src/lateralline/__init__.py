@@ -2,10 +2,11 @@
 
 POD reduced-order flow models, pressure-sensor measurement models and
 recursive Bayesian filters, after Dang (2018).  The package's folders are
-its stages, in the order the data flows (each imports only earlier ones):
+its stages, in the order the data flows (each imports only earlier ones;
+the import-linter contracts of pyproject.toml check it):
 ``scenario`` (settings) -> ``bodies`` -> ``flow`` -> ``pod`` -> ``sensors`` ->
-``estimation`` -> ``placement`` / ``control`` -> ``io`` -> ``offline`` ->
-``studies`` -> ``viz`` -> ``cli``.
+``estimation`` -> ``placement`` / ``control`` / ``testing`` -> ``io`` ->
+``cfd`` -> ``offline`` -> ``studies`` -> ``viz`` -> ``cli``.
 
 This module is the workflow API; its names are imported on first use, so
 ``import lateralline`` is instant and loads no file-format, plotting or

@@ -297,11 +297,11 @@ def test_steady_run_stops_when_forces_settle(tmp_path):
 
 def _foil_cases(alphas=(-4.0, 0.0, 4.0), iterations=150):
     from lateralline.cfd.mesh import resolution
-    from lateralline.cfd.sweep import Body, library_cases
+    from lateralline.cfd.sweep import BodyOutline, library_cases
 
     xy, _, _ = joukowski_outline()
     gx, gy = np.meshgrid(np.linspace(-0.192, 0.192, 9), np.linspace(-0.096, 0.096, 5))
-    return library_cases(Body(xy, 0.192, True, "joukowski"), [0.3], alphas, res=resolution("quick"),
+    return library_cases(BodyOutline(xy, 0.192, True, "joukowski"), [0.3], alphas, res=resolution("quick"),
                          solver=SteadyRANS(iterations=iterations), field_points=np.column_stack([gx.ravel(), gy.ravel()]),
                          surface_points=xy[::20])
 

@@ -212,7 +212,7 @@ class ConformalBody:
         Returns
         -------
         numpy.ndarray of complex, shape (3, ...)
-            See :func:`lateralline.potential.basis_fields`, which calls this.
+            See :func:`lateralline.flow.potential.basis_fields`, which calls this.
         """
         return _basis_from_zeta(self, self.to_circle(z))
 
@@ -228,7 +228,7 @@ class ConformalBody:
         -------
         numpy.ndarray of complex, shape (3, ...)
             Exact on the surface (no inverse map), including the cusp; see
-            :func:`lateralline.potential.surface_complex_velocity`.
+            :func:`lateralline.flow.potential.surface_complex_velocity`.
         """
         return _basis_from_zeta(self, self.center + self.radius * np.exp(1j * np.asarray(theta, dtype=float)))
 

@@ -20,11 +20,11 @@ last equations depend on the body:
   the two corners, which stands for the thin dead-air wake behind the base;
 * **blunt body** (no trailing edge): ``g_0 = g_N`` and a prescribed
   circulation ``Gamma = -sum of g ds`` (clockwise positive, as in
-  :mod:`lateralline.potential`).
+  :mod:`lateralline.flow.potential`).
 
 Linearity: the solution is a combination of basis solutions for a unit
 free stream along ``x``, along ``y`` and, for a blunt body, a unit clockwise
-circulation, exactly as :func:`lateralline.potential.basis_fields`; one LU
+circulation, exactly as :func:`lateralline.flow.potential.basis_fields`; one LU
 factorisation and three right-hand sides give every flow condition.
 
 Surface parameter: ``theta = 2 pi s / S``, the arc length ``s`` along the
@@ -289,7 +289,7 @@ class PanelBody:
             ``w_x``, ``w_y`` (unit free stream along x or y, with the Kutta
             circulation for a body with a trailing edge) and ``w_Gamma`` (unit
             clockwise circulation, zero with a trailing edge), as
-            :func:`lateralline.potential.basis_fields`.
+            :func:`lateralline.flow.potential.basis_fields`.
         """
         z = np.asarray(z, dtype=complex)
         flat = z.ravel()
@@ -400,7 +400,7 @@ def panel_body(contour, n_panels=200, chord=None, spacing=None, name=None):
     Parameters
     ----------
     contour : Contour or str
-        A checked contour, or a string for :func:`lateralline.contour.load_contour`
+        A checked contour, or a string for :func:`lateralline.bodies.contour.load_contour`
         (file path, NACA code, ``circle``, ``joukowski``, ``fish``).
     n_panels : int
         Number of panels N (at least 8).

@@ -15,10 +15,10 @@ from .mesh import Resolution, gmsh_mesh, resolution
 from .read import read_fields
 from .run import missing_requirements, require_openfoam
 from .solve import solve_steady, solve_transient
-from .sweep import Body, CaseSpec, library_cases, load_library, run_sweep
+from .sweep import BodyOutline, CaseSpec, library_cases, load_library, run_sweep
 
 __all__ = [
     "Flow", "SteadyRANS", "TransientLaminar", "Resolution", "resolution", "gmsh_mesh", "solve_steady", "solve_transient",
-    "read_fields", "Body", "CaseSpec", "library_cases", "run_sweep", "load_library", "run_library", "library_snapshots",
+    "read_fields", "BodyOutline", "CaseSpec", "library_cases", "run_sweep", "load_library", "run_library", "library_snapshots",
     "shipped_library", "require_openfoam", "missing_requirements",
 ]

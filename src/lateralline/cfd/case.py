@@ -304,7 +304,7 @@ def write_case(case_dir, flow, solver, probes=None, cof_r=None, initial_velocity
     ----------
     case_dir : str or Path
         The case, meshed by :func:`~lateralline.cfd.mesh.gmsh_mesh` or
-        :func:`~lateralline.cfd.mesh.circle_ogrid_mesh`.
+        :func:`~lateralline.cfd.ogrid.circle_ogrid_mesh`.
     flow : Flow
         Free stream and fluid.
     solver : SteadyRANS or TransientLaminar

@@ -27,7 +27,7 @@ from ..io.files import MARKER, _marker_kind, write_json, write_text
 from ..io.viscous import library_path, read_truth_library
 from .case import SteadyRANS
 from .mesh import resolution
-from .sweep import Body, check_scheduler, library_cases, load_library, run_sweep
+from .sweep import BodyOutline, check_scheduler, library_cases, load_library, run_sweep
 
 __all__ = ["cfd_body", "library_settings", "run_library", "library_snapshots", "shipped_library"]
 
@@ -47,7 +47,7 @@ def cfd_body(body, n=800):
 
     Returns
     -------
-    Body
+    BodyOutline
         Counter-clockwise outline [m] without the repeated closing point,
         characteristic length [m], sharp trailing edge where the body has a
         Kutta condition.
@@ -55,7 +55,7 @@ def cfd_body(body, n=800):
     z = np.asarray(body.outline(n), dtype=complex)
     if len(z) > 2 and abs(z[-1] - z[0]) <= 1e-12 * max(1.0, float(np.max(np.abs(z)))):
         z = z[:-1]
-    return Body(np.column_stack([z.real, z.imag]), float(body.length), bool(body.kutta), str(body.name))
+    return BodyOutline(np.column_stack([z.real, z.imag]), float(body.length), bool(body.kutta), str(body.name))
 
 
 def library_settings(quick=False, iterations=None):

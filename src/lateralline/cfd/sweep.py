@@ -37,13 +37,13 @@ from .mesh import Resolution, gmsh_mesh, resolution
 from ..io.files import write_bytes, write_json, write_npz
 from .run import require_openfoam
 
-__all__ = ["Body", "CaseSpec", "library_cases", "run_sweep", "check_scheduler", "load_library"]
+__all__ = ["BodyOutline", "CaseSpec", "library_cases", "run_sweep", "check_scheduler", "load_library"]
 
 _FATAL_IO = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR}
 
 
 @dataclass(frozen=True, eq=False)
-class Body:
+class BodyOutline:
     """A body for the CFD: outline, characteristic length, trailing edge.
 
     Parameters
@@ -89,7 +89,7 @@ class CaseSpec:
     ----------
     name : str
         Unique directory name of the case.
-    body : Body
+    body : BodyOutline
         The body.
     flow : Flow
         Free stream (Q, alpha) and fluid.
@@ -109,7 +109,7 @@ class CaseSpec:
     """
 
     name: str
-    body: Body
+    body: BodyOutline
     flow: Flow
     res: Resolution = field(default_factory=resolution)
     solver: SteadyRANS = field(default_factory=SteadyRANS)
@@ -125,7 +125,7 @@ def library_cases(body, speeds, alphas_deg, res=None, solver=None, field_points=
 
     Parameters
     ----------
-    body : Body
+    body : BodyOutline
         The body.
     speeds : sequence of float
         Free-stream speeds [m/s].

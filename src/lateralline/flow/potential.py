@@ -33,7 +33,7 @@ def basis_fields(body: Body, z):
     """The three basis complex-velocity fields at physical points.
 
     Delegates to ``body.field_basis(z)``: any body with that method (a
-    :class:`~lateralline.panel.PanelBody` too) works here and downstream.
+    :class:`~lateralline.bodies.panel.PanelBody` too) works here and downstream.
 
     Parameters
     ----------

@@ -29,7 +29,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..pod import POD
-from . import NoiseModel, difference_matrix, pair_indices, reporting_sensors
+from .layout import difference_matrix, pair_indices, reporting_sensors
+from .noise import NoiseModel
 
 __all__ = ["LinearSensors", "VelocityProbes", "PressureTaps", "QuadraticTaps"]
 

@@ -3,7 +3,7 @@
 :func:`run_placement_study` builds the offline stage once, sweeps the
 symmetric four-sensor placements at the nominal point and averaged over the
 library's flow conditions (the operating envelope), places ``n_sensors``
-freely with :func:`~lateralline.placement_search.optimise_placement`, and
+freely with :func:`~lateralline.placement.optimise_placement`, and
 runs the chapter-4 estimation study (several seeds, the scenario's noise) for
 candidate placements: the best and the worst by every index, the scenario's
 own layout and a few random ones.  An index is only useful if better-scored
@@ -198,7 +198,7 @@ def placement_sensitivities(sc: Scenario, pod: POD, coefficients, theta_deg):
     sc : Scenario
         ``placement.epsilon_fraction`` of each coefficient's library range
         sets ``eps``; ``placement.envelope_stride`` thins the envelope; the
-        noise is the filter's (:func:`~lateralline.pipeline.build_noise`).
+        noise is the filter's (:func:`~lateralline.offline.build_noise`).
     pod : POD
     coefficients : numpy.ndarray, shape (O,)
         Nominal coefficients.

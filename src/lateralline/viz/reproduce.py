@@ -7,7 +7,7 @@ loop, with our model and with the thesis' four speed modes), and beyond the
 thesis the estimator against the shipped viscous libraries, study C (the
 cylinder wake from wall pressure taps) and sensor placement in viscous flow
 (those two in :mod:`~lateralline.viz.reproduce_viscous`), each timed, and
-returns a :class:`~lateralline.report.Report` beside the raw results.  No
+returns a :class:`~lateralline.viz.report.Report` beside the raw results.  No
 files are written here: the CLI writes what this returns.
 
 The offline stage is built once per scenario (:func:`~lateralline.offline.build_model`)
