@@ -17,6 +17,7 @@ import pytest
 import lateralline
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
+pytestmark = pytest.mark.requires("sphinx")
 STAGES = sorted(m.name for m in pkgutil.iter_modules(lateralline.__path__) if not m.name.startswith("_"))
 
 CONF = f"""
@@ -35,7 +36,7 @@ numpydoc_xref_param_type = False
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    sphinx_application = pytest.importorskip("sphinx.application")  # installed with the test extras
+    import sphinx.application as sphinx_application
     src = tmp_path_factory.mktemp("apidocs")
     (src / "conf.py").write_text(CONF)
     (src / "index.rst").write_text("API\n===\n\n.. toctree::\n\n   api/index\n")

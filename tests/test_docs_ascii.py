@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.requires("sphinx")
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
@@ -18,8 +19,7 @@ def _site_setting(name):
 
 
 def _build(page, smartquotes, tmp_path):
-    application = pytest.importorskip("sphinx.application")
-    pytest.importorskip("myst_parser")
+    import sphinx.application as application
     src = tmp_path / "src"
     src.mkdir()
     (src / "conf.py").write_text(f'extensions = ["myst_parser"]\nroot_doc = "index"\nsmartquotes = {smartquotes!r}\n')

@@ -25,11 +25,10 @@ from lateralline.cfd.case import Flow, SteadyRANS, TransientLaminar, vortex_pert
 from lateralline.cfd.foamdict import write_foam_dict
 from lateralline.cfd.geometry import (as_outline, circle_outline, joukowski_outline, naca4_outline,
                                            polygon_area, read_outline)
-from lateralline.cfd.run import fatal_message, foam_env, missing_requirements, parse_residuals, require_openfoam
+from lateralline.cfd.run import fatal_message, foam_env, parse_residuals, require_openfoam
 
 
-MISSING = missing_requirements()
-needs_cfd = pytest.mark.skipif(bool(MISSING), reason="needs " + "; ".join(MISSING))
+needs_cfd = pytest.mark.requires("cfd")
 
 
 def one_line(exc):
@@ -123,8 +122,9 @@ def test_openfoam_missing_is_one_line(monkeypatch):
         assert "FOAM_ETC" in one_line(e)
 
 
+@pytest.mark.requires("foamlib")
 def test_foam_dictionary_syntax_reads_back(tmp_path):
-    foamlib = pytest.importorskip("foamlib", reason="needs foamlib (pip install foamlib)")
+    import foamlib
     write_foam_dict(tmp_path / "d", "d", {"a": 1.5, "b": "(1 0 0)", "c": {"d": "uniform 0", '"(k|omega)"': 1e-6},
                                           "e": ["(0 0 0)", "(1 2 3)"], "f": True})
     d = foamlib.FoamFile(tmp_path / "d")

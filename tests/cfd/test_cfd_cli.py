@@ -16,11 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lateralline.cfd.run import missing_requirements
 
-MISSING = missing_requirements()
-
-needs_cfd = pytest.mark.skipif(bool(MISSING), reason="needs " + "; ".join(MISSING))
+needs_cfd = pytest.mark.requires("cfd")
 EXE = str(Path(sys.executable).with_name("lateralline"))
 ONE_CASE = ["--set", "library.speed_min_m_s=0.3", "--set", "library.speed_max_m_s=0.3", "--set", "library.alpha_min_deg=4",
             "--set", "library.alpha_max_deg=4"]
@@ -39,8 +36,6 @@ def _one_error_line(r):
 
 @pytest.fixture(scope="module")
 def quick_sweep(tmp_path_factory):
-    if MISSING:
-        pytest.skip("needs " + "; ".join(MISSING))
     out = tmp_path_factory.mktemp("cfd") / "sweep"
     r = _run("cfd", "joukowski", "--out", out, "--quick", "--workers", "1", *ONE_CASE)
     assert r.returncode == 0, r.stderr[-3000:]

@@ -8,7 +8,6 @@ back.
 """
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,10 +17,7 @@ from lateralline.errors import ConfigError
 from lateralline.estimation import Estimator, KalmanFilter, KnownRotation, LinearDynamics, RandomWalk
 from lateralline.io import load_model, save_model
 from lateralline.offline import build_model
-from lateralline.sensors import NoiseModel
 
-WAKE = Path(__file__).resolve().parents[3] / "shared" / "data" / "cylinder-re100-nek5000" / "cyl_re100_nek_pod.npz"
-WAKE = WAKE if WAKE.exists() else Path("/work/shared/data/cylinder-re100-nek5000/cyl_re100_nek_pod.npz")
 
 
 @pytest.fixture(scope="module")
@@ -106,11 +102,12 @@ class Probes:
         return np.diag(np.where(ok, 1.0 / self.sigma, 0.0))[ok]
 
 
+@pytest.mark.requires("nek5000")
 def test_fitted_dynamics_predict_the_wake_better_than_a_random_walk():
     """The Nek5000 wake: dynamics fitted on the first half of the limit cycle, tracked on the second half."""
-    if not WAKE.exists():
-        pytest.skip("the shared Nek5000 data set is not here")
-    a = np.load(WAKE, allow_pickle=False)["a"][1500:, :8]  # limit cycle, 8 modes, dt = 0.1
+    from lateralline.studies.wake import load_nek5000
+
+    a = load_nek5000()["a"][1500:, :8]  # limit cycle, 8 modes, dt = 0.1
     fit, test = a[:750], a[750:]
     dyn = LinearDynamics.fit(fit, 0.1)
     # one-step prediction error on unseen samples: far below the step itself (what a random walk predicts)

@@ -120,8 +120,9 @@ def foil():
     return build_model(sc)
 
 
+@pytest.mark.requires("filterpy")
 def test_ukf_equals_filterpy(foil):
-    filterpy = pytest.importorskip("filterpy.kalman")
+    import filterpy.kalman as filterpy
     model = foil.measurement
     w = model.whitener()
     o = model.n_modes
@@ -144,8 +145,9 @@ def test_ukf_equals_filterpy(foil):
         np.testing.assert_allclose(ours.cov_, ref.P, rtol=1e-7, atol=1e-10 * np.abs(ref.P).max())
 
 
+@pytest.mark.requires("filterpy")
 def test_ekf_equals_filterpy_and_iterations_help(foil):
-    filterpy = pytest.importorskip("filterpy.kalman")
+    import filterpy.kalman as filterpy
     model = foil.measurement
     w = model.whitener()
     walk = RandomWalk(foil.filter_diffusion)
@@ -258,8 +260,8 @@ def test_moving_grid_equals_the_closed_form_on_a_linear_problem():
     np.testing.assert_allclose(em.map, ek.mean, atol=0.04 * sd.min())
 
 
+@pytest.mark.requires("stonesoup")
 def test_moving_grid_equals_stone_soup():
-    pytest.importorskip("stonesoup")
     from datetime import datetime, timedelta
 
     from stonesoup.functions import grid_creation

@@ -1,7 +1,6 @@
 """A small OpenFOAM case written out explicitly (no #codeStream, so it runs as root): the lid-driven cavity with icoFoam."""
 
 import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -76,10 +75,6 @@ def foam_env():
     env.setdefault("FOAM_ETC", "/usr/share/openfoam/etc")
     env.setdefault("WM_PROJECT_DIR", "/usr/share/openfoam")
     return env
-
-
-def have_openfoam():
-    return shutil.which("blockMesh") is not None and shutil.which("icoFoam") is not None
 
 
 def write_cavity(case: Path, n=8, end=0.02, every=2, fmt="ascii"):

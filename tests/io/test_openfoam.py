@@ -13,12 +13,11 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from foam_cases import have_openfoam, run, write_cavity  # noqa: E402
+from foam_cases import run, write_cavity  # noqa: E402
 from lateralline.errors import ModelFileError
 from lateralline.io import import_snapshots, load_snapshots, read_snapshots
 
-pytestmark = pytest.mark.skipif(not have_openfoam(), reason="OpenFOAM is not installed (apt-get install -y openfoam)")
-foamlib = pytest.importorskip("foamlib", reason="foamlib is not installed (pip install foamlib)")
+pytestmark = pytest.mark.requires("openfoam", "foamlib")
 
 
 @pytest.fixture(scope="module")
@@ -35,6 +34,8 @@ def case(tmp_path_factory):
 
 
 def test_cell_geometry_equals_openfoams(case):
+    import foamlib
+
     s = read_snapshots(case)
     C = np.asarray(foamlib.FoamFieldFile(case / "0.02" / "C").internal_field)
     V = np.asarray(foamlib.FoamFieldFile(case / "0.02" / "V").internal_field)
@@ -46,6 +47,8 @@ def test_cell_geometry_equals_openfoams(case):
 
 
 def test_fields_times_and_wall(case):
+    import foamlib
+
     s = read_snapshots(case, patch="fixedWalls")
     U = np.asarray(foamlib.FoamFieldFile(case / "0.02" / "U").internal_field)
     p = np.asarray(foamlib.FoamFieldFile(case / "0.02" / "p").internal_field)

@@ -9,27 +9,29 @@ and read lazily: the velocities reach the workers chunk by chunk.
 import numpy as np
 import pytest
 
-pytest.importorskip("dask")
-distributed = pytest.importorskip("distributed")
-pytest.importorskip("zarr")
+from lateralline.bodies import joukowski_foil
+from lateralline.flow import FieldGrid, generate_library, parameter_grid
+from lateralline.io import load_snapshots, open_snapshots_lazy, save_snapshot_bands, snapshots_dataset
+from lateralline.pod import POD, decompose
+from lateralline.pod.cluster import dask_svd
 
-from lateralline.bodies import joukowski_foil  # noqa: E402
-from lateralline.flow import FieldGrid, generate_library, parameter_grid  # noqa: E402
-from lateralline.io import load_snapshots, open_snapshots_lazy, save_snapshot_bands, snapshots_dataset  # noqa: E402
-from lateralline.pod import POD, decompose  # noqa: E402
-from lateralline.pod.cluster import dask_svd  # noqa: E402
+from .test_decompose import K, check, known_matrix
 
-from .test_decompose import K, check, known_matrix  # noqa: E402
+pytestmark = pytest.mark.requires("dask")
 
 
 @pytest.fixture(scope="module")
 def cluster():
+    import distributed
+
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as c:
         yield c
 
 
 @pytest.fixture(scope="module")
 def client(cluster):
+    import distributed
+
     with distributed.Client(cluster) as cl:
         yield cl
 

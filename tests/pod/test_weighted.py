@@ -21,26 +21,18 @@ from lateralline.sensors import NoiseModel, PressureDifferences, PressureTaps, S
 RNG = np.random.default_rng(3)
 
 
-def nek5000():
-    from lateralline.errors import ModelFileError
-    from lateralline.studies.wake import load_nek5000
-
-    try:
-        return load_nek5000()
-    except ModelFileError as exc:
-        pytest.skip(f"Nek5000 data not available: {exc}")
-
-
 @pytest.fixture(scope="module")
 def nek():
-    from lateralline.studies.wake import wake_snapshots
+    """The Nek5000 wake's POD (tests that use it are marked ``requires("nek5000")``)."""
+    from lateralline.studies.wake import load_nek5000, wake_snapshots
 
-    data = nek5000()
+    data = load_nek5000()
     snaps = wake_snapshots(data, 2000, 150, 2)  # t = 200 ... 229.8 on the limit cycle
     pod = POD("components", subtract_mean=True, method="snapshots").fit(snaps)
     return data, snaps, pod
 
 
+@pytest.mark.requires("nek5000")
 def test_nek5000_modes_orthonormal_under_the_mass_weights(nek):
     data, snaps, pod = nek
     w = np.tile(data["mass_weights"], 2)
@@ -48,6 +40,7 @@ def test_nek5000_modes_orthonormal_under_the_mass_weights(nek):
     np.testing.assert_allclose(g, np.eye(8), atol=1e-9)
 
 
+@pytest.mark.requires("nek5000")
 def test_nek5000_energies_are_the_eigenvalues_of_the_coefficient_covariance(nek):
     data, snaps, pod = nek
     a = data["a"][2000 + 2 * np.arange(150)]
@@ -55,6 +48,7 @@ def test_nek5000_energies_are_the_eigenvalues_of_the_coefficient_covariance(nek)
     np.testing.assert_allclose(pod.singular_values_[:8] ** 2 / 150, lam[:8], rtol=1e-8, atol=1e-10 * lam[0])
 
 
+@pytest.mark.requires("nek5000")
 def test_nek5000_leading_subspace_contains_the_given_modes(nek):
     data, snaps, pod = nek
     w = np.sqrt(np.tile(data["mass_weights"], 2))

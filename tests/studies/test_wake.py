@@ -63,14 +63,10 @@ def test_fitted_dynamics_recover_an_exact_rotation():
     assert np.abs(d.cov).max() < 1e-20
 
 
+@pytest.mark.requires("nek5000")
 def test_wake_study_tracks_the_shedding_phase():
-    from lateralline.errors import ModelFileError
-    from lateralline.studies.wake import find_nek5000, run_wake_study
+    from lateralline.studies.wake import run_wake_study
 
-    try:
-        find_nek5000()
-    except ModelFileError as exc:
-        pytest.skip(f"Nek5000 data not available: {exc}")
     st = run_wake_study(n_probes=(4,), sigmas=(0.05,), train=80, test=60, picture=(0, 0))
     rows = {r[0]: r for r in st.table()}
     assert rows["fitted"][4] < 5.0  # median phase error [deg] with the fitted dynamics
