@@ -1,5 +1,6 @@
 """Every public function, class and method has a numpydoc docstring naming all its parameters."""
 
+import enum
 import importlib
 import inspect
 import pkgutil
@@ -35,8 +36,8 @@ CALLABLES = list(_public_callables())
 def test_numpydoc(qualname, obj):
     assert inspect.getdoc(obj), f"{qualname} has no docstring"
     if inspect.isclass(obj):
-        if obj.__init__ is object.__init__ or issubclass(obj, BaseException) or getattr(obj, "_is_protocol", False):
-            return  # nothing to construct (protocols are documented by their methods)
+        if obj.__init__ is object.__init__ or issubclass(obj, (BaseException, enum.Enum)) or getattr(obj, "_is_protocol", False):
+            return  # nothing to construct (protocols are documented by their methods, enumerations by their members)
         doc = ClassDoc(obj)
         sig = inspect.signature(obj)
     else:

@@ -9,7 +9,7 @@ from .pointmass import MovingGridFilter
 from .registry import FILTERS
 from .runner import run_filter
 from .interpolation import InterpolationMapping
-from .live import MISFIT_PROBABILITY, Estimate, Estimator, LiveModel
+from .live import MISFIT_PROBABILITY, Estimate, Estimator, Health, LiveModel
 from .model import OfflineModel
 from .mapping import FittedMapping, check_representable, pod_fingerprint, rmse_report
 from .mlp import MLPMapping
@@ -25,5 +25,5 @@ __all__ = [
     "FILTERS", "run_filter", "LinearStep", "RandomWalk", "Static", "KnownRotation", "LinearDynamics",
     "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "check_representable", "pod_fingerprint", "rmse_report",
     "ParameterPosterior", "ParameterSummary",
-    "Estimator", "Estimate", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel",
+    "Estimator", "Estimate", "Health", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel",
 ]

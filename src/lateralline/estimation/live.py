@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Protocol
 
 import numpy as np
@@ -63,12 +64,24 @@ from ..errors import ModelFileError, StreamError
 from ..scenario.sections import HealthSection
 from .health import SensorHealth
 
-__all__ = ["MISFIT_PROBABILITY", "MAX_TIME_S", "Estimate", "Estimator", "LiveModel"]
+__all__ = ["MISFIT_PROBABILITY", "MAX_TIME_S", "Health", "Estimate", "Estimator", "LiveModel"]
 
 #: false-alarm probability per sample of the misfit test of the health flag
 MISFIT_PROBABILITY = 1e-6
 #: largest sample time accepted [s] (about 3000 years: larger values are milli-, micro- or nanoseconds)
 MAX_TIME_S = 1e11
+
+
+class Health(StrEnum):
+    """The health of an estimate, in order of precedence (the module docstring); the sensors it names are fields of :class:`Estimate`."""
+
+    NO_DATA = "no-data"
+    RESET = "reset"
+    OUTSIDE_ENVELOPE = "outside-envelope"
+    FAULT = "fault"
+    INCONSISTENT = "inconsistent"
+    MISSING = "missing"
+    OK = "ok"
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,10 +113,9 @@ class Estimate:
         Credible interval of the speed [m/s].
     credibility : float
         Probability inside the intervals.
-    health : str
-        ``"ok"``, ``"missing:<i>,..."``, ``"inconsistent"``, ``"fault:<i>,..."``,
-        ``"outside-envelope"``, ``"reset:gap"`` or ``"no-data"`` (see the
-        module docstring).
+    status : Health
+        The health of the estimate; the sensors it concerns are ``faults``
+        and ``missing``, the reset ``reset`` (:attr:`health` the text).
     missing : tuple of int
         0-based indices of the sensors without a reading.
     misfit : float
@@ -139,7 +151,7 @@ class Estimate:
     speed_median: float
     speed_interval: np.ndarray
     credibility: float
-    health: str
+    status: Health
     missing: tuple
     misfit: float
     dof: int
@@ -150,6 +162,23 @@ class Estimate:
     faults: dict | None = None
     excluded: tuple = ()
     reset: bool = False
+
+    @property
+    def health(self):
+        """The health as text, the ``health`` of ``lateralline track``'s JSON.
+
+        Returns
+        -------
+        str
+            ``"ok"``, ``"missing:<i>,..."``, ``"inconsistent"``,
+            ``"fault:<i>,..."``, ``"outside-envelope"``, ``"reset:gap"`` or
+            ``"no-data"`` (sensors 1-based; see the module docstring).
+        """
+        if self.status is Health.FAULT:
+            return "fault:" + ",".join(str(i + 1) for i in sorted(self.faults or {}))
+        if self.status is Health.MISSING:
+            return "missing:" + ",".join(str(i + 1) for i in self.missing)
+        return "reset:gap" if self.status is Health.RESET else str(self.status)
 
     def to_dict(self):
         """JSON-ready summary (angles in degrees, as ``lateralline track`` prints it).
@@ -332,24 +361,24 @@ class Estimator:
         missing = tuple(int(i) for i in np.flatnonzero(~np.isfinite(readings)))
         misfit, dof, on_edge = est.misfit, est.dof, est.on_boundary
         if dof == 0:
-            health = "no-data"
+            status = Health.NO_DATA
         elif gap:
-            health = "reset:gap"
+            status = Health.RESET
         elif on_edge or misfit > chdtri(dof, MISFIT_PROBABILITY):
-            health = "outside-envelope"
+            status = Health.OUTSIDE_ENVELOPE
         elif verdict.faults:
-            health = "fault:" + ",".join(str(i + 1) for i in sorted(verdict.faults))
+            status = Health.FAULT
         elif verdict.inconsistent:
-            health = "inconsistent"
+            status = Health.INCONSISTENT
         elif missing:
-            health = "missing:" + ",".join(str(i + 1) for i in missing)
+            status = Health.MISSING
         else:
-            health = "ok"
+            status = Health.OK
         return Estimate(
             time=t, coefficients=est.map, coefficients_mean=est.mean, coefficients_cov=est.cov,
             alpha=float(alpha), alpha_median=summary.alpha_median, alpha_interval=summary.alpha_interval,
             speed=float(speed), speed_median=summary.speed_median, speed_interval=summary.speed_interval,
-            credibility=self.parameters.credibility, health=health, missing=missing, misfit=misfit, dof=dof,
+            credibility=self.parameters.credibility, status=status, missing=missing, misfit=misfit, dof=dof,
             on_edge=on_edge, latency_s=time.perf_counter() - tic, filter_seconds=filter_seconds,
             alpha_density=summary.alpha_density, faults=verdict.faults, excluded=verdict.exclude, reset=bool(gap),
         )
