@@ -30,12 +30,8 @@ from ..io.files import MARKER, _marker_kind, write_json, write_text
 from ..io.viscous import library_path, read_truth_library
 from .case import SteadyRANS
 from .mesh import resolution
-<<<<<<< HEAD
 from .run import require_openfoam
-from .sweep import Body, check_scheduler, library_cases, load_library, run_sweep
-=======
 from .sweep import BodyOutline, check_scheduler, library_cases, load_library, run_sweep
->>>>>>> frontend
 
 __all__ = ["cfd_body", "library_settings", "run_library", "library_snapshots", "shipped_library", "check_workers", "WORKER_GB", "LOCK"]
 
