@@ -57,6 +57,10 @@ class TruthSection:
     file: str = ""  #: empty: the closed-form potential flow; else a viscous library (.npz of the CFD sweep, or our .nc) or a shipped one, "library:joukowski_viscous"
     reference: str = "potential"  #: "potential": interpolate the viscous correction to the body's potential flow between library cases; "none": the cases themselves
     include_unconverged: bool = False  #: also use the library cases flagged not converged (never by default)
+    kind: str = "steady"  #: "steady": the closed-form potential flow (or truth.file's library); "unsteady_panel": the unsteady panel method with a free wake along the motion (docs/unsteady.md)
+    panels: int = 160  #: panels of the unsteady panel truth
+    steps_per_sample: int = 4  #: time steps of the unsteady panel truth per sensor sample
+    pivot_fraction: float = 0.5  #: pitch axis of the unsteady panel truth on the chord line, fraction of the chord from the head
 
 
 @dataclass(frozen=True)
@@ -202,6 +206,11 @@ class HealthSection:
     residuals: str = "gaussian"  #: likelihood of the whitened residuals: "gaussian" or "student-t" (robust to outliers)
     student_dof: float = 4.0  #: degrees of freedom of the Student-t likelihood
     max_gap_s: float = 10.0  #: a gap between two samples longer than this resets the filter to its prior [s]
+    mismatch_window_s: float = 5.0  #: window of the model-adequacy test (chi-square of the parity residuals) [s]
+    mismatch_false_alarm: float = 1e-6  #: probability that a model that fits is flagged model-mismatch in one window
+    on_mismatch: str = "widen"  #: on model-mismatch: "widen" the credible intervals by the residual excess, "withhold" them (NaN) or only "flag"
+    rate_tolerance: float = 0.1  #: with a gyro (the known turn rate): relative error of the angle's slope against it flagged model-mismatch
+    fault_memory_s: float = 5.0  #: memory of the per-sensor offset likelihood ratios (exponential forgetting) [s]
 
 
 SECTIONS = {
@@ -332,8 +341,10 @@ CHOICES = {
     ("filter", "motion"): ("random_walk", "rotation", "linear"),
     ("mapping", "kind"): ("mlp", "interpolation"),
     ("truth", "reference"): ("potential", "none"),
+    ("truth", "kind"): ("steady", "unsteady_panel"),
     ("placement", "criterion"): ("trace_inv", "min_eig", "cond"),
     ("health", "residuals"): ("gaussian", "student-t"),
+    ("health", "on_mismatch"): ("widen", "withhold", "flag"),
 }
 
 
