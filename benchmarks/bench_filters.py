@@ -218,7 +218,7 @@ def replay(model, seeds, kinds, duration=None, plain_seeds=None):
                 if kind != "plain":
                     same = bool(np.allclose(mp, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max()))
                     out[kind]["same_map"] = same if out[kind]["same_map"] is None else out[kind]["same_map"] and same
-    for kind, o in out.items():
+    for o in out.values():
         o["steps"] = len(o["cpu"])
         o["cpu_ms"] = float(np.median(o["cpu"])) * 1e3 if o["cpu"] else float("nan")
         o["wall_ms"] = float(np.median(o["wall"])) * 1e3 if o["wall"] else float("nan")

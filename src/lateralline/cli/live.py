@@ -80,7 +80,6 @@ def build(
 
     from ..io.model_file import is_model_file, load_model, save_model
     from ..offline import build_model, load_scenario
-
     from ..scenario import filter_kind, read_scenario
 
     sc = load_scenario(scenario, set_)

@@ -46,9 +46,9 @@ import weakref
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .._docstrings import fill
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .._docstrings import fill
 from .base import FROM_SETTINGS_SECTIONS, PosteriorPoints, RecursiveFilter
 from .health import GaussianResiduals
 from .lattice import lattice_moments, refine_peak
