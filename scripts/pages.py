@@ -94,8 +94,15 @@ def record(**values):
     data.update(values)
     write_text(SUMMARY, json.dumps(dict(sorted(data.items())), indent=1, ensure_ascii=False) + "\n")
     readme = ROOT / "README.md"
-    replace_block(readme, "summary", summary_table(data))
+    replace_block(readme, "summary", summary_table(data, base=f"{repository_url()}/blob/main/docs/results/"))
     replace_block(DOCS / "results" / "index.md", "summary", summary_table(data, base=""))
+
+
+def repository_url():
+    """The repository's address, ``[project.urls] Repository`` of pyproject.toml (the README's links are absolute)."""
+    import tomllib
+
+    return tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["urls"]["Repository"]
 
 
 class _Missing(dict):

@@ -30,7 +30,7 @@ def _run(*args, env=None, timeout=600):
 
 def _one_error_line(r):
     lines = [ln for ln in r.stderr.splitlines() if ln.startswith("error:")]
-    assert r.returncode == 2 and len(lines) == 1, (r.returncode, r.stderr[-2000:])
+    assert r.returncode == 3 and len(lines) == 1, (r.returncode, r.stderr[-2000:])
     return lines[0]
 
 

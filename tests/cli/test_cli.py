@@ -123,7 +123,7 @@ def test_pod_json_formulations():
 def test_bad_input_is_one_line_error(tmp_path, args, pattern):
     out = tmp_path / "out"
     res = runner.invoke(app, args + ["--out", str(out)] if args[0] != "config" else args)
-    assert res.exit_code == 2
+    assert res.exit_code == 3
     text = res.output.strip()
     assert "Traceback" not in text and len(text.splitlines()) == 1
     assert re.search(pattern, text), text
@@ -179,6 +179,6 @@ def test_mapping_command_writes_a_loadable_mapping(tmp_path):
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["alpha_est_deg"][-1] == pytest.approx(json.loads(res.output)["alpha_true_deg"][-1], abs=1.0)
     res = invoke("estimate", "joukowski", "--set", "body.chord_m=0.25", *short)
-    assert res.exit_code == 2 and "different POD model" in res.output and len(res.output.strip().splitlines()) == 1
+    assert res.exit_code == 3 and "different POD model" in res.output and len(res.output.strip().splitlines()) == 1
     res = invoke("control", "joukowski", "--set", "pod.formulation=speed", *short)
-    assert res.exit_code == 2 and "'components' POD, the model is 'speed'" in res.output
+    assert res.exit_code == 3 and "'components' POD, the model is 'speed'" in res.output

@@ -52,7 +52,7 @@ def _csv(times, pressures, header=True):
 
 
 def _one_line_error(res, pattern):
-    assert res.exit_code == 2, res.output
+    assert res.exit_code == 3, res.output
     text = res.stderr.strip().splitlines()
     assert len(text) == 1 and "Traceback" not in res.output, res.output
     assert re.search(pattern, text[0]), text[0]

@@ -25,7 +25,7 @@ def test_wake_writes_figures_and_a_summary_whose_strouhal_is_the_cfds(tmp_path):
 def test_bad_input_is_one_line_and_nothing_is_written(tmp_path, args, word):
     out = tmp_path / "never"
     res = runner.invoke(app, ["wake", *args, "--out", str(out)])
-    assert res.exit_code == 2
+    assert res.exit_code == 3
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and word in lines[0]
     assert not out.exists()

@@ -245,7 +245,7 @@ def test_cli_import_error_is_one_line_and_writes_nothing(tmp_path):
 
     (tmp_path / "w.mat").write_bytes(b"not a mat file at all" * 10)
     res = CliRunner().invoke(app, ["import", str(tmp_path / "w.mat"), "--out", str(tmp_path / "o.nc")])
-    assert res.exit_code == 2 and len(res.output.strip().splitlines()) == 1 and "w.mat" in res.output
+    assert res.exit_code == 3 and len(res.output.strip().splitlines()) == 1 and "w.mat" in res.output
     assert not (tmp_path / "o.nc").exists()
 
 

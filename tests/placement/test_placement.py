@@ -356,5 +356,5 @@ def test_place_sensors_cli(tmp_path):
     assert not list(tmp_path.glob("*.part"))
     for setting in ("placement.weights=[1]", "motion.duration_s=0.5"):
         bad = CliRunner().invoke(app, ["place-sensors", "joukowski", "--set", setting, "--out", str(tmp_path / "bad")])
-        assert bad.exit_code == 2 and len(bad.output.strip().splitlines()) == 1, bad.output
+        assert bad.exit_code == 3 and len(bad.output.strip().splitlines()) == 1, bad.output
         assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())

@@ -104,7 +104,7 @@ def test_cp_command(tmp_path):
 )
 def test_cp_errors_are_one_line(args, pattern):
     res = runner.invoke(app, args)
-    assert res.exit_code == 2
+    assert res.exit_code == 3
     lines = res.output.strip().splitlines()
     assert len(lines) == 1 and re.search(pattern, lines[0]), res.output
 

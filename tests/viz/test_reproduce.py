@@ -148,7 +148,7 @@ def test_a_worker_that_dies_is_one_clear_line(monkeypatch, tmp_path):
 
     monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", DeadPool)
     res = CliRunner().invoke(app, ["reproduce", "--quick", "--workers", "2", "--out", str(tmp_path / "rep")])
-    assert res.exit_code == 2
+    assert res.exit_code == 4
     lines = [line for line in res.output.splitlines() if line.startswith("error")]
     assert len(lines) == 1 and "worker process" in lines[0] and "--workers 1" in lines[0], res.output
     assert not (tmp_path / "rep").exists()

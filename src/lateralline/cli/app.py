@@ -18,6 +18,7 @@ import errno
 import functools
 import json
 import os
+import re
 import signal
 import sys
 from pathlib import Path
@@ -25,13 +26,16 @@ from typing import Annotated, List, Optional
 
 import numpy as np
 import typer
+import typer.core
 
-from ..errors import ConfigError, LateralLineError
+try:  # typer >= 0.2x carries its own copy of click
+    from typer._click import exceptions as _click_errors
+except ImportError:  # older typer: click itself
+    from click import exceptions as _click_errors
+
+from ..errors import ConfigError, LateralLineError, WorkerError
 from ..io.files import _json_default, output_directory, write_bytes, write_text
-
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, help="POD-based flow sensing from body pressure sensors.")
-config_app = typer.Typer(no_args_is_help=True, help="Inspect scenarios.")
-app.add_typer(config_app, name="config")
+from ..version import __version__
 
 SCENARIO_HELP = "'circle', 'joukowski', 'naca0012', 'fish' or a scenario TOML file."
 CONTOUR_HELP = "Coordinate file (Selig, Lednicer or CSV x,y), NACA 4-digit code (NACA0012, naca2412), 'circle', 'joukowski' or 'fish'."
@@ -39,7 +43,7 @@ SET_HELP = "Override a scenario value, e.g. --set sensors.noise_fraction=0.05 (r
 
 #: The arguments every study command takes.
 ScenarioArg = Annotated[str, typer.Argument(help=SCENARIO_HELP)]
-SetOpt = Annotated[List[str], typer.Option("--set", help=SET_HELP)]
+SetOpt = Annotated[List[str], typer.Option("--set", metavar="KEY=VALUE", help=SET_HELP)]
 OutOpt = Annotated[Optional[Path], typer.Option("--out", help="Directory for figures and results.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print a JSON summary on stdout.")]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Replace an existing output that is not this command's own.")]
@@ -62,33 +66,164 @@ def _quiet_stdout():
         pass
 
 
+#: Exit statuses of every command (documented in docs/cli.md, which :mod:`lateralline.cli.docs` generates from this table).
+EXIT_OK, EXIT_INTERNAL, EXIT_USAGE, EXIT_INPUT, EXIT_SYSTEM = 0, 1, 2, 3, 4
+EXIT_CODES = (
+    (EXIT_OK, "success"),
+    (EXIT_INTERNAL, "internal error: a bug in lateralline (a traceback, then one line asking to report it)"),
+    (EXIT_USAGE, "usage error: an unknown command or option, a missing argument, an option value not of its type "
+                 "(one line naming the option and the value)"),
+    (EXIT_INPUT, "bad input or data: a value, scenario, file or stream that lateralline refuses (one line naming it); "
+                 "nothing is written"),
+    (EXIT_SYSTEM, "the system failed: a file that cannot be read or written, a full disk, a closed output stream, an external "
+                  "program (OpenFOAM) that failed, "
+                  "out of memory, a worker process that died"),
+    (130, "interrupted by Ctrl-C (SIGINT); outputs are left as they were before the run"),
+    (143, "ended by SIGTERM or SIGHUP; outputs are left as they were before the run"),
+)
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def one_line(text):
+    """``text`` as one printable line: control characters (a newline in a file name...) escaped as in Python.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+    """
+    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], str(text).strip())
+
+
+def _usage_message(exc):
+    """A usage error's text, naming the option and, for a value not of the option's type, the value."""
+    cause = exc.__cause__
+    errors = getattr(cause, "errors", None)
+    param = getattr(exc, "param", None)
+    if isinstance(exc, _click_errors.BadParameter) and param is not None and callable(errors):
+        first = (errors() or [{}])[0]
+        hint = exc.param_hint or ("/".join(f"'{o}'" for o in param.opts) if param.opts else param.name)
+        reason = re.sub(r"^Input should be (.*?)(, unable to .*)?$", r"should be \1", str(exc.message))
+        if "input" in first:
+            return f"invalid value {first['input']!r} for {hint}: {reason}"
+        return f"invalid value for {hint}: {reason}"
+    return exc.format_message()
+
+
+def _fail(exc):
+    """The one error handler of the CLI: print ``exc`` as one line on stderr and return its exit status.
+
+    Every command's errors come here (:func:`_friendly` and the application's
+    ``main``), so a new error type gets its status in this one place.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What a command raised.
+
+    Returns
+    -------
+    int or None
+        The exit status (:data:`EXIT_CODES`), or None for what is not an
+        expected error (a bug: the caller lets it propagate, exit status 1).
+    """
+    if isinstance(exc, typer.Exit):
+        return exc.exit_code
+    if isinstance(exc, (KeyboardInterrupt, Interrupted)):
+        name = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc)
+        message, code = f"interrupted ({name}); outputs are left as they were before the run", 130 if name == "SIGINT" else 143
+    elif isinstance(exc, LateralLineError):
+        message, code = str(exc), EXIT_SYSTEM if isinstance(exc, WorkerError) else EXIT_INPUT
+    elif isinstance(exc, _click_errors.UsageError):
+        ctx = exc.ctx
+        where = f"{ctx.command_path}: " if ctx is not None else ""
+        hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+        message, code = f"{where}{_usage_message(exc)}{hint}", EXIT_USAGE
+    elif isinstance(exc, _click_errors.ClickException):
+        message, code = exc.format_message(), exc.exit_code
+    elif isinstance(exc, BrokenPipeError):
+        _quiet_stdout()
+        message, code = "standard output was closed before the output was written (broken pipe)", EXIT_SYSTEM
+    elif isinstance(exc, OSError):
+        reason = exc.strerror or str(exc).splitlines()[0]
+        if exc.errno == errno.ENOSPC:
+            reason = "no space left on the device; nothing was written"
+        message, code = (f"{reason}: {exc.filename!r}" if exc.filename else reason), EXIT_SYSTEM
+    elif isinstance(exc, MemoryError):
+        message, code = "out of memory; reduce the grids or lower run.memory_limit_gb to what this machine has", EXIT_SYSTEM
+    else:
+        return None
+    typer.echo(f"error: {one_line(message)}", err=True)
+    return code
+
+
 def _friendly(func):
+    """Decorator of every command: its errors become one line and an exit status (:func:`_fail`)."""
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except LateralLineError as exc:  # one line even when a file name holds a newline
-            typer.echo("error: " + str(exc).replace("\r", "\\r").replace("\n", "\\n"), err=True)
-            raise typer.Exit(2) from None
-        except BrokenPipeError:
-            _quiet_stdout()
-            typer.echo("error: standard output was closed before the output was written (broken pipe)", err=True)
-            raise typer.Exit(2) from None
-        except OSError as exc:
-            reason = exc.strerror or str(exc).splitlines()[0]
-            if exc.errno == errno.ENOSPC:
-                reason = "no space left on the device; nothing was written"
-            typer.echo(f"error: {reason}: {exc.filename!r}" if exc.filename else f"error: {reason}", err=True)
-            raise typer.Exit(2) from None
-        except MemoryError:
-            typer.echo("error: out of memory; reduce the grids or lower run.memory_limit_gb to what this machine has", err=True)
-            raise typer.Exit(2) from None
-        except (KeyboardInterrupt, Interrupted) as exc:
-            name = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc)
-            typer.echo(f"error: interrupted ({name}); outputs are left as they were before the run", err=True)
-            raise typer.Exit(130 if name == "SIGINT" else 143) from None
+        except (Exception, KeyboardInterrupt, Interrupted) as exc:
+            if isinstance(exc, typer.Exit):
+                raise
+            code = _fail(exc)
+            if code is None:
+                raise
+            raise typer.Exit(code) from None
 
     return wrapper
+
+
+class _Application(typer.core.TyperGroup):
+    """The ``lateralline`` group: usage errors as one line (not click's box), every error through :func:`_fail`."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        try:
+            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+            code = rv if isinstance(rv, int) else EXIT_OK
+        except _click_errors.NoArgsIsHelpError as exc:  # bare `lateralline` or `lateralline config`: the help
+            typer.echo(exc.ctx.get_help())
+            code = EXIT_USAGE
+        except typer.Abort:
+            typer.echo("error: aborted", err=True)
+            code = EXIT_INTERNAL
+        except (Exception, KeyboardInterrupt, Interrupted) as exc:
+            code = _fail(exc)
+            if code is None:
+                if not standalone_mode:
+                    raise
+                import traceback
+
+                traceback.print_exc()
+                typer.echo(f"error: internal error ({type(exc).__name__}), a bug in lateralline {__version__}: please report "
+                           "it with the traceback above", err=True)
+                code = EXIT_INTERNAL
+        if not standalone_mode:
+            return code
+        sys.exit(code)
+
+
+def _version(value: bool):
+    if value:
+        typer.echo(f"lateralline {__version__}")
+        raise typer.Exit()
+
+
+app = typer.Typer(cls=_Application, name="lateralline", add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  rich_markup_mode=None, context_settings={"help_option_names": ["-h", "--help"]},
+                  help="POD-based flow sensing from body pressure sensors.")
+config_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="Inspect scenarios.")
+app.add_typer(config_app, name="config")
+
+
+@app.callback()
+def _root(version: Annotated[bool, typer.Option("--version", is_eager=True, callback=_version,
+                                               help="Print the version and exit.")] = False):
+    """POD-based flow sensing from body pressure sensors."""
 
 
 def _progress(desc, unit="sample"):

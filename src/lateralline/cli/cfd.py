@@ -9,7 +9,7 @@ import numpy as np
 import typer
 
 from ..errors import ConfigError
-from .app import ForceOpt, ScenarioArg, SetOpt, _friendly, app, scenario_inputs
+from .app import EXIT_SYSTEM, ForceOpt, ScenarioArg, SetOpt, _friendly, app, scenario_inputs
 
 __all__ = []
 
@@ -79,4 +79,4 @@ def cfd(
             typer.echo(f"error: case {name} failed twice: {err}", err=True)
         typer.echo(f"error: {len(summary['failed'])} cases failed; rerun the same command to retry them (finished cases are kept)",
                    err=True)
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_SYSTEM)

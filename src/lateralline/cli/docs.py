@@ -96,11 +96,9 @@ def cli_reference():
         One section per command: usage line, help text and a table of its
         arguments and options with their help and defaults.
     """
-    import typer
+    from .app import EXIT_CODES
 
-    from .app import app
-
-    root = typer.main.get_command(app)
+    root = _root()
     lines = [
         "# Command-line reference",
         "",
@@ -108,7 +106,12 @@ def cli_reference():
         "",
         root.help or "",
         "",
-        "Errors that lateralline raises on purpose are one line on stderr with exit status 2.",
+        "`lateralline --version` prints the version; `-h` or `--help` after any command prints its help. Every error "
+        "is one line on stderr starting with `error:`, and the exit status says which kind it was:",
+        "",
+        "| exit status | meaning |",
+        "|---|---|",
+        *[f"| {code} | {meaning} |" for code, meaning in EXIT_CODES],
         "",
     ]
     commands = list(_walk("lateralline", root))
