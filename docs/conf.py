@@ -28,6 +28,7 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax 3 from the package, copied into _static/: no CDN, works offline
     "numpydoc",
     "myst_parser",
     "sphinx_gallery.gen_gallery",
@@ -40,7 +41,7 @@ exclude_patterns = ["_build", "auto_examples/*.ipynb", "auto_examples/*.py", "au
 templates_path = []
 
 # MyST: the Markdown pages are also read on GitHub, so they stay plain CommonMark + tables
-myst_enable_extensions = ["dollarmath", "colon_fence"]
+myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence"]
 myst_heading_anchors = 3
 # ASCII as written: docutils' smart quotes would turn "--set" into an en dash and quotes into curly ones, so a
 # command copied from a page would fail (tests/test_docs_ascii.py)

@@ -6,8 +6,9 @@ Each case runs the real `lateralline` command in a sandbox holding a small
 scenario file, a model file, a recording, the output of an earlier run and a
 directory of the user's own files.  The table records the exit status, the
 message (stderr), its number of lines, and whether every file of the sandbox
-is byte for byte as before ("unchanged").  A case with exit status 0, more
-than one line, or a changed sandbox is a defect; the script exits 1 then.
+is byte for byte as before ("unchanged").  A case with an exit status other
+than 2 (usage), 3 (bad input) or 4 (the system) -- 0, or 1 (a bug) -- more than
+one line, or a changed sandbox is a defect; the script exits 1 then.
 """
 
 from __future__ import annotations
@@ -253,7 +254,7 @@ def main(argv):
                                  text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"), timeout=600)
             after = _state(root), (_state(full) if full else {})
             lines = [ln for ln in res.stderr.strip().splitlines() if ln.strip()]
-            ok = res.returncode != 0 and len(lines) == 1 and before == after and "Traceback" not in res.stderr
+            ok = res.returncode in (2, 3, 4) and len(lines) == 1 and before == after and "Traceback" not in res.stderr
             bad += not ok
             message = (lines[-1] if lines else "(nothing on stderr)").replace("|", "\\|").replace(str(root), "<dir>")
             if full:
@@ -272,7 +273,8 @@ def main(argv):
         "its model file `m.nc`, a recording `r.csv`, the outputs of an earlier `cp` (`old-cp/`) and `estimate` "
         "(`old-est/`), and a directory of the user's own files (`mine/`). "
         "*Files*: whether every file of the sandbox (and of the full disk) is byte for byte as before. "
-        "The rule every row must follow: exit status ≠ 0, one line on stderr, nothing written or overwritten.",
+        "The rule every row must follow: exit status 2 (usage error), 3 (bad input or data) or 4 (the system failed: "
+        "[exit statuses](cli.md)), never 0 or 1 (a bug); one line on stderr; nothing written or overwritten.",
         "",
         f"{len(rows)} cases, {len(rows) - bad} follow the rule." + ("" if full else " (The full-disk rows need root to mount a tmpfs; they were skipped.)"),
         "",

@@ -10,15 +10,26 @@ the import-linter contracts of pyproject.toml check it):
 
 This module is the workflow API; its names are imported on first use, so
 ``import lateralline`` is instant and loads no file-format, plotting or
-command-line library::
+command-line library.  The offline stage once, then one filter step per
+pressure sample; the four pressures are what the default foil's sensors
+read in a 0.3 m/s stream at an angle of attack of 3 degrees (exact
+potential flow, rounded to 0.1 Pa), and the estimate gives both back with
+their 95 % credible intervals:
 
-    import lateralline as ll
-    sc = ll.load_scenario("joukowski", ["motion.duration_s=2"])
-    study = ll.run_estimation_study(sc)          # the chapter-4 study
-    model = ll.build_model(sc)                   # the offline stage, once
-    ll.save_model(model, "model.nc")
-    est = ll.Estimator(ll.load_model("model.nc"))
-    estimate = est.update(0.0, [12.1, 13.0, 12.7, 11.9])   # time [s], pressures [Pa]
+>>> import lateralline as ll
+>>> sc = ll.load_scenario("joukowski")
+>>> model = ll.build_model(sc)                 # the offline stage, once: library, POD, mapping (seconds)
+>>> ll.save_model(model, "model.nc")
+>>> est = ll.Estimator(ll.load_model("model.nc"))
+>>> est.update(0.0, [-43.2, -8.2, 41.7, 19.1])    # time [s], the four gauge pressures [Pa]
+Estimate(t=0 s, health='ok', alpha=2.90 deg [2.23, 4.16], speed=0.303 m/s [0.258, 0.335], 95% intervals, 2 coefficients)
+
+The chapter-4 study of the thesis with that model, the robot rotating +-5 degrees in the stream for 5 s
+(Table 4.2: about 1 %):
+
+>>> study = ll.run_estimation_study(sc, model=model)
+>>> print(f"median error of the estimated field {study.run.median_ebar():.2f} %")
+median error of the estimated field 0.94 %
 """
 
 from importlib import import_module

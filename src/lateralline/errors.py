@@ -21,7 +21,17 @@ __all__ = [
 
 
 class LateralLineError(Exception):
-    """Base class of all errors raised on purpose by lateralline."""
+    """Base class of all errors raised on purpose by lateralline.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> try:
+    ...     ll.load_scenario("joukowski", ["body.chord_m=-1"])
+    ... except ll.LateralLineError as exc:   # also a ValueError: ConfigError
+    ...     print(type(exc).__name__, isinstance(exc, ValueError))
+    ConfigError True
+    """
 
 
 class ConfigError(LateralLineError, ValueError):

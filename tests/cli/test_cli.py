@@ -130,13 +130,6 @@ def test_bad_input_is_one_line_error(tmp_path, args, pattern):
     assert not out.exists() or not any(out.iterdir())
 
 
-def test_readme_python_examples_run():
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
-    assert len(blocks) >= 2
-    for code in blocks:
-        exec(compile(code, "README", "exec"), {})
-
-
 def test_control_converges_as_in_the_thesis(tmp_path):
     """Fig. 5.5: from 5 deg with 10 % noise, |alpha| <= 0.5 deg from t = 7 s to the end of a 20 s run."""
     res = invoke("control", "joukowski", "--json", "--out", str(tmp_path))

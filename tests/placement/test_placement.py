@@ -340,7 +340,13 @@ def test_place_sensors_cli(tmp_path):
         args += ["--set", s]
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
-    s = json.loads(res.output)
+    s = json.loads(res.stdout)
+    # not a terminal: a line per stage on stderr, the Monte Carlo runs counted
+    stages = [ln for ln in res.stderr.splitlines() if ln.startswith("place-sensors: ")]
+    words = [ln.split(":")[1].split()[0] for ln in stages]
+    assert words[:4] == ["offline", "pressure", "symmetric", "optimiser"] and words[4].isdigit() and words[5] == "Monte", res.stderr
+    n_runs = int(words[4]) * 2  # candidates x seeds
+    assert f"monte carlo runs: {n_runs} of {n_runs} runs" in res.stderr
     best = s["best"]["nominal"]["I1"]["gamma_deg"]
     assert best[0] > best[1] and separation_ok([best[0], best[1], 360 - best[1], 360 - best[0]], 6.0)
     assert s["best"]["nominal"]["I2"] is None  # alpha = 0, symmetric layouts: W_22 = 0
@@ -351,7 +357,7 @@ def test_place_sensors_cli(tmp_path):
     for opt in s["optimiser"].values():
         assert separation_ok(opt["angles_deg"], 6.0) and len(opt["angles_deg"]) == 4
     for name in ("scenario.toml", "summary.json", "placement.nc", "placement_thesis_nominal.png",
-                 "placement_thesis_envelope.png", "placement_output.png", "placement_monte_carlo.png"):
+                 "placement_thesis_envelope.png", "placement_output.png", "placement_monte_carlo.png", "placement_layout.png"):
         assert (tmp_path / name).stat().st_size > 0
     assert not list(tmp_path.glob("*.part"))
     for setting in ("placement.weights=[1]", "motion.duration_s=0.5"):

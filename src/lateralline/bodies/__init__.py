@@ -92,6 +92,13 @@ def make_body(section) -> Body:
         If ``kind = "contour"`` has no contour, or the kind is unknown.
     GeometryError
         If the dimensions or the contour are invalid.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> body = ll.make_body(ll.Scenario().body)   # the default Joukowski foil
+    >>> print(type(body).__name__, body.name, f"{body.length:.3f} m long")
+    ConformalBody joukowski 0.192 m long
     """
     if section.kind == "joukowski":
         return joukowski_foil(section.chord_m, section.thickness_m)

@@ -5,7 +5,9 @@ The commands themselves are in :mod:`lateralline.cli.studies` and
 function of the API and writes its results.  Errors that lateralline raises
 on purpose, I/O errors (a full disk, an unwritable directory, a closed
 standard stream) and interruptions (Ctrl-C, ``SIGTERM``) are printed as one
-line on stderr with a non-zero exit status.  ``--out`` is written as a unit
+line on stderr, and so are usage errors (an unknown option, a value not of
+the option's type: not click's box); the exit status says which kind it was
+(:data:`EXIT_CODES`, one handler: :func:`_fail`).  ``--out`` is written as a unit
 (:func:`lateralline.io.output_directory`): after a failure or an interruption it
 holds the previous result or nothing, never a mix; no output may be or
 contain an input, and replacing what is not the command's own output needs
@@ -226,12 +228,20 @@ def _root(version: Annotated[bool, typer.Option("--version", is_eager=True, call
     """POD-based flow sensing from body pressure sensors."""
 
 
-def _progress(desc, unit="sample"):
+def _progress(desc, unit="sample", lines=False):
+    """A progress callback ``update(k, n)``: a tqdm bar on a terminal; with ``lines``, elsewhere a line per quarter."""
     from tqdm import tqdm
 
     bar = tqdm(desc=desc, unit=unit, disable=None, file=sys.stderr, leave=False)
+    said = set()
 
     def update(k, n):
+        if bar.disable:
+            quarter = 4 * k // max(n, 1)
+            if lines and k > 0 and quarter not in said:
+                said.add(quarter)
+                typer.echo(f"{desc}: {k} of {n} {unit}s", err=True)
+            return
         if bar.total != n:
             bar.total = n
         bar.n = k
@@ -240,6 +250,18 @@ def _progress(desc, unit="sample"):
             bar.close()
 
     return update
+
+
+def _stages(command):
+    """A stage callback ``stage(text)``: one line on stderr per finished stage, with the time since the start [s]."""
+    import time
+
+    start = time.monotonic()
+
+    def stage(text):
+        typer.echo(f"{command}: {text} ({time.monotonic() - start:.1f} s)", err=True)
+
+    return stage
 
 
 def _save_fig(fig, path: Path):

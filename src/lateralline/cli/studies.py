@@ -12,7 +12,7 @@ import typer
 
 from ..errors import ConfigError
 from ..io.files import _json_default, output_directory, write_netcdf, write_text
-from .app import CONTOUR_HELP, ForceOpt, JsonOpt, OutOpt, ScenarioArg, SetOpt, _check_stdout, _emit, _friendly, _progress, _save_fig, _study, app
+from .app import CONTOUR_HELP, ForceOpt, JsonOpt, OutOpt, ScenarioArg, SetOpt, _check_stdout, _emit, _friendly, _progress, _save_fig, _stages, _study, app
 from .text import control_lines, cp_lines, estimate_lines, mapping_lines, placement_lines, pod_lines
 
 __all__ = []
@@ -176,11 +176,15 @@ def place_sensors(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, 
         _save_fig(viz.plot_placement_maps(envelope, ["I1", "I2", "I3", "Ic"], marks, "thesis indices over the library's flow conditions"),
                   out / "placement_thesis_envelope.png")
         _save_fig(viz.plot_placement_maps(study.sweeps, ["neg_log_min_eig", "log_cond", "log_trace_inv"]), out / "placement_output.png")
+        _save_fig(viz.plot_placement_layout(study), out / "placement_layout.png")
         if study.monte_carlo is not None:
             _save_fig(viz.plot_placement_errors(study, ["nominal:I1", "envelope_W:Ic", "nominal:log_trace_inv", "envelope_mean:log_trace_inv"]),
                       out / "placement_monte_carlo.png")
 
-    _study(scenario, set_, out, as_json, lambda sc: run_placement_study(sc, progress=_progress("monte carlo runs")), write, placement_lines, kind="place-sensors", force=force)
+    def run(sc):
+        return run_placement_study(sc, progress=_progress("monte carlo runs", unit="run", lines=True), stage=_stages("place-sensors"))
+
+    _study(scenario, set_, out, as_json, run, write, placement_lines, kind="place-sensors", force=force)
 
 
 @app.command()

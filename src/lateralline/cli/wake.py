@@ -66,8 +66,8 @@ MAX_RUNS = 1e5
 @app.command()
 @_friendly
 def wake(
-    case: str = typer.Option("openfoam", "--case", help="openfoam (shipped OpenFOAM run, wall pressure taps) or nek5000 (shared DNS, velocity probes)."),
-    data: Optional[Path] = typer.Option(None, "--data", help="The case's .npz file (default: shipped, or shared/data for nek5000)."),
+    case: str = typer.Option("openfoam", "--case", help="openfoam (shipped OpenFOAM run, wall pressure taps) or nek5000 (the Nek5000 DNS, not shipped; velocity probes)."),
+    data: Optional[Path] = typer.Option(None, "--data", help="The case's .npz file (default: the shipped one; nek5000, not shipped: $LATERALLINE_NEK5000)."),
     sensors: str = typer.Option("2,3,4,5,6,7,8", "--sensors", help="Sensor counts N, comma-separated (nek5000 default: 2,4,8)."),
     noise: str = typer.Option("0.01,0.05,0.1", "--noise", help="Noise levels: fractions of rho U^2 / 2 (openfoam) or of U (nek5000)."),
     seeds: int = typer.Option(5, "--seeds", help="Noise seeds 0 .. seeds-1 (openfoam)."),

@@ -149,6 +149,16 @@ class Estimate:
     inflation : float
         Factor the credible intervals were widened by on a model mismatch
         (1: none; :mod:`~lateralline.estimation.adequacy`).
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["mapping.kind='interpolation'", "field.nx=41", "field.ny=21"])  # coarse: under a second
+    >>> e = ll.Estimator(ll.build_model(sc)).update(0.0, [-43.2, -8.2, 41.7, 19.1])
+    >>> print(e.health, round(float(e.speed), 3), "m/s")
+    ok 0.303 m/s
+    >>> print([round(a, 2) for a in e.to_dict()["alpha_interval_deg"]])   # as `lateralline track` prints it [deg]
+    [2.23, 4.16]
     """
 
     time: float
@@ -191,6 +201,19 @@ class Estimate:
         if self.status is Health.MISSING:
             return "missing:" + ",".join(str(i + 1) for i in self.missing)
         return "reset:gap" if self.status is Health.RESET else str(self.status)
+
+    def __repr__(self):
+        """One line: time, health, alpha and Q with their credible intervals (not the arrays).
+
+        Returns
+        -------
+        str
+        """
+        a, s = np.degrees(self.alpha), self.speed
+        lo, hi = np.degrees(self.alpha_interval)
+        return (f"Estimate(t={self.time:g} s, health={self.health!r}, alpha={a:.2f} deg [{lo:.2f}, {hi:.2f}], "
+                f"speed={s:.3f} m/s [{self.speed_interval[0]:.3f}, {self.speed_interval[1]:.3f}], "
+                f"{self.credibility:.0%} intervals, {np.size(self.coefficients)} coefficients)")
 
     def to_dict(self):
         """JSON-ready summary (angles in degrees, as ``lateralline track`` prints it).
@@ -263,6 +286,15 @@ class Estimator:
         The filter (its prior at the start).
     parameters : ParameterPosterior
         The (alpha, Q) summariser of the filter's posterior.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["mapping.kind='interpolation'", "field.nx=41", "field.ny=21"])  # coarse: under a second
+    >>> est = ll.Estimator(ll.build_model(sc))
+    >>> e = est.update(0.0, [-43.2, -8.2, 41.7, 19.1])   # time [s], the four gauge pressures [Pa]
+    >>> e
+    Estimate(t=0 s, health='ok', alpha=2.90 deg [2.23, 4.16], speed=0.303 m/s [0.258, 0.335], 95% intervals, 2 coefficients)
     """
 
     def __init__(self, model: LiveModel, source="the model"):

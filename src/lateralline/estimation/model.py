@@ -92,6 +92,14 @@ class OfflineModel:
         lateralline version that built the model.
     created : str
         Creation time (ISO 8601, UTC).
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["mapping.kind='interpolation'", "field.nx=41", "field.ny=21"])  # coarse: under a second
+    >>> model = ll.build_model(sc)   # an OfflineModel
+    >>> print(type(model).__name__, model.scenario.name, model.layout.n_sensors, "sensors")
+    OfflineModel joukowski 4 sensors
     """
 
     scenario: Scenario

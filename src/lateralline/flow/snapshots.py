@@ -33,6 +33,13 @@ class FieldGrid:
         Extent [m].
     nx, ny : int
         Number of points along x and y.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> grid = ll.FieldGrid(-0.2, 0.2, -0.1, 0.1, nx=5, ny=3)
+    >>> print(grid.x, grid.y)
+    [-0.2 -0.1  0.   0.1  0.2] [-0.1  0.   0.1]
     """
 
     x_min: float
@@ -193,6 +200,17 @@ class SnapshotSet:
         Probe positions ``x + iy`` [m] (e.g. wall face centres).
     probe_arc : numpy.ndarray, shape (S,), optional
         Arc length of each probe along the wall from its start [m].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import lateralline as ll
+    >>> body = ll.make_body(ll.Scenario().body)
+    >>> grid = ll.FieldGrid(-0.2, 0.2, -0.1, 0.1, nx=21, ny=11)
+    >>> speed, alpha = np.meshgrid([0.2, 0.3], np.radians([-4, 0, 4]))   # six flow conditions [m/s], [rad]
+    >>> lib = ll.generate_library(body, grid, speed.ravel(), alpha.ravel(), probe_theta=np.radians([160, 200]))
+    >>> print(lib.u.shape, np.degrees(lib.alpha))
+    (6, 222) [-4. -4.  0.  0.  4.  4.]
     """
 
     speed: np.ndarray | None = None
@@ -348,6 +366,17 @@ def generate_library(body: Body, grid: FieldGrid, speed, alpha, probe_theta, cir
     Returns
     -------
     SnapshotSet
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import lateralline as ll
+    >>> body = ll.make_body(ll.Scenario().body)
+    >>> grid = ll.FieldGrid(-0.2, 0.2, -0.1, 0.1, nx=21, ny=11)
+    >>> speed, alpha = np.meshgrid([0.2, 0.3], np.radians([-4, 0, 4]))   # six flow conditions [m/s], [rad]
+    >>> lib = ll.generate_library(body, grid, speed.ravel(), alpha.ravel(), probe_theta=np.radians([160, 200]))
+    >>> print(lib.n_snapshots, "snapshots of", lib.n_points, "fluid points")
+    6 snapshots of 222 fluid points
     """
     speed = np.asarray(speed, dtype=float)
     alpha = np.asarray(alpha, dtype=float)

@@ -127,6 +127,14 @@ def save_model(model: OfflineModel, path):
         From :func:`lateralline.build_model` or :func:`load_model`.
     path : str or pathlib.Path
         The model file, conventionally ``*.nc``.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["mapping.kind='interpolation'", "field.nx=41", "field.ny=21"])  # coarse: under a second
+    >>> ll.save_model(ll.build_model(sc), "model.nc")
+    >>> print(ll.load_model("model.nc").scenario.name)
+    joukowski
     """
     import xarray as xr
 
@@ -319,6 +327,15 @@ def load_model(path, expected: Scenario | None = None) -> OfflineModel:
     ------
     ModelFileError
         Naming the first problem found.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["mapping.kind='interpolation'", "field.nx=41", "field.ny=21"])  # coarse: under a second
+    >>> ll.save_model(ll.build_model(sc), "model.nc")
+    >>> model = ll.load_model("model.nc", expected=sc)   # refuses the model of another scenario
+    >>> print(model.layout.n_sensors, "sensors")
+    4 sensors
     """
     where = f"model file {str(path)!r}"
     ds = _open(path)

@@ -360,6 +360,16 @@ def read_snapshots(path_or_paths, format=None, parameters=None, pattern=None, **
         Flow parameters of one-snapshot files (:class:`FileParameters`).
     **options
         Passed to the format's reader.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import lateralline as ll
+    >>> x, y = np.meshgrid(np.linspace(-1, 1, 5), np.linspace(-1, 1, 3))   # 15 points [m]
+    >>> np.savez("piv.npz", x=x.ravel(), y=y.ravel(), u=np.ones((2, 15)), v=np.zeros((2, 15)), speed=[1.0, 1.0], alpha=[0.0, 0.0])
+    >>> snaps = ll.read_snapshots("piv.npz")   # the format from the suffix
+    >>> print(snaps.n_snapshots, "snapshots,", snaps.n_points, "points")
+    2 snapshots, 15 points
     """
     _, items = iter_snapshots(path_or_paths, format, parameters, pattern, **options)
     sets = []

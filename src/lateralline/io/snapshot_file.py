@@ -229,6 +229,17 @@ def save_snapshots(snapshots: SnapshotSet, path, dtype="float64"):
         The file (conventionally ``*.nc``).
     dtype : str
         Storage type of the fields (``"float32"`` halves the file).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import lateralline as ll
+    >>> body = ll.make_body(ll.Scenario().body)
+    >>> grid = ll.FieldGrid(-0.2, 0.2, -0.1, 0.1, nx=21, ny=11)
+    >>> lib = ll.generate_library(body, grid, [0.3, 0.3], np.radians([0, 4]), probe_theta=np.radians([160, 200]))
+    >>> ll.save_snapshots(lib, "lib.nc")
+    >>> print(ll.load_snapshots("lib.nc").n_snapshots)
+    2
     """
     write_snapshot_stream(path, [("snapshot set", snapshots)], dtype)
 
@@ -250,6 +261,18 @@ def load_snapshots(path):
     ------
     ModelFileError
         If the file is missing, unreadable, truncated or not a snapshot set.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import lateralline as ll
+    >>> body = ll.make_body(ll.Scenario().body)
+    >>> grid = ll.FieldGrid(-0.2, 0.2, -0.1, 0.1, nx=21, ny=11)
+    >>> lib = ll.generate_library(body, grid, [0.3, 0.3], np.radians([0, 4]), probe_theta=np.radians([160, 200]))
+    >>> ll.save_snapshots(lib, "lib.nc")
+    >>> back = ll.load_snapshots("lib.nc")
+    >>> print(back.n_snapshots, bool((back.u == lib.u).all()))   # exactly what was saved
+    2 True
     """
     import xarray as xr
 

@@ -1,12 +1,9 @@
 """The offline stage, built once per scenario: body -> sensors -> snapshot library -> POD -> filter -> mapping.
 
-:func:`build_model` runs it and returns one
-:class:`~lateralline.estimation.OfflineModel` (the type every study, the
-live :class:`~lateralline.estimation.Estimator` and the model file use);
-each ``build_*`` function is one step of it.  :func:`load_scenario` reads a
-scenario and resolves the settings that derive from the body
-(:func:`resolve_scenario`), which the settings package cannot do itself
-since it imports no later stage.
+:func:`build_model` runs it and returns one :class:`~lateralline.estimation.OfflineModel` (the type every
+study, the live :class:`~lateralline.estimation.Estimator` and the model file use); each ``build_*`` function is
+one step of it.  :func:`load_scenario` reads a scenario and resolves the settings that derive from the body
+(:func:`resolve_scenario`), which the settings package cannot do itself since it imports no later stage.
 """
 
 from __future__ import annotations
@@ -28,11 +25,8 @@ from ..scenario import Scenario, read_scenario
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from ..version import __version__
 
-__all__ = [
-    "OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout",
-    "circulation_of", "build_grid", "build_layout", "build_library", "build_pod", "build_noise", "build_measurement", "filter_grid",
-    "build_mapping", "parameter_bins",
-]
+__all__ = ["OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout", "circulation_of",
+           "build_grid", "build_layout", "build_library", "build_pod", "build_noise", "build_measurement", "filter_grid", "build_mapping", "parameter_bins"]
 
 
 def load_scenario(source="joukowski", overrides=()):
@@ -55,6 +49,12 @@ def load_scenario(source="joukowski", overrides=()):
     ------
     ConfigError
         If the source or a setting is invalid.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> ll.load_scenario("joukowski", ["sensors.noise_fraction=0.05"]).sensors
+    SensorsSection(angles_deg=[160.0, 170.0, 190.0, 200.0], coordinates_m=[], arc_fractions=[], noise_fraction=0.05, noise_pa=0.0)
     """
     return resolve_scenario(read_scenario(source, overrides))
 
@@ -77,6 +77,14 @@ def resolve_scenario(sc: Scenario) -> Scenario:
     -------
     Scenario
         ``sc`` itself if nothing is left to derive.
+
+    Examples
+    --------
+    >>> import math, dataclasses, lateralline as ll
+    >>> sc = ll.Scenario()
+    >>> sc = dataclasses.replace(sc, field=dataclasses.replace(sc.field, x_min_m=math.nan))   # NaN: derive it
+    >>> round(ll.resolve_scenario(sc).field.x_min_m, 4)   # [m]: one chord upstream of the foil's centre
+    -0.192
     """
     f, c = sc.field, sc.control
     derive_field = any(v != v for v in (f.x_min_m, f.x_max_m, f.y_min_m, f.y_max_m))  # NaN: derive
@@ -470,6 +478,13 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
     ------
     ConfigError
         If a setting is invalid.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> model = ll.build_model(ll.load_scenario("joukowski", ["mapping.kind='interpolation'", "field.nx=41"]))
+    >>> print(model.layout.n_sensors, "sensors,", model.n_modes, "modes")
+    4 sensors, 2 modes
     """
     sc = resolve_scenario(sc)
     if sc.library.file:

@@ -129,6 +129,18 @@ class POD(RequiresFit):
         The training data are viscous with zero wall velocity (``attrs["no_slip"]``).
     method_ : str
         The decomposition used (``"auto"`` resolved).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import lateralline as ll
+    >>> body = ll.make_body(ll.Scenario().body)
+    >>> grid = ll.FieldGrid(-0.2, 0.2, -0.1, 0.1, nx=21, ny=11)
+    >>> speed, alpha = np.meshgrid([0.2, 0.3], np.radians([-4, 0, 4]))   # six flow conditions [m/s], [rad]
+    >>> lib = ll.generate_library(body, grid, speed.ravel(), alpha.ravel(), probe_theta=np.radians([160, 200]))
+    >>> pod = ll.POD("components").fit(lib)
+    >>> print(np.round(pod.energy_fraction_, 6))   # potential flow: two modes hold all the energy
+    [0.992989 0.007011]
     """
 
     def __init__(self, formulation="components", *, subtract_mean=False, method="auto", weighted=True, channel_scales=None,

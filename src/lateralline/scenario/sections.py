@@ -287,6 +287,17 @@ class Scenario:
     health : HealthSection
         Live fault detection: tests, window [s], false-alarm probability,
         exclusion, robust likelihood and the longest time gap [s].
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> import lateralline as ll
+    >>> sc = ll.Scenario()
+    >>> print(sc.name, sc.fluid.density_kg_m3, "kg/m^3")
+    joukowski 1000.0 kg/m^3
+    >>> faster = dataclasses.replace(sc, motion=dataclasses.replace(sc.motion, duration_s=2.0))
+    >>> print(faster.motion.duration_s, "s")
+    2.0 s
     """
 
     name: str = "joukowski"

@@ -69,6 +69,15 @@ class SensorLayout:
         Circle-plane polar angles [rad].
     z : numpy.ndarray of complex, shape (N,)
         Physical positions [m].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import lateralline as ll
+    >>> body = ll.make_body(ll.Scenario().body)
+    >>> layout = ll.SensorLayout.from_angles(body, [160, 170, 190, 200])   # polar angles [deg]
+    >>> print(layout.n_sensors, np.round(layout.z, 4))   # positions on the body [m], x + iy
+    4 [-0.0936+0.0086j -0.0971+0.0044j -0.0971-0.0044j -0.0936-0.0086j]
     """
 
     theta: np.ndarray

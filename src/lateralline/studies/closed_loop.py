@@ -282,6 +282,15 @@ def run_control_study(sc: Scenario, progress=None, model: OfflineModel | None = 
     ------
     ConfigError
         For invalid settings, unstable gains, or angles outside the library.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["mapping.kind='interpolation'", "field.nx=41"])   # coarse: seconds
+    >>> study = ll.run_control_study(sc)   # from 5 deg to 0 deg, 20 s
+    >>> print(f"max |alpha| after 7 s: {np.degrees(study.run.max_abs_error_after(7.0)):.2f} deg")
+    max |alpha| after 7 s: 0.15 deg
     """
     c = sc.control
     if sc.truth.kind == "unsteady_panel":

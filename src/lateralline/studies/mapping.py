@@ -115,6 +115,14 @@ def run_mapping_study(sc: Scenario, progress=None, model: OfflineModel | None = 
     Returns
     -------
     MappingComparison
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["mapping.kind='interpolation'", "field.nx=41", "mapping.compare_hidden=[2]"])   # coarse: seconds
+    >>> comp = ll.run_mapping_study(sc)
+    >>> print(list(comp.errors))   # the networks of each size and the interpolation baseline
+    ['mlp-2', 'interpolation']
     """
     sc = resolve_scenario(sc)
     body, layout, snaps, pod = build_reduced_model(sc, model=model)

@@ -371,7 +371,7 @@ def _candidates(sc, default_deg, sweeps, optima, rng):
     return [(" & ".join(labels), np.array(key)) for key, labels in merged.items()]
 
 
-def run_placement_study(sc: Scenario, progress=None, model=None) -> PlacementStudy:
+def run_placement_study(sc: Scenario, progress=None, model=None, stage=None) -> PlacementStudy:
     """Sweeps, free optimiser, candidates and the Monte Carlo proof by estimation.
 
     Parameters
@@ -385,6 +385,10 @@ def run_placement_study(sc: Scenario, progress=None, model=None) -> PlacementStu
     model : OfflineModel, optional
         An offline model of a scenario that differs from ``sc`` at most in
         its ``placement`` section, already built: reused.
+    stage : callable, optional
+        Called as ``stage(text)`` when each stage is done (offline model,
+        sensitivities, sweeps, optimiser, candidates, Monte Carlo), with a
+        line describing it.
 
     Returns
     -------
@@ -394,6 +398,14 @@ def run_placement_study(sc: Scenario, progress=None, model=None) -> PlacementStu
     ------
     ConfigError
         If a setting is invalid or the sensors do not fit with the separation.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["field.nx=31", "mapping.kind='interpolation'", "placement.mc_seeds=0"])   # no Monte Carlo: seconds
+    >>> study = ll.run_placement_study(sc)
+    >>> print(study.sweeps["nominal"].best["I1"][:2])   # best symmetric (gamma_1, gamma_2) by the thesis' I1 [deg]
+    (178.0, 132.0)
     """
     p = sc.placement
     if p.mc_seeds and not sc.motion.duration_s >= 1.0:
@@ -401,18 +413,22 @@ def run_placement_study(sc: Scenario, progress=None, model=None) -> PlacementStu
     sc = resolve_scenario(sc)
     seeds = sc.run.seed + np.arange(p.mc_seeds)
     first = None
+    stage = stage or (lambda text: None)
     if p.mc_seeds:  # validates the motion too; its offline stage and mapping are shared
         first = run_estimation_study(sc, model=model)
         body, snaps, pod, layout = first.model.body, first.model.snapshots, first.model.pod, first.model.layout
     else:
         body, layout, snaps, pod = build_reduced_model(sc, model=model)
+    stage(f"offline model: {snaps.n_snapshots} snapshots, {pod.n_available} POD modes" + (", the scenario layout's estimation run" if first else ""))
     coeffs = nominal_coefficients(sc, body, snaps, pod)
     gamma = _grid(p.gamma_min_deg, p.gamma_max_deg, p.angle_step_deg)
     arc = _grid(p.arc_min_deg, p.arc_max_deg, p.angle_step_deg)
     arc = np.unique(np.round(np.mod(arc, 360.0), 9))
     grid = np.unique(np.round(np.mod(np.concatenate([gamma, 360.0 - gamma, arc]), 360.0), 9))
     sens = placement_sensitivities(sc, pod, coeffs, grid)
+    stage(f"pressure sensitivities at {grid.size} candidate angles")
     sweeps = {name: sweep_symmetric(sens[key], gamma, p.min_separation_deg, p.weights, average) for name, key, average in SCORINGS}
+    stage(f"symmetric sweeps: {gamma.size} angles, {len(sweeps)} scorings")
     rng = np.random.default_rng(sc.run.seed)
     optima = {}
     # N sensors give N - 1 independent differences: with fewer than O + 1 every Gramian is singular
@@ -424,14 +440,18 @@ def run_placement_study(sc: Scenario, progress=None, model=None) -> PlacementStu
             return placement_costs(s, arc_idx[idx], average=average, thesis=False)[COSTS[p.criterion]]
 
         optima[name] = optimise_placement(fn, arc, p.n_sensors, p.min_separation_deg, rng=rng)
+    if optima:
+        stage(f"optimiser: {p.n_sensors} sensors, {', '.join(optima)}")
     default_deg = np.degrees(np.mod(layout.theta, 2 * np.pi))
     labelled = _candidates(sc, default_deg, sweeps, optima, rng)
     values = candidate_indices(sc, pod, coeffs, [a for _, a in labelled])
     candidates = [Candidate(label, angles, v) for (label, angles), v in zip(labelled, values)]
+    stage(f"{len(candidates)} candidate layouts scored")
     table, corr = None, {}
     if p.mc_seeds:
         table = run_monte_carlo(first.model, candidates, seeds, first.run, progress)
         corr = rank_correlations(candidates, table)
+        stage(f"Monte Carlo: {len(candidates)} layouts x {seeds.size} seeds")
     eps = sens["nominal"].epsilon
     return PlacementStudy(sc, body, pod, snaps, coeffs, eps, sweeps, optima, candidates, table, corr)
 

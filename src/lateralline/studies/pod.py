@@ -129,6 +129,13 @@ def run_pod_study(sc: Scenario, formulation=None, model: OfflineModel | None = N
         Mean and maximum Ē [%] over the library and the energy fraction for
         1 to ``min(pod.max_modes_report, modes available)`` modes, with the
         objects used.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> study = ll.run_pod_study(ll.load_scenario("joukowski", ["field.nx=41"]))
+    >>> print(study.formulation, study.n_modes[:2], [f"{e:.1e}" for e in study.ebar_mean[:2]])   # Ē [%] with 1 and 2 modes
+    components [1 2] ['1.3e+01', '3.1e-14']
     """
     sc = resolve_scenario(sc)
     body, layout, snaps, pod = build_reduced_model(sc, formulation, model)

@@ -297,6 +297,14 @@ def run_viscous_study(sc: Scenario, seeds=range(10), *, quick=False, folds=True,
     ------
     ConfigError
         If ``truth.file`` is empty or the library does not cover the runs.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["truth.file='library:joukowski_viscous'"])   # the shipped RANS library
+    >>> study = ll.run_viscous_study(sc, seeds=[0], quick=True)
+    >>> print(sorted(study.summary())[:4])
+    ['leave_out', 'runs', 'scenario', 'settings']
     """
     if not sc.truth.file:
         raise ConfigError("the viscous study needs truth.file (a viscous library, e.g. 'library:joukowski_viscous')")

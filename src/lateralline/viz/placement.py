@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .common import panels
+from .common import draw_body, panels
 
-__all__ = ["PLACEMENT_LABELS", "plot_placement_maps", "plot_placement_errors"]
+__all__ = ["PLACEMENT_LABELS", "plot_placement_maps", "plot_placement_errors", "plot_placement_layout"]
 
 
 #: Colour-bar labels of the placement indices (all costs: lower is better).
@@ -118,4 +118,54 @@ def plot_placement_errors(study, names, axes=None):
             ax.set_title(f"Spearman ρ = {rho:+.2f}", fontsize=10)
             ax.grid(True, alpha=0.3)
     fig.suptitle(f"{len(study.candidates)} candidate placements, {mc.seeds.size} seeds each")
+    return fig
+
+
+def plot_placement_layout(study, axes=None):
+    """The chosen sensors on the body: the scenario's layout, the optimiser's and the Monte Carlo's best.
+
+    Parameters
+    ----------
+    study : PlacementStudy
+        From :func:`~lateralline.studies.run_placement_study`.
+    axes : matplotlib.axes.Axes, optional
+        Where to draw.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The body outline in its frame (x, y [m], the free stream from -x at
+        alpha = 0) with one marker set per layout, each labelled with its
+        polar angles [deg] and, with a Monte Carlo, its mean Ē [%].
+    """
+    fig, ax = panels(axes, 1, 1, figsize=(8.0, 3.8), layout="constrained")
+    ax = np.ravel(ax)[0] if isinstance(ax, np.ndarray) else ax
+    body = study.body
+    z = body.outline()
+    draw_body(ax, body)
+    mc = study.monte_carlo
+    ebar = {} if mc is None else {lab: float(e.mean()) for lab, e in zip(mc.labels, mc.ebar)}
+    layouts = [("scenario layout", study.candidates[0].angles_deg, study.candidates[0].label)]
+    layouts += [(f"optimiser ({name}, {study.scenario.placement.criterion})", opt.angles_deg, None) for name, opt in study.optima.items()]
+    if ebar:
+        best = min(study.candidates, key=lambda c: ebar.get(c.label, np.inf))
+        layouts.append(("lowest Monte Carlo Ē", best.angles_deg, best.label))
+    markers, size = ["o", "s", "D", "*"], [70, 55, 45, 120]
+    span = np.ptp(z.real)
+    for k, (name, angles, label) in enumerate(layouts):
+        p = body.surface_point(np.radians(np.asarray(angles, dtype=float)))
+        text = f"{name}: {', '.join(f'{a:g}' for a in angles)} deg"
+        if label in ebar:
+            text += f", Ē {ebar[label]:.2f} %"
+        ax.scatter(p.real, p.imag, s=size[k % 4], marker=markers[k % 4], zorder=3 + k, label=text,
+                   facecolors="none" if k == 0 else None, edgecolors="k" if k == 0 else None)
+    ax.annotate("", xy=(z.real.min() - 0.02 * span, 0.0), xytext=(z.real.min() - 0.2 * span, 0.0),
+                arrowprops={"arrowstyle": "->", "color": "0.4"})
+    ax.text(z.real.min() - 0.2 * span, 0.02 * span, "flow at alpha = 0", color="0.4", fontsize=8)
+    ax.set_aspect("equal")
+    ax.set_xlim(z.real.min() - 0.25 * span, z.real.max() + 0.05 * span)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{study.scenario.name}: sensor layouts on the body")
+    (fig.legend if axes is None else ax.legend)(loc="outside lower center" if axes is None else "best", fontsize=8, frameon=False)
     return fig
