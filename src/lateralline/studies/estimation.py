@@ -331,6 +331,14 @@ def run_estimation_study(sc: Scenario, progress=None, model: OfflineModel | None
     ConfigError
         If the motion speed or sample rate is not positive, the duration is
         negative, the motion leaves the library, or another setting is invalid.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> sc = ll.load_scenario("joukowski", ["motion.duration_s=1", "mapping.kind='interpolation'", "field.nx=41"])   # coarse: seconds
+    >>> study = ll.run_estimation_study(sc)
+    >>> print(study.run.times.size, "samples at 20 Hz; median error of the field after 0.5 s", f"{study.run.median_ebar(0.5):.1f} %")
+    21 samples at 20 Hz; median error of the field after 0.5 s 0.9 %
     """
     rotation = rotation_of(sc)
     lib = truth_library(sc, [motion_range(sc)], layout=model.layout if model is not None else build_layout(sc, make_body(sc.body)))
