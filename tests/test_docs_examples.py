@@ -84,7 +84,7 @@ def test_the_readme_example_shows_the_method_working():
 
 
 #: the package docstring and every public name (the exceptions share one example on LateralLineError)
-DOCTEST_NAMES = ["lateralline", *[n for n in lateralline._API]]
+DOCTEST_NAMES = ["lateralline", *lateralline._API]
 
 
 def _doctests(name):
