@@ -94,13 +94,8 @@ def resolve_scenario(sc: Scenario) -> Scenario:
     body = make_body(sc.body)
     if derive_field:
         g = default_field_grid(body, f.nx, f.ny)
-        f = replace(
-            f,
-            x_min_m=g.x_min if f.x_min_m != f.x_min_m else f.x_min_m,
-            x_max_m=g.x_max if f.x_max_m != f.x_max_m else f.x_max_m,
-            y_min_m=g.y_min if f.y_min_m != f.y_min_m else f.y_min_m,
-            y_max_m=g.y_max if f.y_max_m != f.y_max_m else f.y_max_m,
-        )
+        f = replace(f, x_min_m=g.x_min if f.x_min_m != f.x_min_m else f.x_min_m, x_max_m=g.x_max if f.x_max_m != f.x_max_m else f.x_max_m,
+                    y_min_m=g.y_min if f.y_min_m != f.y_min_m else f.y_min_m, y_max_m=g.y_max if f.y_max_m != f.y_max_m else f.y_max_m)
         sc = replace(sc, field=f)
     if derive_inertia:
         rho = sc.fluid.density_kg_m3
@@ -197,9 +192,7 @@ def build_library(sc: Scenario, body: Body, layout: SensorLayout) -> SnapshotSet
     if lib.file:
         path = library_path(lib.file, setting="library.file")
         return read_truth_library(path) if path.suffix.lower() == ".npz" else read_library(path, viscous_scattered=True)
-    speed, alpha = parameter_grid(
-        lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg
-    )
+    speed, alpha = parameter_grid(lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg)
     ring = np.radians(np.arange(0.0, 360.0 - 1e-9, lib.probe_step_deg))
     probes = np.concatenate([layout.theta, ring])
     return generate_library(body, build_grid(sc), speed, alpha, probes, circulation=circulation_of(sc, body))
@@ -323,10 +316,7 @@ def filter_grid(sc: Scenario, pod: POD):
     span = np.maximum(hi - lo, 1e-12 * max(1.0, np.abs(c).max()))
     lo, hi = lo - fs.margin * span, hi + fs.margin * span
     diff = np.array([fs.diffusion[min(i, len(fs.diffusion) - 1)] for i in range(o)], dtype=float)
-    return {
-        "filter_lower": lo, "filter_upper": hi, "filter_points": np.full(o, int(fs.grid_points)),
-        "filter_diffusion": diff * (hi - lo),
-    }
+    return {"filter_lower": lo, "filter_upper": hi, "filter_points": np.full(o, int(fs.grid_points)), "filter_diffusion": diff * (hi - lo)}
 
 
 def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, kind=None, progress=None):
@@ -451,10 +441,8 @@ def with_layout(model: OfflineModel, layout: SensorLayout, scenario: Scenario | 
     """
     sc = scenario or model.scenario
     noise = build_noise(sc, layout.n_sensors)
-    return replace(
-        model, scenario=sc, layout=layout, noise=noise, measurement=build_measurement(sc, model.pod, layout, noise),
-        **filter_grid(sc, model.pod),
-    )
+    return replace(model, scenario=sc, layout=layout, noise=noise, measurement=build_measurement(sc, model.pod, layout, noise),
+                   **filter_grid(sc, model.pod))
 
 
 def build_model(sc: Scenario, progress=None) -> OfflineModel:
@@ -500,8 +488,7 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
     a_edges, q_edges = parameter_bins(sc)
     noise = build_noise(sc, layout.n_sensors)
     return OfflineModel(
-        scenario=sc, layout=layout, measurement=build_measurement(sc, pod, layout, noise), noise=noise, **filter_grid(sc, pod),
-        mapping=mapping,
+        scenario=sc, layout=layout, measurement=build_measurement(sc, pod, layout, noise), noise=noise, **filter_grid(sc, pod), mapping=mapping,
         alpha_edges=a_edges, speed_edges=q_edges, credibility=sc.mapping.credibility,
         field_x=snaps.x, field_y=snaps.y, field_mask=snaps.mask, field_modes=pod.modes_[:, :o], field_mean=pod.mean_,
         singular_values=pod.singular_values_, library_coefficients=pod.coefficients_[:, :o],
