@@ -1,12 +1,9 @@
 """The offline stage, built once per scenario: body -> sensors -> snapshot library -> POD -> filter -> mapping.
 
-:func:`build_model` runs it and returns one
-:class:`~lateralline.estimation.OfflineModel` (the type every study, the
-live :class:`~lateralline.estimation.Estimator` and the model file use);
-each ``build_*`` function is one step of it.  :func:`load_scenario` reads a
-scenario and resolves the settings that derive from the body
-(:func:`resolve_scenario`), which the settings package cannot do itself
-since it imports no later stage.
+:func:`build_model` runs it and returns one :class:`~lateralline.estimation.OfflineModel` (the type every
+study, the live :class:`~lateralline.estimation.Estimator` and the model file use); each ``build_*`` function is
+one step of it.  :func:`load_scenario` reads a scenario and resolves the settings that derive from the body
+(:func:`resolve_scenario`), which the settings package cannot do itself since it imports no later stage.
 """
 
 from __future__ import annotations
@@ -28,11 +25,8 @@ from ..scenario import Scenario, filter_kind, read_scenario
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from ..version import __version__
 
-__all__ = [
-    "OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout",
-    "circulation_of", "build_grid", "build_layout", "build_library", "build_pod", "build_noise", "build_measurement", "filter_grid",
-    "build_mapping", "parameter_bins",
-]
+__all__ = ["OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout", "circulation_of",
+           "build_grid", "build_layout", "build_library", "build_pod", "build_noise", "build_measurement", "filter_grid", "build_mapping", "parameter_bins"]
 
 
 def load_scenario(source="joukowski", overrides=()):
@@ -55,6 +49,12 @@ def load_scenario(source="joukowski", overrides=()):
     ------
     ConfigError
         If the source or a setting is invalid.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> ll.load_scenario("joukowski", ["sensors.noise_fraction=0.05"]).sensors
+    SensorsSection(angles_deg=[160.0, 170.0, 190.0, 200.0], coordinates_m=[], arc_fractions=[], noise_fraction=0.05, noise_pa=0.0)
     """
     return resolve_scenario(read_scenario(source, overrides))
 
@@ -79,6 +79,14 @@ def resolve_scenario(sc: Scenario) -> Scenario:
     -------
     Scenario
         ``sc`` itself if nothing is left to derive.
+
+    Examples
+    --------
+    >>> import math, dataclasses, lateralline as ll
+    >>> sc = ll.Scenario()
+    >>> sc = dataclasses.replace(sc, field=dataclasses.replace(sc.field, x_min_m=math.nan))   # NaN: derive it
+    >>> round(ll.resolve_scenario(sc).field.x_min_m, 4)   # [m]: one chord upstream of the foil's centre
+    -0.192
     """
     if sc.filter.kind == "auto":
         sc = replace(sc, filter=replace(sc.filter, kind=filter_kind("auto", sc.pod.n_modes)[0]))
@@ -90,13 +98,8 @@ def resolve_scenario(sc: Scenario) -> Scenario:
     body = make_body(sc.body)
     if derive_field:
         g = default_field_grid(body, f.nx, f.ny)
-        f = replace(
-            f,
-            x_min_m=g.x_min if f.x_min_m != f.x_min_m else f.x_min_m,
-            x_max_m=g.x_max if f.x_max_m != f.x_max_m else f.x_max_m,
-            y_min_m=g.y_min if f.y_min_m != f.y_min_m else f.y_min_m,
-            y_max_m=g.y_max if f.y_max_m != f.y_max_m else f.y_max_m,
-        )
+        f = replace(f, x_min_m=g.x_min if f.x_min_m != f.x_min_m else f.x_min_m, x_max_m=g.x_max if f.x_max_m != f.x_max_m else f.x_max_m,
+                    y_min_m=g.y_min if f.y_min_m != f.y_min_m else f.y_min_m, y_max_m=g.y_max if f.y_max_m != f.y_max_m else f.y_max_m)
         sc = replace(sc, field=f)
     if derive_inertia:
         rho = sc.fluid.density_kg_m3
@@ -193,9 +196,7 @@ def build_library(sc: Scenario, body: Body, layout: SensorLayout) -> SnapshotSet
     if lib.file:
         path = library_path(lib.file, setting="library.file")
         return read_truth_library(path) if path.suffix.lower() == ".npz" else read_library(path, viscous_scattered=True)
-    speed, alpha = parameter_grid(
-        lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg
-    )
+    speed, alpha = parameter_grid(lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg, lib.alpha_max_deg, lib.alpha_step_deg)
     ring = np.radians(np.arange(0.0, 360.0 - 1e-9, lib.probe_step_deg))
     probes = np.concatenate([layout.theta, ring])
     return generate_library(body, build_grid(sc), speed, alpha, probes, circulation=circulation_of(sc, body))
@@ -319,10 +320,7 @@ def filter_grid(sc: Scenario, pod: POD):
     span = np.maximum(hi - lo, 1e-12 * max(1.0, np.abs(c).max()))
     lo, hi = lo - fs.margin * span, hi + fs.margin * span
     diff = np.array([fs.diffusion[min(i, len(fs.diffusion) - 1)] for i in range(o)], dtype=float)
-    return {
-        "filter_lower": lo, "filter_upper": hi, "filter_points": np.full(o, int(fs.grid_points)),
-        "filter_diffusion": diff * (hi - lo),
-    }
+    return {"filter_lower": lo, "filter_upper": hi, "filter_points": np.full(o, int(fs.grid_points)), "filter_diffusion": diff * (hi - lo)}
 
 
 def build_mapping(sc: Scenario, pod: POD, snapshots: SnapshotSet, hidden=None, kind=None, progress=None):
@@ -447,10 +445,8 @@ def with_layout(model: OfflineModel, layout: SensorLayout, scenario: Scenario | 
     """
     sc = scenario or model.scenario
     noise = build_noise(sc, layout.n_sensors)
-    return replace(
-        model, scenario=sc, layout=layout, noise=noise, measurement=build_measurement(sc, model.pod, layout, noise),
-        **filter_grid(sc, model.pod),
-    )
+    return replace(model, scenario=sc, layout=layout, noise=noise, measurement=build_measurement(sc, model.pod, layout, noise),
+                   **filter_grid(sc, model.pod))
 
 
 def build_model(sc: Scenario, progress=None) -> OfflineModel:
@@ -474,6 +470,13 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
     ------
     ConfigError
         If a setting is invalid.
+
+    Examples
+    --------
+    >>> import lateralline as ll
+    >>> model = ll.build_model(ll.load_scenario("joukowski", ["mapping.kind='interpolation'", "field.nx=41"]))
+    >>> print(model.layout.n_sensors, "sensors,", model.n_modes, "modes")
+    4 sensors, 2 modes
     """
     sc = resolve_scenario(sc)
     if sc.library.file:
@@ -489,8 +492,7 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
     a_edges, q_edges = parameter_bins(sc)
     noise = build_noise(sc, layout.n_sensors)
     return OfflineModel(
-        scenario=sc, layout=layout, measurement=build_measurement(sc, pod, layout, noise), noise=noise, **filter_grid(sc, pod),
-        mapping=mapping,
+        scenario=sc, layout=layout, measurement=build_measurement(sc, pod, layout, noise), noise=noise, **filter_grid(sc, pod), mapping=mapping,
         alpha_edges=a_edges, speed_edges=q_edges, credibility=sc.mapping.credibility,
         field_x=snaps.x, field_y=snaps.y, field_mask=snaps.mask, field_modes=pod.modes_[:, :o], field_mean=pod.mean_,
         singular_values=pod.singular_values_, library_coefficients=pod.coefficients_[:, :o],
