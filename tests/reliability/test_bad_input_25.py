@@ -18,7 +18,7 @@ from lateralline.flow import SnapshotSet
 from lateralline.io import save_snapshots
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "io"))
-from foam_cases import have_openfoam, run, write_cavity  # noqa: E402
+from foam_cases import run, write_cavity  # noqa: E402
 
 runner = CliRunner()
 
@@ -105,7 +105,7 @@ def test_one_line_and_nothing_written(files, args, pattern):
     _refused(files, args, pattern)
 
 
-@pytest.mark.skipif(not have_openfoam(), reason="OpenFOAM is not installed (apt-get install -y openfoam)")
+@pytest.mark.requires("openfoam")
 def test_damaged_openfoam_cases_are_refused_before_the_parser_runs(tmp_path):
     """Truncated and huge-count files used to keep foamlib busy for minutes; now a size check refuses them first."""
     pytest.importorskip("foamlib")
