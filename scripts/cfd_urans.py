@@ -44,7 +44,7 @@ DT = 2.5e-3  # s
 
 #: name: (speed m/s, amplitude deg, frequency Hz, turbulence, mesh, time-step factor, periods)
 RUNS = {
-    "thesis_sst": (0.3, 5.0, 0.2, "kOmegaSST", "medium", 1, 5),
+    "thesis_sst": (0.3, 5.0, 0.2, "kOmegaSST", "medium", 1, 4),
     "heldout_q025_sst": (0.25, 5.0, 0.2, "kOmegaSST", "medium", 1, 4),
     "pitch1_k04_sst": (0.3, 1.0, 0.2, "kOmegaSST", "medium", 1, 4),
     "pitch1_k08_sst": (0.3, 1.0, 0.4, "kOmegaSST", "medium", 1, 5),
@@ -56,6 +56,8 @@ RUNS = {
     "pitch1_k01_sst": (0.3, 1.0, 0.05, "kOmegaSST", "medium", 1, 4),
 }
 KEEP_PERIODS = 3
+#: runs continued from another run's written time (parent, periods): the time-step change over the last period
+BRANCH = {"thesis_sst_dt2": ("thesis_sst", 3)}
 
 
 def _setup(name):
@@ -92,7 +94,8 @@ def ship(name):
     body, flow, motion, solver, mesh = _setup(name)
     gx, gy = _field_grid()
     out = ROOT / "src" / "lateralline" / "data" / f"urans_{name}.npz"
-    meta = write_urans_file(out, WORK / name, flow, motion, solver, gx, gy, CHORD, keep_periods=KEEP_PERIODS, pack=_q,
+    keep = solver.periods - BRANCH[name][1] if name in BRANCH else KEEP_PERIODS
+    meta = write_urans_file(out, WORK / name, flow, motion, solver, gx, gy, CHORD, keep_periods=keep, pack=_q,
                             extra={"run": name, "mesh_resolution": mesh, "script": f"scripts/cfd_urans.py {name}",
                                    "body": "symmetric Joukowski, chord 0.192 m, thickness 0.038 m (map frame z = zeta + a^2/zeta)"})
     write_json(ROOT / "docs" / "data" / f"cfd_urans_{name}.json", meta)
@@ -132,7 +135,9 @@ def main(argv=None):
         if not args.ship:
             t0 = time.perf_counter()
             print(f"{time.strftime('%H:%M:%S')} {n}: running", flush=True)
-            st = run_urans(WORK / n, flow, motion, solver, _mesh(body, mesh), steady_dir=WORK / f"steady_{mesh}_{flow.speed}_{solver.turbulence}")
+            branch = (WORK / BRANCH[n][0], BRANCH[n][1] * motion.period) if n in BRANCH else None
+            st = run_urans(WORK / n, flow, motion, solver, _mesh(body, mesh), branch_from=branch,
+                           steady_dir=WORK / f"steady_{mesh}_{flow.speed}_{solver.turbulence}")
             print(f"{time.strftime('%H:%M:%S')} {n}: finished, solver {st['wall_time']:.0f} s, this call {time.perf_counter() - t0:.0f} s", flush=True)
         try:
             ship(n)

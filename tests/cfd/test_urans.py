@@ -74,7 +74,7 @@ def test_tiny_pitching_case_moves_as_a_rigid_body(tmp_path):
     gmsh_mesh(mesh, xy, 0.192, True, resolution("quick", "rans"))
     pivot = (0.5 * (xy[:, 0].min() + xy[:, 0].max()), 0.0)
     motion = PitchMotion(10.0, 1.0, 0.0, pivot)  # T = 1 s
-    solver = URANS(steps_per_period=200, samples_per_period=8, periods=0.125)  # 25 steps to T/8
+    solver = URANS(steps_per_period=192, samples_per_period=16, periods=0.125)  # 24 steps to T/8
     flow = Flow(0.3, 0.0)
     state = run_urans(tmp_path / "case", flow, motion, solver, mesh, steady_iterations=60)
     assert state["finished"] and state["wall_time"] > 0
@@ -106,9 +106,19 @@ def test_tiny_pitching_case_moves_as_a_rigid_body(tmp_path):
     assert r["field_v"][-1, 0] == pytest.approx(0.3 * np.sin(a[-1]), abs=0.004)
     assert r["field_u"][-1, 0] == pytest.approx(0.3 * np.cos(a[-1]), abs=0.004)
     assert r["wall_p"].shape == (len(r["wall_t"]), len(r["wall_x"]))
-    assert len(r["force_t"]) == 25
+    assert len(r["force_t"]) == 24
     again = run_urans(case, flow, motion, solver, mesh)  # finished: nothing is run again
     assert again["wall_time"] == state["wall_time"]
+    # continued from T/16 with half the time step: the same lift at T/8 to within the time-step error
+    half = URANS(steps_per_period=384, samples_per_period=16, periods=0.125)
+    b = run_urans(tmp_path / "half", flow, motion, half, mesh, branch_from=(case, 0.0625))
+    assert b["finished"] and b["branched_from"][1] == 0.0625
+    from lateralline.cfd.analysis import read_force_coeffs
+
+    c1, c2 = read_force_coeffs(case), read_force_coeffs(tmp_path / "half")
+    assert c2["time"][0] == pytest.approx(0.0625 + 1 / 384) and len(c2["time"]) == 24
+    assert c2["Cl"][-1] == pytest.approx(c1["Cl"][-1], rel=0.05, abs=0.01)
+    assert abs(c2["Cl"][-1]) > 0.1  # a lift to compare: alpha(T/8) = 7.1 deg
 
 
 def _points(path):

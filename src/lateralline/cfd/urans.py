@@ -59,7 +59,28 @@ def _latest(case):
     return t[-1][0] if t else 0.0
 
 
-def run_urans(case_dir, flow, motion, solver, mesh_dir, steady_dir=None, steady_iterations=1200, timeout=None):
+def _branch(src, dst, t_branch):
+    """A new case continuing another one from its written time ``t_branch`` (mesh, dictionaries, that time)."""
+    import shutil
+
+    from .read import time_directories
+
+    match = [d for t, d in time_directories(src) if abs(t - t_branch) <= 1e-9 * max(1.0, abs(t_branch))]
+    if not match:
+        raise ModelFileError(f"{src}: no written time {t_branch:g} s to branch from")
+    dst.mkdir(parents=True, exist_ok=True)
+    for d in ("constant", "system"):
+        if (dst / d).exists():
+            shutil.rmtree(dst / d)
+        shutil.copytree(src / d, dst / d)
+    for name in ("log.checkMesh",):
+        if (src / name).is_file():
+            shutil.copy2(src / name, dst / name)
+    shutil.copytree(match[0], dst / match[0].name, dirs_exist_ok=True)
+
+
+def run_urans(case_dir, flow, motion, solver, mesh_dir, steady_dir=None, steady_iterations=1200, timeout=None,
+              branch_from=None):
     """Run (or continue) one moving-mesh URANS case.
 
     Parameters
@@ -81,6 +102,11 @@ def run_urans(case_dir, flow, motion, solver, mesh_dir, steady_dir=None, steady_
         Iteration limit of the steady start.
     timeout : float, optional
         Seconds before ``pimpleFoam`` is killed.
+    branch_from : tuple of (str or Path, float), optional
+        ``(case, time)``: continue another finished case of the same body,
+        flow and motion from its written ``time`` [s] with this solver's
+        settings (e.g. half the time step), instead of starting from the
+        steady solution.
 
     Returns
     -------
@@ -99,12 +125,17 @@ def run_urans(case_dir, flow, motion, solver, mesh_dir, steady_dir=None, steady_
     state = json.loads(state_file.read_text()) if state_file.is_file() else {}
     if state.get("finished"):
         return state
-    if not (steady_dir / "steady.json").is_file():
+    if branch_from is not None and not state:
+        parent = json.loads((Path(branch_from[0]) / STATE).read_text())
+        _branch(Path(branch_from[0]), case, float(branch_from[1]))
+        steady_dir = Path(branch_from[0]).parent / "none"
+        state = {"branched_from": [str(branch_from[0]), float(branch_from[1])], "steady": parent.get("steady")}
+    if branch_from is None and not (steady_dir / "steady.json").is_file():
         sflow = replace(flow, alpha_deg=float(motion.offset_deg))
         r = solve_steady(steady_dir, sflow, SteadyRANS(iterations=steady_iterations, turbulence=solver.turbulence),
                          mesh_from=mesh_dir, cof_r=motion.pivot)
         write_json(steady_dir / "steady.json", r.as_dict())
-    steady = json.loads((steady_dir / "steady.json").read_text())
+    steady = state["steady"] if branch_from is not None else json.loads((steady_dir / "steady.json").read_text())
     restart = bool(state) and _latest(case) > 0
     if not restart:
         copy_mesh(mesh_dir, case)
@@ -117,7 +148,7 @@ def run_urans(case_dir, flow, motion, solver, mesh_dir, steady_dir=None, steady_
                         "offset_deg": motion.offset_deg, "pivot": list(motion.pivot)},
              "flow": {"speed": flow.speed, "nu": flow.nu, "rho": flow.rho,
                       "turbulence_intensity": flow.turbulence_intensity, "viscosity_ratio": flow.viscosity_ratio},
-             "finished": False}
+             "finished": False, **({"branched_from": state["branched_from"]} if "branched_from" in state else {})}
     write_json(state_file, state)
     n = len(list(case.glob("log.pimpleFoam*")))
     run_foam("pimpleFoam", case, log_name="log.pimpleFoam" + (f".restart{n}" if restart else ""), timeout=timeout)
