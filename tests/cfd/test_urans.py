@@ -125,3 +125,30 @@ def _points(path):
     from foamlib import FoamFile
 
     return FoamFile(path)[None]
+
+
+@needs_cfd
+def test_cli_runs_the_scenarios_motion_and_writes_a_readable_file(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from lateralline.io.urans import read_urans_run
+
+    exe = str(Path(sys.executable).with_name("lateralline"))
+    out = tmp_path / "run"
+    args = [exe, "cfd", "joukowski", "--motion", "--quick", "--periods", "0.02", "--steps-per-period", "1000",
+            "--out", str(out), "--set", "motion.amplitude_deg=8"]
+    r = subprocess.run(args, capture_output=True, text=True, timeout=600, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "URANS of joukowski pitching +-8 deg at 0.2 Hz (k = 0.402)" in r.stderr
+    run = read_urans_run(out / "urans.npz")
+    assert run.meta["motion"]["amplitude_deg"] == 8.0 and run.meta["time_step_s"] == pytest.approx(5e-3)
+    assert run.force_t[0] == pytest.approx(0.05) and len(run.force_t) == 11  # the second half of a trial run is kept
+    assert run.wall_p.shape[1] == len(run.wall_x) > 20
+    assert run.u.shape[1:] == (len(run.y), len(run.x)) and run.field_t[-1] == pytest.approx(0.1)
+    # the stagnation point near the nose: the largest wall pressure is close to 0.5 rho Q^2
+    assert np.max(run.wall_p[-1]) == pytest.approx(0.5 * 1000.0 * 0.3**2, rel=0.1)
+    bad = subprocess.run([*args[:-2], "--turbulence", "kEpsilon"], capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 2 and "kEpsilon" in bad.stderr and len([ln for ln in bad.stderr.splitlines() if ln.startswith("error")]) == 1

@@ -26,7 +26,7 @@ from .motion import copy_initial_fields, write_urans_case
 from .run import parse_residuals, run_foam
 from .solve import copy_mesh, solve_steady
 
-__all__ = ["run_urans", "read_urans", "write_urans_file", "openfoam_version", "clock_time", "STATE"]
+__all__ = ["run_urans", "run_motion_case", "read_urans", "write_urans_file", "openfoam_version", "clock_time", "STATE"]
 
 #: the run record in a URANS case directory
 STATE = "lateralline_urans.json"
@@ -306,7 +306,13 @@ def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_pe
     GX, GY = np.meshgrid(x, y)
     t0 = time.perf_counter()
     r = read_urans(case, motion, np.column_stack([GX.ravel(), GY.ravel()]), field_rate_hz=rate, t_start=t_start)
-    fit = harmonic_fit(r["force_t"], r["cl"], motion.frequency_hz)
+    def fit_or_none(y):
+        try:
+            return harmonic_fit(r["force_t"], y, motion.frequency_hz)
+        except ModelFileError:  # less than a period kept (a trial run)
+            return None
+
+    fit = fit_or_none(r["cl"])
     per_period = []  # the start-up transient left in the kept window: one fit per period
     for j in range(int(round(keep_periods))):
         sel = (r["force_t"] >= t_start + j * motion.period - 1e-9) & (r["force_t"] <= t_start + (j + 1) * motion.period + 1e-9)
@@ -330,8 +336,7 @@ def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_pe
         "read_time_s": time.perf_counter() - t0, "load_average_at_write": list(os.getloadavg()),
         "steady_start": state.get("steady"), "residuals_initial_kept_window": r["residuals"],
         "cl_fit": fit, "cl_fit_per_period": per_period,
-        "cd_fit": harmonic_fit(r["force_t"], r["cd"], motion.frequency_hz),
-        "cm_fit": harmonic_fit(r["force_t"], r["cm"], motion.frequency_hz),
+        "cd_fit": fit_or_none(r["cd"]), "cm_fit": fit_or_none(r["cm"]),
         "frames": "velocity: absolute (laboratory) velocity in body-frame components; positions: body frame (the mesh at "
                   "t = 0); p relative to the far field [Pa]; forces in the wind axes of the mean flow, moment about the "
                   "pivot, nose-up positive, coefficients on 0.5 rho Q^2 c span",
@@ -345,3 +350,79 @@ def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_pe
               u=pack(r["field_u"].reshape(shape)), v=pack(r["field_v"].reshape(shape)), p=pack(r["field_p"].reshape(shape)),
               meta=np.array(json.dumps(meta)))
     return meta
+
+
+def run_motion_case(body, grid, flow, motion, out_dir, turbulence="kOmegaSST", periods=4.0, steps_per_period=2000,
+                    quick=False, field_rate_hz=20.0, force=False, announce=None):
+    """One pitching-body URANS run of any lateralline body, resumable, written as ``DIR/urans.npz`` (``lateralline cfd --motion``).
+
+    Parameters
+    ----------
+    body : lateralline.bodies.Body
+        The body (meshed with gmsh, ``medium`` or ``quick``).
+    grid : lateralline.flow.FieldGrid
+        Field grid of the (u, v, p) frames.
+    flow : Flow
+        Free stream and fluid.
+    motion : PitchMotion
+        The pitch (about its pivot).
+    out_dir : str or Path
+        Run directory: ``mesh/``, ``steady/``, ``case/`` (continued when the
+        command is run again), ``urans.npz``, ``setup.json``.
+    turbulence : {"kOmegaSST", "kOmegaSSTLM"}
+        Model.
+    periods : float
+        Periods run; the last ``min(3, periods - 1)`` (at least half a
+        period) are written.
+    steps_per_period : int
+        Time steps per period (a multiple of the writes per period, 100 or
+        ``field_rate_hz`` per second, whichever is more).
+    quick : bool
+        Coarse mesh and a short steady start (tests, trials).
+    field_rate_hz : float
+        Field frame rate [Hz] (the estimator's sample rate).
+    force : bool
+        Reuse a directory that holds another set-up's run.
+    announce : callable, optional
+        Called once with a one-line description before anything runs.
+
+    Returns
+    -------
+    dict
+        The metadata written with ``urans.npz``; ``path`` the file.
+    """
+    import json
+
+    from .library import cfd_body
+    from .mesh import gmsh_mesh, resolution
+    from .motion import URANS
+    from ..errors import ConfigError
+
+    out = Path(out_dir)
+    n20 = field_rate_hz * motion.period
+    samples = max(100, int(round(n20))) if abs(n20 - round(n20)) < 1e-6 else 100
+    steps = int(np.ceil(steps_per_period / samples - 1e-9)) * samples
+    solver = URANS(turbulence=turbulence, steps_per_period=steps, samples_per_period=samples, periods=float(periods))
+    cb = cfd_body(body)
+    setup = {"body": cb.name, "speed": flow.speed, "nu": flow.nu, "motion": [motion.amplitude_deg, motion.frequency_hz,
+             motion.offset_deg, list(motion.pivot)], "solver": solver.as_dict(), "quick": bool(quick)}
+    sfile = out / "setup.json"
+    if sfile.is_file() and json.loads(sfile.read_text()) != json.loads(json.dumps(setup)) and not force:
+        raise ConfigError(f"{out} holds a URANS run of another set-up; use another --out or --force")
+    if not sfile.is_file() and out.is_dir() and any(out.iterdir()) and not force:
+        raise ConfigError(f"{out} is not empty and not a URANS run directory; use another --out or --force")
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(sfile, setup)
+    if announce is not None:
+        announce(f"cfd: URANS of {cb.name} pitching +-{motion.amplitude_deg:g} deg at {motion.frequency_hz:g} Hz "
+                 f"(k = {motion.reduced_frequency(flow.speed, cb.length):.3f}), {turbulence}, {periods:g} periods of "
+                 f"{steps} steps, in {out}{' (quick mesh)' if quick else ''}")
+    mesh = out / "mesh"
+    if not (mesh / "constant" / "polyMesh" / "owner").is_file():
+        gmsh_mesh(mesh, cb.outline, cb.length, cb.sharp_te, resolution("quick" if quick else "medium", "rans"), name=cb.name)
+    run_urans(out / "case", flow, motion, solver, mesh, steady_dir=out / "steady", steady_iterations=100 if quick else 1200)
+    keep = max(0.5, min(3.0, periods - 1.0)) if periods > 1 else periods / 2
+    path = out / "urans.npz"
+    meta = write_urans_file(path, out / "case", flow, motion, solver, grid.x, grid.y, cb.length, keep_periods=keep,
+                            field_rate_hz=field_rate_hz, extra={"body_name": cb.name, "mesh_resolution": "quick" if quick else "medium"})
+    return {**meta, "path": str(path)}

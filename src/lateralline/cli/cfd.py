@@ -23,6 +23,11 @@ def cfd(
                                             help="A running Dask scheduler (tcp://host:8786); default: a local cluster."),
     workers: Optional[int] = typer.Option(None, "--workers", metavar="N", help="Workers of the local cluster (default: one per core)."),
     quick: bool = typer.Option(False, "--quick", help="Coarse mesh and short runs (tests, trials): not for results."),
+    motion: bool = typer.Option(False, "--motion", help="Instead of the library: one moving-mesh URANS run of the scenario's "
+                                "[motion] (amplitude, frequency, offset, speed), pitching about mid-chord; DIR/urans.npz."),
+    turbulence: str = typer.Option("kOmegaSST", "--turbulence", help="With --motion: kOmegaSST or kOmegaSSTLM."),
+    periods: float = typer.Option(4.0, "--periods", help="With --motion: periods run (the last 3 are written)."),
+    steps_per_period: int = typer.Option(2000, "--steps-per-period", help="With --motion: time steps per period."),
     set_: SetOpt = [],
     force: ForceOpt = False,
 ):
@@ -50,6 +55,8 @@ def cfd(
     sc = load_scenario(scenario, set_)
     check_not_input(out, scenario_inputs(scenario, sc))
     body = make_body(sc.body)
+    if motion:
+        return _motion(sc, body, out, turbulence, periods, steps_per_period, quick, force)
     lib = sc.library
     speed, alpha = parameter_grid(lib.speed_min_m_s, lib.speed_max_m_s, lib.speed_step_m_s, lib.alpha_min_deg,
                                   lib.alpha_max_deg, lib.alpha_step_deg)
@@ -78,3 +85,28 @@ def cfd(
         typer.echo(f"error: {len(summary['failed'])} cases failed; rerun the same command to retry them (finished cases are kept)",
                    err=True)
         raise typer.Exit(1)
+
+
+def _motion(sc, body, out, turbulence, periods, steps_per_period, quick, force):
+    """``lateralline cfd --motion``: one URANS run of the scenario's [motion]."""
+    from ..cfd.case import Flow
+    from ..cfd.library import cfd_body
+    from ..cfd.motion import motion_from_table
+    from ..cfd.run import require_openfoam
+    from ..cfd.urans import run_motion_case
+    from ..offline import build_grid
+
+    if not (periods > 0) or steps_per_period < 1:
+        raise ConfigError(f"--periods {periods} and --steps-per-period {steps_per_period} must be positive")
+    m = sc.motion
+    x = cfd_body(body).outline[:, 0]
+    pm = motion_from_table(m, pivot=(0.5 * float(x.min() + x.max()), 0.0))
+    flow = Flow(m.speed_m_s, 0.0, nu=sc.fluid.kinematic_viscosity_m2_s, rho=sc.fluid.density_kg_m3)
+    require_openfoam()
+    meta = run_motion_case(body, build_grid(sc), flow, pm, out, turbulence=turbulence, periods=periods,
+                           steps_per_period=steps_per_period, quick=quick, field_rate_hz=m.sample_rate_hz, force=force,
+                           announce=lambda line: typer.echo(line, err=True))
+    fit = meta.get("cl_fit")
+    typer.echo(f"wrote {meta['path']}: {meta['cells']} cells, time step {1e3 * meta['time_step_s']:.3g} ms, "
+               f"solver {meta['wall_time_s']:.0f} s" + (f"; C_L amplitude {fit['amplitude']:.4f}, phase {fit['phase_deg']:+.1f} deg"
+                                                       if fit else ""))
