@@ -113,13 +113,47 @@ def _prune(case):
         shutil.rmtree(d)
 
 
+def _fits(name, solver, motion, stop_at):
+    """Whether a run is expected to end before ``stop_at``, at the clock time per step of the runs finished so far."""
+    rates = []
+    for st in WORK.glob("*/lateralline_urans.json"):
+        d = json.loads(st.read_text())
+        if d.get("finished") and d.get("wall_time"):
+            s = d["solver"]
+            dt = d["end_time"] / s["periods"] / s["steps_per_period"]
+            t0 = d["branched_from"][1] if d.get("branched_from") else 0.0
+            rates.append(d["wall_time"] / ((d["end_time"] - t0) / dt))
+    done_t = 0.0
+    state = WORK / name / "lateralline_urans.json"
+    if state.is_file():
+        from lateralline.io.openfoam import time_directories
+
+        t = time_directories(WORK / name)
+        done_t = t[-1][0] if t else 0.0
+    start_t = BRANCH[name][1] * motion.period if name in BRANCH else 0.0
+    steps = (solver.periods * motion.period - max(done_t, start_t)) / (motion.period / solver.steps_per_period)
+    per_step = max(rates) if rates else 0.25
+    per_step *= 1.3 if solver.turbulence == "kOmegaSSTLM" else 1.0
+    end = time.time() + steps * per_step
+    if end > stop_at:
+        print(f"{time.strftime('%H:%M:%S')} {name}: not started: {steps:.0f} steps at {per_step:.3f} s would end at "
+              f"{time.strftime('%H:%M', time.localtime(end))}, after the stop time {time.strftime('%H:%M', time.localtime(stop_at))}",
+              flush=True)
+        return False
+    return True
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="*", help=f"runs, in order: {', '.join(RUNS)}")
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--ship", action="store_true", help="only read finished runs and write their files")
     ap.add_argument("--prune", action="store_true", help="after shipping, delete the written times but the last (restart)")
+    ap.add_argument("--stop-at", type=float, default=None, metavar="UNIX_TIME",
+                    help="start a run only if it is expected to finish by then (seconds per step from the finished runs)")
     args = ap.parse_args(argv)
+    if args.stop_at is None and (WORK / "STOP_AT").is_file():  # a stop time set while a queue of runs is going
+        args.stop_at = float((WORK / "STOP_AT").read_text())
     if args.list or not args.runs:
         for n in RUNS:
             b, fl, m, s, mesh = _setup(n)
@@ -132,6 +166,8 @@ def main(argv=None):
             raise SystemExit(f"unknown run {n!r}; choose from {', '.join(RUNS)}")
     for n in args.runs:
         body, flow, motion, solver, mesh = _setup(n)
+        if not args.ship and args.stop_at is not None and not _fits(n, solver, motion, args.stop_at):
+            continue
         if not args.ship:
             t0 = time.perf_counter()
             print(f"{time.strftime('%H:%M:%S')} {n}: running", flush=True)

@@ -2,7 +2,8 @@
 
 Layout of ``src/lateralline/data/urans_<run>.npz`` (``scripts/cfd_urans.py``):
 ``wall_t`` (W,) [s], ``wall_x``, ``wall_y`` (m,) [m] the wall-face centres
-(body frame), ``wall_p`` (W, m) [Pa]; ``force_t`` (S,) [s] with ``cl``,
+(body frame), ``wall_nodes`` (m, 2) [m] the wall polygon (face ``i`` between
+nodes ``i`` and ``i + 1``), ``wall_p`` (W, m) [Pa]; ``force_t`` (S,) [s] with ``cl``,
 ``cd``, ``cm`` (S,) at every solver step; ``field_t`` (F,) [s], ``x`` (nx,),
 ``y`` (ny,) [m] and ``u``, ``v`` [m/s], ``p`` [Pa] of shape (F, ny, nx)
 (NaN inside the body); ``meta`` a JSON string (motion, mesh, time step,
@@ -11,7 +12,8 @@ turbulence model, residuals, wall time, OpenFOAM version, frames).
 Layout of ``src/lateralline/data/steady_holdouts_joukowski.npz``
 (``scripts/cfd_steady_holdouts.py``): per case ``speed`` [m/s],
 ``alpha_deg`` [deg], ``converged``, ``cl``, ``cd``, ``cm``; ``wall_x``,
-``wall_y`` (m,) [m] and ``wall_p`` (case, m) [Pa] at every wall face;
+``wall_y`` (m,) [m], ``wall_nodes`` (m, 2) [m] and ``wall_p`` (case, m) [Pa]
+at every wall face;
 ``surface_theta`` (S,) [rad], ``surface_x``, ``surface_y`` (S,) [m] and
 ``surface_p`` (case, S) [Pa] at the shipped library's 360 surface points;
 ``meta`` (JSON).
@@ -49,6 +51,9 @@ class UransRun:
         Times of the wall-pressure samples [s].
     wall_x, wall_y : ndarray, shape (m,)
         Wall-face centres [m], body frame.
+    wall_nodes : ndarray, shape (m, 2)
+        The wall polygon [m] (counter-clockwise), face ``i`` between nodes
+        ``i`` and ``i + 1``.
     wall_p : ndarray, shape (W, m)
         Wall pressure [Pa] relative to the far field.
     force_t : ndarray, shape (S,)
@@ -70,6 +75,7 @@ class UransRun:
     wall_t: np.ndarray
     wall_x: np.ndarray
     wall_y: np.ndarray
+    wall_nodes: np.ndarray
     wall_p: np.ndarray
     force_t: np.ndarray
     cl: np.ndarray
@@ -154,6 +160,7 @@ def read_urans_run(name_or_path):
     empty = np.zeros((0, 0, 0))
     return UransRun(name=path.stem.removeprefix("urans_"), meta=_meta(where, data),
                     **{k: f[k] for k in ("wall_t", "wall_x", "wall_y", "wall_p", "force_t", "cl", "cd", "cm")},
+                    wall_nodes=f.get("wall_nodes", np.zeros((0, 2))),
                     field_t=f.get("field_t", np.zeros(0)), x=f.get("x", np.zeros(0)), y=f.get("y", np.zeros(0)),
                     u=f.get("u", empty), v=f.get("v", empty), p=f.get("p", empty))
 
