@@ -95,7 +95,7 @@ def ship(name):
     gx, gy = _field_grid()
     out = ROOT / "src" / "lateralline" / "data" / f"urans_{name}.npz"
     keep = solver.periods - BRANCH[name][1] if name in BRANCH else KEEP_PERIODS
-    meta = write_urans_file(out, WORK / name, flow, motion, solver, gx, gy, CHORD, keep_periods=keep, pack=_q,
+    meta = write_urans_file(out, WORK / name, flow, motion, solver, gx, gy, CHORD, keep_periods=keep, pack=_q, field_dtype=np.float16,
                             extra={"run": name, "mesh_resolution": mesh, "script": f"scripts/cfd_urans.py {name}",
                                    "body": "symmetric Joukowski, chord 0.192 m, thickness 0.038 m (map frame z = zeta + a^2/zeta)"})
     write_json(ROOT / "docs" / "data" / f"cfd_urans_{name}.json", meta)

@@ -32,6 +32,7 @@ from lateralline.errors import ConfigError, ModelFileError
 from .case import SteadyRANS, write_case, write_control_dict
 from .foamdict import write_foam_dict
 from .mesh import read_mesh_meta
+from ..flow.recorded import harmonic_fit  # noqa: F401  (re-exported: the fits of the URANS records)
 
 __all__ = ["PitchMotion", "URANS", "write_urans_case", "write_motion_dict", "copy_initial_fields", "motion_from_table", "harmonic_fit"]
 
@@ -344,40 +345,3 @@ def write_urans_case(case_dir, flow, motion, solver, restart=False):
     text = cd.read_text()
     cd.write_text(re.sub(r"adjustTimeStep\s+yes;", "adjustTimeStep  no;", text))
 
-
-def harmonic_fit(t, y, frequency_hz, periods=None):
-    """Least-squares fit ``y ~ c0 + a sin(2 pi f t + phi)`` (plus the second harmonic) over whole periods.
-
-    Parameters
-    ----------
-    t : array_like, shape (T,)
-        Times [s].
-    y : array_like, shape (T,)
-        Signal (any unit).
-    frequency_hz : float
-        Fundamental frequency f [Hz].
-    periods : float, optional
-        Fit only the last this many periods (default: all whole periods).
-
-    Returns
-    -------
-    dict
-        ``mean``; ``amplitude`` a and ``phase_deg`` phi [deg] of the
-        fundamental (phase of ``sin``: a signal in phase with
-        ``sin(2 pi f t)`` has phi = 0, a lead is positive);
-        ``second_amplitude``; ``rms_residual`` of the fit; ``periods`` used.
-    """
-    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
-    period = 1.0 / frequency_hz
-    span = t[-1] - t[0]
-    n = np.floor(span / period + 1e-9) if periods is None else float(periods)
-    if n < 1:
-        raise ModelFileError(f"harmonic_fit: {span:g} s of data, less than one period {period:g} s")
-    keep = t >= t[-1] - n * period - 1e-9
-    t, y = t[keep], y[keep]
-    w = 2.0 * np.pi * frequency_hz
-    A = np.column_stack([np.ones_like(t), np.sin(w * t), np.cos(w * t), np.sin(2 * w * t), np.cos(2 * w * t)])
-    c, *_ = np.linalg.lstsq(A, y, rcond=None)
-    return {"mean": float(c[0]), "amplitude": float(np.hypot(c[1], c[2])), "phase_deg": float(np.degrees(np.arctan2(c[2], c[1]))),
-            "second_amplitude": float(np.hypot(c[3], c[4])), "rms_residual": float(np.sqrt(np.mean((y - A @ c) ** 2))),
-            "periods": float(n)}

@@ -171,7 +171,7 @@ def _residual_summary(case, t_from):
             for k, v in out.items()}
 
 
-def read_urans(case_dir, motion, field_points=None, field_rate_hz=20.0, t_start=None):
+def read_urans(case_dir, motion, field_points=None, field_rate_hz=20.0, t_start=None, t_end=None):
     """The written history of a URANS case as arrays in the body frame.
 
     Parameters
@@ -186,6 +186,8 @@ def read_urans(case_dir, motion, field_points=None, field_rate_hz=20.0, t_start=
         Rate of the field frames [Hz] (the writes at multiples of ``1/rate``).
     t_start : float, optional
         First time kept [s] (default all).
+    t_end : float, optional
+        Last time kept [s] (default all).
 
     Returns
     -------
@@ -203,7 +205,8 @@ def read_urans(case_dir, motion, field_points=None, field_rate_hz=20.0, t_start=
 
     case = Path(case_dir)
     t0 = -np.inf if t_start is None else float(t_start) - 1e-9
-    times = [(t, d) for t, d in time_directories(case) if t >= t0]
+    t1 = np.inf if t_end is None else float(t_end) + 1e-9
+    times = [(t, d) for t, d in time_directories(case) if t0 <= t <= t1]
     if not times:
         raise ModelFileError(f"{case}: no written time at or after {t_start!r} s")
     wall_t, wall_p, field_t, fu, fv, fp = [], [], [], [], [], []
@@ -226,7 +229,7 @@ def read_urans(case_dir, motion, field_points=None, field_rate_hz=20.0, t_start=
         fv.append(ip(v))
         fp.append(ip(f.p, f.wall_p))
     co = read_force_coeffs(case)
-    keep = co["time"] >= t0
+    keep = (co["time"] >= t0) & (co["time"] <= t1)
     out = {"wall_t": np.array(wall_t), "wall_p": np.array(wall_p), "wall_x": f.wall_x, "wall_y": f.wall_y,
            "wall_nodes": f.wall_nodes,
            "force_t": co["time"][keep], "cl": co["Cl"][keep], "cd": co["Cd"][keep], "cm": co["Cm"][keep],
@@ -255,7 +258,7 @@ def openfoam_version():
 
 
 def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_periods=3, field_rate_hz=20.0, extra=None,
-                     pack=None):
+                     pack=None, field_dtype=np.float32):
     """Read a finished URANS case and write it as one small ``.npz`` (the layout of :mod:`lateralline.io.urans`).
 
     Parameters
@@ -281,8 +284,11 @@ def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_pe
     extra : dict, optional
         More metadata.
     pack : callable, optional
-        Applied to the float arrays of the wall pressure and the field
-        before writing (e.g. a rounding that compresses); default float32.
+        Applied to the wall pressure before writing (e.g. a rounding that
+        compresses); default float32.
+    field_dtype : numpy dtype
+        Storage of the field frames (``float16``: relative precision 5e-4,
+        half the size).
 
     Returns
     -------
@@ -305,7 +311,7 @@ def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_pe
     rate = field_rate_hz if abs(per - round(per)) < 1e-9 and round(per) >= 1 else solver.samples_per_period / motion.period
     GX, GY = np.meshgrid(x, y)
     t0 = time.perf_counter()
-    r = read_urans(case, motion, np.column_stack([GX.ravel(), GY.ravel()]), field_rate_hz=rate, t_start=t_start)
+    r = read_urans(case, motion, np.column_stack([GX.ravel(), GY.ravel()]), field_rate_hz=rate, t_start=t_start, t_end=t_end)
     def fit_or_none(y):
         try:
             return harmonic_fit(r["force_t"], y, motion.frequency_hz)
@@ -318,6 +324,9 @@ def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_pe
         sel = (r["force_t"] >= t_start + j * motion.period - 1e-9) & (r["force_t"] <= t_start + (j + 1) * motion.period + 1e-9)
         per_period.append(harmonic_fit(r["force_t"][sel], r["cl"][sel], motion.frequency_hz, periods=1))
     mesh = read_mesh_meta(case)
+    from .read import read_cell_geometry
+
+    mesh["cells"] = int(len(read_cell_geometry(case)["x"]))
     version = openfoam_version()
     meta = {
         "speed_m_s": flow.speed, "reynolds": flow.reynolds(length), "nu_m2_s": flow.nu, "rho_kg_m3": flow.rho,
@@ -331,7 +340,7 @@ def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_pe
         "openfoam_version": version, "turbulence": solver.turbulence, "settings": solver.as_dict(),
         "time_step_s": motion.period / solver.steps_per_period, "write_interval_s": motion.period / solver.samples_per_period,
         "kept_from_s": t_start, "kept_to_s": t_end, "field_rate_hz": rate,
-        "cells": mesh.get("cells"), "mesh": {k: v for k, v in mesh.items() if k not in ("wall",)},
+        "cells": mesh["cells"], "mesh": {k: v for k, v in mesh.items() if k not in ("wall",)},
         "wall_time_s": state.get("wall_time"), "restarted": state.get("restarted"),
         "read_time_s": time.perf_counter() - t0, "load_average_at_write": list(os.getloadavg()),
         "steady_start": state.get("steady"), "residuals_initial_kept_window": r["residuals"],
@@ -347,7 +356,8 @@ def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_pe
               wall_nodes=np.asarray(r["wall_nodes"], np.float64),
               wall_p=pack(r["wall_p"]), force_t=r["force_t"], cl=r["cl"].astype(np.float32), cd=r["cd"].astype(np.float32),
               cm=r["cm"].astype(np.float32), field_t=r["field_t"], x=np.asarray(x, np.float32), y=np.asarray(y, np.float32),
-              u=pack(r["field_u"].reshape(shape)), v=pack(r["field_v"].reshape(shape)), p=pack(r["field_p"].reshape(shape)),
+              u=r["field_u"].reshape(shape).astype(field_dtype), v=r["field_v"].reshape(shape).astype(field_dtype),
+              p=r["field_p"].reshape(shape).astype(field_dtype), field_dtype=np.array(np.dtype(field_dtype).name),
               meta=np.array(json.dumps(meta)))
     return meta
 

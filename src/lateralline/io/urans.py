@@ -6,7 +6,7 @@ Layout of ``src/lateralline/data/urans_<run>.npz`` (``scripts/cfd_urans.py``):
 nodes ``i`` and ``i + 1``), ``wall_p`` (W, m) [Pa]; ``force_t`` (S,) [s] with ``cl``,
 ``cd``, ``cm`` (S,) at every solver step; ``field_t`` (F,) [s], ``x`` (nx,),
 ``y`` (ny,) [m] and ``u``, ``v`` [m/s], ``p`` [Pa] of shape (F, ny, nx)
-(NaN inside the body); ``meta`` a JSON string (motion, mesh, time step,
+(NaN inside the body; stored as ``field_dtype``, float16 in the shipped runs); ``meta`` a JSON string (motion, mesh, time step,
 turbulence model, residuals, wall time, OpenFOAM version, frames).
 
 Layout of ``src/lateralline/data/steady_holdouts_joukowski.npz``
@@ -154,7 +154,7 @@ def read_urans_run(name_or_path):
     missing = [k for k in _KEYS if k not in data]
     if missing:
         raise ModelFileError(f"{where}: not a URANS run (missing {', '.join(missing)})")
-    f = {k: np.asarray(data[k], dtype=float) for k in data if k != "meta"}
+    f = {k: np.asarray(data[k], dtype=float) for k in data if k not in ("meta", "field_dtype")}
     if f["wall_p"].shape != (len(f["wall_t"]), len(f["wall_x"])):
         raise ModelFileError(f"{where}: 'wall_p' has shape {f['wall_p'].shape}, expected ({len(f['wall_t'])}, {len(f['wall_x'])})")
     empty = np.zeros((0, 0, 0))

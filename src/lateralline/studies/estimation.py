@@ -159,11 +159,12 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
     field_times : sequence of float
         Instants [s] at which the whole true and estimated speed fields are
         kept (matched to the nearest sample; later ones are skipped).
-    truth : TrueFlow or ViscousTruth, optional
+    truth : TrueFlow or ViscousTruth or RecordedTruth, optional
         What the sensors and the field really are: ``field(Q, alpha)`` at
         the library's fluid points, ``sensor_pressure(Q, alpha, rho)`` at the
-        sensors (and ``pressure_field`` for a joint POD).  Default: the
-        closed-form flow past ``model.body``.
+        sensors (and ``pressure_field`` for a joint POD); a truth with
+        ``at(t)`` (a recorded unsteady run) is asked at each sample time.
+        Default: the closed-form flow past ``model.body``.
 
     Returns
     -------
@@ -195,7 +196,9 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
         "speed_true_frames": np.empty((frames.size, model.snapshots.n_points)),
         "speed_est_frames": np.empty((frames.size, model.snapshots.n_points)),
     }
+    recorded = truth
     for k, (t, a) in enumerate(zip(times, alpha)):
+        truth = recorded.at(t) if hasattr(recorded, "at") else recorded  # a recorded unsteady run is sampled by time
         p = model.noise.sample(truth.sensor_pressure(speed, a, density), rng)
         # the robot knows its own rotation (the commanded motion): the mean turn rate since the last sample
         turn = (a - alpha[k - 1]) / (t - times[k - 1]) if k else 0.0
