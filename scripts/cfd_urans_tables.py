@@ -24,6 +24,10 @@ from lateralline.io.urans import read_steady_holdouts, read_urans_run, urans_run
 from lateralline.io.viscous import library_path  # noqa: E402
 
 
+#: runs continued from another with other settings (one period kept): compared in the convergence table only
+BRANCHED = ("thesis_sst_dt2",)
+
+
 def theodorsen(k):
     """Theodorsen's function C(k) (complex)."""
     h1, h0 = hankel2(1, k), hankel2(0, k)
@@ -60,9 +64,9 @@ def runs_table(runs):
 def theodorsen_table(runs, slope):
     print(f"Steady RANS lift slope (same mesh and solver, Q = 0.3 m/s): {slope:.3f} per rad "
           f"({slope / (2 * np.pi):.3f} x 2 pi).\n")
-    print("| run | k | C_L amplitude / (slope x amplitude) | Theodorsen \\|C_L\\| / (2 pi alpha0) | ratio | "
+    print("| run | amplitude | k | C_L amplitude / (slope x amplitude) | Theodorsen \\|C_L\\| / (2 pi alpha0) | ratio | "
           "phase URANS [deg] | phase Theodorsen [deg] | difference [deg] |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in sorted(runs, key=lambda r: r.meta["motion"]["reduced_frequency_k"]):
         m, f = r.meta["motion"], r.meta["cl_fit"]
         if abs(r.meta["speed_m_s"] - 0.3) > 1e-9:
@@ -70,7 +74,7 @@ def theodorsen_table(runs, slope):
         k = m["reduced_frequency_k"]
         th = theodorsen_pitch(k, 0.0)  # the runs pitch about mid-chord
         amp = f["amplitude"] / (slope * np.radians(m["amplitude_deg"]))
-        print(f"| {r.name} | {k:.3f} | {amp:.3f} | {abs(th):.3f} | {amp / abs(th):.3f} | {f['phase_deg']:+.2f} | "
+        print(f"| {r.name} | ±{m['amplitude_deg']:g}° | {k:.3f} | {amp:.3f} | {abs(th):.3f} | {amp / abs(th):.3f} | {f['phase_deg']:+.2f} | "
               f"{np.degrees(np.angle(th)):+.2f} | {f['phase_deg'] - np.degrees(np.angle(th)):+.2f} |")
 
 
@@ -116,7 +120,46 @@ def _interp(cl, q, a):
     return ((1 - wq) * ((1 - wa) * cl[(q0, a0)] + wa * cl[(q0, a1)]) + wq * ((1 - wa) * cl[(q1, a0)] + wa * cl[(q1, a1)]))
 
 
+def _cell(values, fmt="{:.3g}"):
+    v = np.asarray(values, dtype=float)
+    return f"{fmt.format(np.median(v))} ({fmt.format(v.min())}–{fmt.format(v.max())})"
+
+
+def gap(seeds, names=("thesis_sst", "thesis_sstlm")):
+    """The unsteady rows of the gap table (docs/results/viscous.md)."""
+    import time
+
+    from lateralline import load_scenario
+    from lateralline.studies.unsteady_gap import run_urans_gap, scenario_for_run
+
+    sc0 = load_scenario("joukowski", ["truth.file='library:joukowski_viscous'"])
+    with page("results/viscous.md"):
+        start("viscous-unsteady-gap")
+        print("| URANS truth | estimator | α RMSE [deg] | amplitude ratio α̂/α | phase lag of α̂ [deg] | Q RMSE [mm/s] | modes |")
+        print("| --- | --- | --- | --- | --- | --- | --- |")
+        t0 = time.perf_counter()
+        for name in names:
+            if name not in urans_runs():
+                continue
+            run = read_urans_run(name)
+            for r in run_urans_gap(scenario_for_run(sc0, run), run, seeds=range(seeds)):
+                print(f"| {name} ({run.meta['turbulence']}) | {r['row'].split(', URANS')[0]} | {_cell(r['alpha_rmse_deg'])} | "
+                      f"{_cell(r['amplitude_ratio'])} | {_cell(r['phase_lag_deg'])} | "
+                      f"{_cell(1e3 * np.asarray(r['speed_rmse_m_s']))} | {r['n_modes']} |")
+        print(f"\nSeeds 0–{seeds - 1}; median (min–max) over seeds; {r['duration_s']:g} s per run. Wall time "
+              f"{time.perf_counter() - t0:.0f} s. The quasi-steady rows above (viscous truth: steady RANS interpolated in α) "
+              "give the same estimators' α RMSE without the unsteadiness.")
+
+
 def main():
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--gap", action="store_true", help="also the unsteady gap rows on docs/results/viscous.md")
+    ap.add_argument("--seeds", type=int, default=10)
+    args = ap.parse_args()
+    if args.gap:
+        gap(args.seeds)
     runs = [read_urans_run(n) for n in urans_runs()]
     h = read_steady_holdouts()
     cl_lib = _library_cl()
@@ -125,8 +168,8 @@ def main():
         start("urans-runs")
         runs_table(runs)
         start("urans-theodorsen")
-        theodorsen_table([r for r in runs if r.meta["motion"]["amplitude_deg"] <= 1.0 and r.meta["turbulence"] == "kOmegaSST"
-                          and r.meta.get("mesh_resolution", "medium") == "medium"], slope)
+        theodorsen_table([r for r in runs if r.meta["turbulence"] == "kOmegaSST" and r.meta.get("mesh_resolution", "medium") == "medium"
+                          and r.name not in BRANCHED], slope)
         start("urans-convergence")
         pair_table([("time step / 2", "thesis_sst", "thesis_sst_dt2"), ("fine mesh", "pitch1_k04_sst", "pitch1_k04_sst_fine"),
                     ("SST -> SST-LM", "thesis_sst", "thesis_sstlm")], runs)
