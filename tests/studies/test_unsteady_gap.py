@@ -65,3 +65,15 @@ def test_harmonic_fit_short_signal_is_refused():
 
     with pytest.raises(ModelFileError, match="less than one period"):
         harmonic_fit(np.linspace(0.0, 2.0, 50), np.zeros(50), 0.2)
+
+
+def test_truth_file_urans_errors_are_one_line():
+    from lateralline.studies.estimation import run_estimation_study
+    from lateralline.studies.truth import truth_library
+
+    sc = load_scenario("joukowski", ["truth.file='urans:no_such_run'", "motion.duration_s=1"])
+    with pytest.raises(ConfigError) as e:
+        run_estimation_study(sc)
+    assert "no shipped URANS run 'no_such_run'" in str(e.value) and "\n" not in str(e.value)
+    with pytest.raises(ConfigError, match="recorded run of a prescribed motion"):
+        truth_library(sc)

@@ -335,11 +335,18 @@ def run_estimation_study(sc: Scenario, progress=None, model: OfflineModel | None
         negative, the motion leaves the library, or another setting is invalid.
     """
     rotation = rotation_of(sc)
-    lib = truth_library(sc, [motion_range(sc)], layout=model.layout if model is not None else build_layout(sc, make_body(sc.body)))
-    model = build_model(sc) if model is None else model
+    if str(sc.truth.file).startswith("urans:"):  # a shipped URANS run of the robot's motion (lateralline.io.urans)
+        from .unsteady_gap import recorded_truth
+
+        model = build_model(sc) if model is None else model
+        truth = recorded_truth(model.scenario, model)
+    else:
+        lib = truth_library(sc, [motion_range(sc)], layout=model.layout if model is not None else build_layout(sc, make_body(sc.body)))
+        model = build_model(sc) if model is None else model
+        truth = make_truth(model, lib)
     m = model.scenario.motion
     run = simulate_estimation(
         model, rotation, speed=m.speed_m_s, duration=m.duration_s, sample_rate=m.sample_rate_hz,
-        rng=np.random.default_rng(model.scenario.run.seed), progress=progress, truth=make_truth(model, lib),
+        rng=np.random.default_rng(model.scenario.run.seed), progress=progress, truth=truth,
     )
     return EstimationStudy(scenario=model.scenario, run=run, model=model)

@@ -54,6 +54,10 @@ def truth_library(sc: Scenario, checks=(), layout=None, joint=False):
     """
     if not sc.truth.file:
         return None
+    if str(sc.truth.file).startswith("urans:"):
+        raise ConfigError(f"truth.file = {sc.truth.file!r} is a recorded run of a prescribed motion: the estimation study "
+                          "reads it (lateralline estimate); this study changes or sweeps the motion, so it needs a truth that "
+                          "responds to it (the potential flow or a steady viscous library)")
     lib = read_truth_library(library_path(sc.truth.file), converged_only=not sc.truth.include_unconverged)
     where = f"truth.file = {sc.truth.file!r}"
     if lib.probe_p is None or lib.probe_theta.size == 0:

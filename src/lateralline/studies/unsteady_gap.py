@@ -26,7 +26,7 @@ from .estimation import rotation_of, simulate_estimation
 from .truth import truth_library
 from .viscous_model import build_cfd_model, held_out
 
-__all__ = ["urans_truth", "run_urans_gap", "scenario_for_run", "UNSTEADY_ROWS"]
+__all__ = ["urans_truth", "recorded_truth", "run_urans_gap", "scenario_for_run", "UNSTEADY_ROWS"]
 
 UNSTEADY_ROWS = ("potential-trained, URANS truth", "CFD-trained quasi-steady (α = ±4° held out), URANS truth")
 
@@ -66,6 +66,39 @@ def urans_truth(run, sensor_z, points, max_distance=None):
     tol = 2e-3 * chord if max_distance is None else max_distance
     return RecordedTruth(run.wall_t, run.wall_x + 1j * run.wall_y, run.wall_p, sensor_z, run.field_t, *frames,
                          t0=float(run.meta["kept_from_s"]), max_distance=tol)
+
+
+def recorded_truth(sc: Scenario, model):
+    """The truth of ``truth.file = "urans:<run>"``: a shipped URANS run read at the model's sensors and field points.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its motion must be the run's, its duration within the run's kept window.
+    model : OfflineModel
+        The estimator's offline model (sensors, field points).
+
+    Returns
+    -------
+    RecordedTruth
+
+    Raises
+    ------
+    ConfigError
+        An unknown run, another motion, a longer duration, sensors off the run's wall.
+    """
+    from ..io.urans import read_urans_run
+
+    name = str(sc.truth.file).split(":", 1)[1]
+    run = read_urans_run(name)
+    _check_motion(sc, run)
+    span = float(run.meta["kept_to_s"] - run.meta["kept_from_s"])
+    if sc.motion.duration_s > span + 1e-9:
+        raise ConfigError(f"motion.duration_s = {sc.motion.duration_s:g} s is longer than the URANS run {name!r} ({span:g} s kept)")
+    try:
+        return urans_truth(run, model.layout.z, model.snapshots.points())
+    except ConfigError as exc:
+        raise ConfigError(f"truth.file = {sc.truth.file!r}: {exc}") from None
 
 
 def _check_motion(sc, run):
