@@ -47,7 +47,7 @@ RUNS = {
     "thesis_sst": (0.3, 5.0, 0.2, "kOmegaSST", "medium", 1, 4),
     "heldout_q025_sst": (0.25, 5.0, 0.2, "kOmegaSST", "medium", 1, 4),
     "pitch1_k04_sst": (0.3, 1.0, 0.2, "kOmegaSST", "medium", 1, 4),
-    "pitch1_k08_sst": (0.3, 1.0, 0.4, "kOmegaSST", "medium", 1, 5),
+    "pitch1_k08_sst": (0.3, 1.0, 0.4, "kOmegaSST", "medium", 1, 4),
     "pitch1_k02_sst": (0.3, 1.0, 0.1, "kOmegaSST", "medium", 1, 4),
     "thesis_sst_dt2": (0.3, 5.0, 0.2, "kOmegaSST", "medium", 2, 4),
     "thesis_sstlm": (0.3, 5.0, 0.2, "kOmegaSSTLM", "medium", 1, 4),
