@@ -151,15 +151,39 @@ def gap(seeds, names=("thesis_sst", "thesis_sstlm")):
               "give the same estimators' α RMSE without the unsteadiness.")
 
 
+def holdout_gap(seeds):
+    """The hold-out rows of the gap table: each estimator held at each independent steady case (docs/results/viscous.md)."""
+    import time
+
+    from lateralline import load_scenario
+    from lateralline.studies.unsteady_gap import run_holdout_gap
+
+    sc = load_scenario("joukowski", ["truth.file='library:joukowski_viscous'"])
+    t0 = time.perf_counter()
+    rows = run_holdout_gap(sc, read_steady_holdouts(), seeds=range(seeds))
+    with page("results/viscous.md"):
+        start("viscous-holdouts")
+        print("| hold-out (in no library) | estimator | α error: mean α̂ − α [deg] | Q error: mean Q̂ − Q [mm/s] |")
+        print("| --- | --- | --- | --- |")
+        for r in rows:
+            print(f"| Q = {r['speed']:g} m/s, α = {r['alpha_deg']:g}° | {r['row']} | {_cell(r['alpha_error_deg'])} | "
+                  f"{_cell(1e3 * np.asarray(r['speed_error_m_s']))} |")
+        print(f"\nSeeds 0–{seeds - 1}; median (min–max) over seeds of the mean over t = 1 ... 3 s at 20 Hz (the robot held at "
+              f"the case's α and Q). Wall time {time.perf_counter() - t0:.0f} s.")
+
+
 def main():
     import argparse
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gap", action="store_true", help="also the unsteady gap rows on docs/results/viscous.md")
+    ap.add_argument("--holdouts", action="store_true", help="also the steady hold-out rows on docs/results/viscous.md")
     ap.add_argument("--seeds", type=int, default=10)
     args = ap.parse_args()
     if args.gap:
         gap(args.seeds)
+    if args.holdouts:
+        holdout_gap(args.seeds)
     runs = [read_urans_run(n) for n in urans_runs()]
     h = read_steady_holdouts()
     cl_lib = _library_cl()

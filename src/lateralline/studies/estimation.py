@@ -21,7 +21,7 @@ from ..bodies import make_body
 from ..offline import build_layout, build_model
 from ..pod import percent_error
 from ..scenario import Scenario, check_within_library
-from .truth import make_truth, truth_library
+from .truth import make_truth, recorded_truth, truth_library
 
 __all__ = ["FIELD_TIMES_S", "EstimationRun", "check_run", "simulate_estimation", "EstimationStudy", "rotation_of", "motion_range",
            "run_estimation_study"]
@@ -336,8 +336,6 @@ def run_estimation_study(sc: Scenario, progress=None, model: OfflineModel | None
     """
     rotation = rotation_of(sc)
     if str(sc.truth.file).startswith("urans:"):  # a shipped URANS run of the robot's motion (lateralline.io.urans)
-        from .unsteady_gap import recorded_truth
-
         model = build_model(sc) if model is None else model
         truth = recorded_truth(model.scenario, model)
     else:

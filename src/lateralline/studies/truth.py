@@ -15,10 +15,11 @@ import numpy as np
 from ..bodies import Body, make_body
 from ..errors import ConfigError, GeometryError
 from ..flow import SnapshotSet, TrueFlow, ViscousTruth, wall_projection
+from ..flow.recorded import RecordedTruth
 from ..io.viscous import library_path, read_truth_library
 from ..scenario import Scenario
 
-__all__ = ["SENSOR_WALL_TOLERANCE", "truth_library", "check_on_wall", "make_truth", "viscous_truth"]
+__all__ = ["SENSOR_WALL_TOLERANCE", "truth_library", "check_on_wall", "make_truth", "viscous_truth", "urans_truth", "recorded_truth"]
 
 #: Largest distance of a sensor from a truth library's wall polyline, as a fraction of the body length.
 SENSOR_WALL_TOLERANCE = 2e-3
@@ -171,3 +172,83 @@ def make_truth(model, lib=None):
     if lib is None:
         return TrueFlow(model.body, points, model.layout.theta, model.circulation)
     return viscous_truth(model.scenario, lib, model.body, model.layout.z, points=points)
+
+
+def urans_truth(run, sensor_z, points, max_distance=None):
+    """A recorded truth from a shipped URANS run for sensors at ``sensor_z`` and field points ``points``.
+
+    Parameters
+    ----------
+    run : lateralline.io.urans.UransRun
+        The run.
+    sensor_z : array_like of complex, shape (N,)
+        Sensor positions [m] (body frame of the run).
+    points : array_like of complex, shape (P,)
+        Field points [m]; the run's frames are interpolated bilinearly onto
+        them (NaN where a neighbour is inside the body or off the grid).
+    max_distance : float, optional
+        Largest sensor distance from the run's wall [m] (default 0.2 % of the chord).
+
+    Returns
+    -------
+    RecordedTruth
+        Study time 0 at the start of the run's kept window.
+    """
+    from scipy.interpolate import RegularGridInterpolator
+
+    z = np.asarray(points, dtype=complex).ravel()
+    q = np.column_stack([z.imag, z.real])
+    frames = []
+    for name in ("u", "v", "p"):
+        a = np.asarray(getattr(run, name), dtype=float)
+        if a.size == 0:
+            frames.append(np.full((len(run.field_t), z.size), np.nan))
+            continue
+        frames.append(np.stack([RegularGridInterpolator((run.y, run.x), f, bounds_error=False, fill_value=np.nan)(q) for f in a]))
+    chord = float(run.meta.get("chord_m", 0.192))
+    tol = 2e-3 * chord if max_distance is None else max_distance
+    return RecordedTruth(run.wall_t, run.wall_x + 1j * run.wall_y, run.wall_p, sensor_z, run.field_t, *frames,
+                         t0=float(run.meta["kept_from_s"]), max_distance=tol)
+
+
+def recorded_truth(sc: Scenario, model):
+    """The truth of ``truth.file = "urans:<run>"``: a shipped URANS run read at the model's sensors and field points.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its motion must be the run's, its duration within the run's kept window.
+    model : OfflineModel
+        The estimator's offline model (sensors, field points).
+
+    Returns
+    -------
+    RecordedTruth
+
+    Raises
+    ------
+    ConfigError
+        An unknown run, another motion, a longer duration, sensors off the run's wall.
+    """
+    from ..io.urans import read_urans_run
+
+    name = str(sc.truth.file).split(":", 1)[1]
+    run = read_urans_run(name)
+    _check_motion(sc, run)
+    span = float(run.meta["kept_to_s"] - run.meta["kept_from_s"])
+    if sc.motion.duration_s > span + 1e-9:
+        raise ConfigError(f"motion.duration_s = {sc.motion.duration_s:g} s is longer than the URANS run {name!r} ({span:g} s kept)")
+    try:
+        return urans_truth(run, model.layout.z, model.snapshots.points())
+    except ConfigError as exc:
+        raise ConfigError(f"truth.file = {sc.truth.file!r}: {exc}") from None
+
+
+def _check_motion(sc, run):
+    m, rm = sc.motion, run.meta["motion"]
+    same = (np.isclose(m.amplitude_deg, rm["amplitude_deg"]) and np.isclose(m.frequency_hz, rm["frequency_hz"])
+            and np.isclose(m.offset_deg, rm.get("offset_deg", 0.0)) and np.isclose(m.speed_m_s, run.meta["speed_m_s"]))
+    if not same:
+        raise ConfigError(f"the scenario's motion (±{m.amplitude_deg:g}° at {m.frequency_hz:g} Hz, offset {m.offset_deg:g}°, "
+                          f"{m.speed_m_s:g} m/s) is not the URANS run's {run.name!r} (±{rm['amplitude_deg']:g}° at "
+                          f"{rm['frequency_hz']:g} Hz, {run.meta['speed_m_s']:g} m/s)")

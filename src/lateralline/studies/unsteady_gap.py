@@ -1,7 +1,7 @@
 """Today's quasi-steady estimators on a viscous *unsteady* truth: a shipped URANS run of the pitching robot.
 
 The truth is :class:`~lateralline.flow.recorded.RecordedTruth` of a run
-(:func:`urans_truth`): the sensors read the run's wall pressure at their
+(:func:`~lateralline.studies.truth.urans_truth`): the sensors read the run's wall pressure at their
 positions, linear in time, from the start of its kept window (a whole number of
 periods after the start, so the study's ``alpha(t) = A sin(2 pi f t)`` is the
 run's). The estimators are the gap table's: the potential-trained model of the
@@ -18,97 +18,16 @@ from dataclasses import replace
 import numpy as np
 
 from ..bodies import make_body
-from ..errors import ConfigError
 from ..flow.recorded import RecordedTruth, harmonic_fit
 from ..offline import build_layout, build_model
 from ..scenario import Scenario
 from .estimation import rotation_of, simulate_estimation
-from .truth import truth_library
+from .truth import _check_motion, truth_library, urans_truth
 from .viscous_model import build_cfd_model, held_out
 
-__all__ = ["urans_truth", "recorded_truth", "run_urans_gap", "scenario_for_run", "UNSTEADY_ROWS"]
+__all__ = ["run_urans_gap", "run_holdout_gap", "scenario_for_run", "UNSTEADY_ROWS", "HOLDOUT_ROWS"]
 
 UNSTEADY_ROWS = ("potential-trained, URANS truth", "CFD-trained quasi-steady (α = ±4° held out), URANS truth")
-
-
-def urans_truth(run, sensor_z, points, max_distance=None):
-    """A recorded truth from a shipped URANS run for sensors at ``sensor_z`` and field points ``points``.
-
-    Parameters
-    ----------
-    run : lateralline.io.urans.UransRun
-        The run.
-    sensor_z : array_like of complex, shape (N,)
-        Sensor positions [m] (body frame of the run).
-    points : array_like of complex, shape (P,)
-        Field points [m]; the run's frames are interpolated bilinearly onto
-        them (NaN where a neighbour is inside the body or off the grid).
-    max_distance : float, optional
-        Largest sensor distance from the run's wall [m] (default 0.2 % of the chord).
-
-    Returns
-    -------
-    RecordedTruth
-        Study time 0 at the start of the run's kept window.
-    """
-    from scipy.interpolate import RegularGridInterpolator
-
-    z = np.asarray(points, dtype=complex).ravel()
-    q = np.column_stack([z.imag, z.real])
-    frames = []
-    for name in ("u", "v", "p"):
-        a = np.asarray(getattr(run, name), dtype=float)
-        if a.size == 0:
-            frames.append(np.full((len(run.field_t), z.size), np.nan))
-            continue
-        frames.append(np.stack([RegularGridInterpolator((run.y, run.x), f, bounds_error=False, fill_value=np.nan)(q) for f in a]))
-    chord = float(run.meta.get("chord_m", 0.192))
-    tol = 2e-3 * chord if max_distance is None else max_distance
-    return RecordedTruth(run.wall_t, run.wall_x + 1j * run.wall_y, run.wall_p, sensor_z, run.field_t, *frames,
-                         t0=float(run.meta["kept_from_s"]), max_distance=tol)
-
-
-def recorded_truth(sc: Scenario, model):
-    """The truth of ``truth.file = "urans:<run>"``: a shipped URANS run read at the model's sensors and field points.
-
-    Parameters
-    ----------
-    sc : Scenario
-        Its motion must be the run's, its duration within the run's kept window.
-    model : OfflineModel
-        The estimator's offline model (sensors, field points).
-
-    Returns
-    -------
-    RecordedTruth
-
-    Raises
-    ------
-    ConfigError
-        An unknown run, another motion, a longer duration, sensors off the run's wall.
-    """
-    from ..io.urans import read_urans_run
-
-    name = str(sc.truth.file).split(":", 1)[1]
-    run = read_urans_run(name)
-    _check_motion(sc, run)
-    span = float(run.meta["kept_to_s"] - run.meta["kept_from_s"])
-    if sc.motion.duration_s > span + 1e-9:
-        raise ConfigError(f"motion.duration_s = {sc.motion.duration_s:g} s is longer than the URANS run {name!r} ({span:g} s kept)")
-    try:
-        return urans_truth(run, model.layout.z, model.snapshots.points())
-    except ConfigError as exc:
-        raise ConfigError(f"truth.file = {sc.truth.file!r}: {exc}") from None
-
-
-def _check_motion(sc, run):
-    m, rm = sc.motion, run.meta["motion"]
-    same = (np.isclose(m.amplitude_deg, rm["amplitude_deg"]) and np.isclose(m.frequency_hz, rm["frequency_hz"])
-            and np.isclose(m.offset_deg, rm.get("offset_deg", 0.0)) and np.isclose(m.speed_m_s, run.meta["speed_m_s"]))
-    if not same:
-        raise ConfigError(f"the scenario's motion (±{m.amplitude_deg:g}° at {m.frequency_hz:g} Hz, offset {m.offset_deg:g}°, "
-                          f"{m.speed_m_s:g} m/s) is not the URANS run's {run.name!r} (±{rm['amplitude_deg']:g}° at "
-                          f"{rm['frequency_hz']:g} Hz, {run.meta['speed_m_s']:g} m/s)")
 
 
 def run_urans_gap(sc: Scenario, run, seeds=range(10), t_min=1.0, duration=None, progress=None):
@@ -188,3 +107,70 @@ def scenario_for_run(sc: Scenario, run):
     rm = run.meta["motion"]
     return replace(sc, motion=replace(sc.motion, amplitude_deg=float(rm["amplitude_deg"]), frequency_hz=float(rm["frequency_hz"]),
                                       offset_deg=float(rm.get("offset_deg", 0.0)), speed_m_s=float(run.meta["speed_m_s"])))
+
+
+HOLDOUT_ROWS = ("potential-trained", "CFD-trained (all library cases)")
+
+
+def run_holdout_gap(sc: Scenario, holdouts, seeds=range(10), duration=3.0, t_min=1.0, progress=None):
+    """Today's estimators held at each independent steady hold-out (in no library): static alpha and Q errors.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The robot (its ``truth.file`` the steady viscous library the CFD-trained model learns from).
+    holdouts : dict
+        :func:`lateralline.io.urans.read_steady_holdouts`: per case ``speed``, ``alpha_deg`` and the surface
+        pressure ``surface_p`` at ``surface_x``, ``surface_y``.
+    seeds : iterable of int
+        Noise seeds.
+    duration : float
+        Seconds of readings per case and seed (at the scenario's sample rate).
+    t_min : float
+        Samples before this time [s] are left out.
+    progress : callable, optional
+        ``progress(k, n)`` after each run.
+
+    Returns
+    -------
+    list of dict
+        Per case and estimator: ``speed``, ``alpha_deg``, ``row``, per seed ``alpha_error_deg`` (mean
+        alpha-hat minus alpha) and ``speed_error_m_s`` (mean Q-hat minus Q).
+    """
+    body = make_body(sc.body)
+    layout = build_layout(sc, body)
+    wall_z = holdouts["surface_x"] + 1j * holdouts["surface_y"]
+    seeds = [int(s) for s in seeds]
+    out, k = [], 0
+    n = len(holdouts["speed"]) * len(HOLDOUT_ROWS) * len(seeds)
+    models = {}
+    for i, (q, a) in enumerate(zip(holdouts["speed"], holdouts["alpha_deg"])):
+        sc_q = replace(sc, motion=replace(sc.motion, speed_m_s=float(q), amplitude_deg=0.0, offset_deg=float(a),
+                                          duration_s=float(duration)))
+        for label in HOLDOUT_ROWS:
+            span = max(4.0, abs(float(a)))
+            key = (label, float(q), span)
+            if key not in models:
+                if label == HOLDOUT_ROWS[0]:
+                    models[key] = build_model(sc_q)
+                else:  # every library case: the hold-outs are in none, so nothing needs holding out
+                    lib = truth_library(sc_q, [(float(q), -span, span, "the hold-outs")], layout=layout)
+                    models[key] = build_cfd_model(sc_q, lib, body, layout.z, held_out(lib, (), ()), float(q), (-span, span))
+            model = models[key]
+            p = holdouts["surface_p"][i]
+            nf = np.full((2, model.snapshots.n_points), np.nan)
+            truth = RecordedTruth([0.0, duration], wall_z, np.vstack([p, p]), layout.z, [0.0, duration], nf, nf, nf,
+                                  max_distance=2e-3 * body.length)
+            row = {"speed": float(q), "alpha_deg": float(a), "row": label, "alpha_error_deg": [], "speed_error_m_s": []}
+            for seed in seeds:
+                r = simulate_estimation(model, rotation_of(sc_q), speed=float(q), duration=duration,
+                                        sample_rate=sc.motion.sample_rate_hz, rng=np.random.default_rng(seed), truth=truth,
+                                        field_times=())
+                sel = r.times >= t_min - 1e-12
+                row["alpha_error_deg"].append(float(np.degrees(np.mean(r.alpha_est[sel])) - a))
+                row["speed_error_m_s"].append(float(np.mean(r.speed_est[sel]) - q))
+                k += 1
+                if progress is not None:
+                    progress(k, n)
+            out.append(row)
+    return out
