@@ -69,12 +69,12 @@ def theodorsen_table(runs, slope):
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in sorted(runs, key=lambda r: r.meta["motion"]["reduced_frequency_k"]):
         m, f = r.meta["motion"], r.meta["cl_fit"]
-        if abs(r.meta["speed_m_s"] - 0.3) > 1e-9:
-            continue
+        other = abs(r.meta["speed_m_s"] - 0.3) > 1e-9  # normalised by the 0.3 m/s slope all the same (flagged)
         k = m["reduced_frequency_k"]
         th = theodorsen_pitch(k, 0.0)  # the runs pitch about mid-chord
         amp = f["amplitude"] / (slope * np.radians(m["amplitude_deg"]))
-        print(f"| {r.name} | ±{m['amplitude_deg']:g}° | {k:.3f} | {amp:.3f} | {abs(th):.3f} | {amp / abs(th):.3f} | {f['phase_deg']:+.2f} | "
+        name = f"{r.name} (Q = {r.meta['speed_m_s']:g} m/s; slope of 0.3 m/s)" if other else r.name
+        print(f"| {name} | ±{m['amplitude_deg']:g}° | {k:.3f} | {amp:.3f} | {abs(th):.3f} | {amp / abs(th):.3f} | {f['phase_deg']:+.2f} | "
               f"{np.degrees(np.angle(th)):+.2f} | {f['phase_deg'] - np.degrees(np.angle(th)):+.2f} |")
 
 
