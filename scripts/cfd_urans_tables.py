@@ -85,6 +85,8 @@ def pair_table(pairs, runs):
     for what, a, b in pairs:
         if a in by and b in by:
             fa, fb = by[a].meta["cl_fit"], by[b].meta["cl_fit"]
+            if b in BRANCHED:  # continued from a's third period for one: against a's own last period
+                fa = by[a].meta["cl_fit_per_period"][-1]
             print(f"| {what} | {a} | {b} | {100 * (fb['amplitude'] / fa['amplitude'] - 1):+.2f} % | "
                   f"{fb['phase_deg'] - fa['phase_deg']:+.2f} | {fb['mean'] - fa['mean']:+.4f} |")
         else:
