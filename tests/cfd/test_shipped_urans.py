@@ -70,7 +70,8 @@ def test_shipped_urans_run(name):
     fy = np.sin(theta) * F[:, 0] + np.cos(theta) * F[:, 1]
     cl_p = fy / (0.5 * RHO * m["speed_m_s"] ** 2 * CHORD)
     cl = np.interp(r.wall_t, r.force_t, r.cl)
-    assert np.max(np.abs(cl_p - cl)) < 0.01 * np.max(np.abs(cl)) + 0.002
+    sel = r.wall_t >= r.force_t[0] + (0.05 if branched else 0.0)  # a branched run's first steps are a restart transient
+    assert np.max(np.abs(cl_p - cl)[sel]) < 0.01 * np.max(np.abs(cl)) + 0.002
     if not branched:  # a limit cycle: the last two periods' lift amplitudes agree
         pp = m["cl_fit_per_period"]
         assert abs(pp[-1]["amplitude"] / pp[-2]["amplitude"] - 1) < 0.02

@@ -77,7 +77,7 @@ def test_tiny_pitching_case_moves_as_a_rigid_body(tmp_path):
     solver = URANS(steps_per_period=192, samples_per_period=16, periods=0.125)  # 24 steps to T/8
     flow = Flow(0.3, 0.0)
     state = run_urans(tmp_path / "case", flow, motion, solver, mesh, steady_iterations=60)
-    assert state["finished"] and state["wall_time"] > 0
+    assert state["finished"] and state["end_time"] == pytest.approx(0.125) and state["wall_time"] >= 0
     case = tmp_path / "case"
     t, tdir = time_directories(case)[-1]
     assert t == pytest.approx(0.125)
