@@ -21,7 +21,7 @@ from ..bodies import make_body
 from ..offline import build_layout, build_model
 from ..pod import percent_error
 from ..scenario import Scenario, check_within_library
-from .truth import make_truth, truth_library
+from .truth import make_truth, recorded_truth, truth_library
 
 __all__ = ["FIELD_TIMES_S", "EstimationRun", "check_run", "simulate_estimation", "EstimationStudy", "rotation_of", "motion_range",
            "run_estimation_study"]
@@ -159,11 +159,12 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
     field_times : sequence of float
         Instants [s] at which the whole true and estimated speed fields are
         kept (matched to the nearest sample; later ones are skipped).
-    truth : TrueFlow or ViscousTruth, optional
+    truth : TrueFlow or ViscousTruth or RecordedTruth, optional
         What the sensors and the field really are: ``field(Q, alpha)`` at
         the library's fluid points, ``sensor_pressure(Q, alpha, rho)`` at the
-        sensors (and ``pressure_field`` for a joint POD).  Default: the
-        closed-form flow past ``model.body``.
+        sensors (and ``pressure_field`` for a joint POD); a truth with
+        ``at(t)`` (a recorded unsteady run) is asked at each sample time.
+        Default: the closed-form flow past ``model.body``.
 
     Returns
     -------
@@ -195,8 +196,11 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
         "speed_true_frames": np.empty((frames.size, model.snapshots.n_points)),
         "speed_est_frames": np.empty((frames.size, model.snapshots.n_points)),
     }
-    at = (lambda t: {"t": t}) if getattr(truth, "time_dependent", False) else (lambda t: {})  # an unsteady truth wants the time
+    recorded = truth
+    # an unsteady panel truth wants the time; a recorded run is sampled by time through its ``at``
+    at = (lambda t: {"t": t}) if getattr(recorded, "time_dependent", False) and not hasattr(recorded, "at") else (lambda t: {})
     for k, (t, a) in enumerate(zip(times, alpha)):
+        truth = recorded.at(t) if hasattr(recorded, "at") else recorded  # a recorded unsteady run is sampled by time
         p = model.noise.sample(truth.sensor_pressure(speed, a, density, **at(t)), rng)
         # the robot knows its own rotation (the commanded motion): the mean turn rate since the last sample
         turn = (a - alpha[k - 1]) / (t - times[k - 1]) if k else 0.0
@@ -341,11 +345,16 @@ def run_estimation_study(sc: Scenario, progress=None, model: OfflineModel | None
     21 samples at 20 Hz; median error of the field after 0.5 s 0.9 %
     """
     rotation = rotation_of(sc)
-    lib = truth_library(sc, [motion_range(sc)], layout=model.layout if model is not None else build_layout(sc, make_body(sc.body)))
-    model = build_model(sc) if model is None else model
+    if str(sc.truth.file).startswith("urans:"):  # a shipped URANS run of the robot's motion (lateralline.io.urans)
+        model = build_model(sc) if model is None else model
+        truth = recorded_truth(model.scenario, model)
+    else:
+        lib = truth_library(sc, [motion_range(sc)], layout=model.layout if model is not None else build_layout(sc, make_body(sc.body)))
+        model = build_model(sc) if model is None else model
+        truth = make_truth(model, lib)
     m = model.scenario.motion
     run = simulate_estimation(
         model, rotation, speed=m.speed_m_s, duration=m.duration_s, sample_rate=m.sample_rate_hz,
-        rng=np.random.default_rng(model.scenario.run.seed), progress=progress, truth=make_truth(model, lib),
+        rng=np.random.default_rng(model.scenario.run.seed), progress=progress, truth=truth,
     )
     return EstimationStudy(scenario=model.scenario, run=run, model=model)
