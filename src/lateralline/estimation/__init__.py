@@ -2,6 +2,7 @@
 
 from .base import Filter, FilterEstimate, Mapping, PosteriorPoints, RecursiveFilter, TransitionModel
 from .dynamics import KnownRotation, LinearDynamics
+from .frequency import FrequencyTracker, RateAugmentedDynamics
 from .grid import GridBayesFilter
 from .kalman import ExtendedKalmanFilter, KalmanFilter, UnscentedKalmanFilter
 from .particle import ParticleFilter
@@ -22,6 +23,7 @@ __all__ = [
     "Filter", "FilterEstimate", "PosteriorPoints", "Mapping", "TransitionModel", "RecursiveFilter",
     "GridBayesFilter", "MovingGridFilter", "ParticleFilter", "KalmanFilter", "ExtendedKalmanFilter", "UnscentedKalmanFilter",
     "FILTERS", "LinearStep", "RandomWalk", "Static", "KnownRotation", "LinearDynamics",
+    "FrequencyTracker", "RateAugmentedDynamics",
     "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "check_representable", "pod_fingerprint", "rmse_report",
     "ParameterPosterior", "ParameterSummary",
     "Estimator", "Estimate", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel",
