@@ -2,8 +2,8 @@
 
 Run: python scripts/wake_frequency_tables.py   (about three minutes on one core)
 Trains on the shipped OpenFOAM Re = 100 run, tests on the Nek5000 DNS
-(shared/data/ or $LATERALLINE_NEK5000). Prints Markdown and writes it between the
-page's ``generated`` markers (scripts/pages.py). No OpenFOAM.
+(shared/data/ or $LATERALLINE_NEK5000). Prints Markdown, writes it between the
+page's ``generated`` markers (scripts/pages.py) and writes docs/img/wake_frequency.png. No OpenFOAM.
 """
 
 from __future__ import annotations
@@ -11,12 +11,17 @@ from __future__ import annotations
 import platform
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from lateralline.studies.wake import load_nek5000
 from lateralline.studies.wake_frequency import run_wake_frequency_study, zero_crossing_strouhal
+from lateralline.io.files import atomic_write
+from lateralline.viz.wake_frequency import plot_wake_frequency
 from pages import page, start
+
+IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 
 
 def _progress(k, n):
@@ -28,6 +33,11 @@ def main():
     st = run_wake_frequency_study(progress=_progress)
     wall = time.perf_counter() - t0
     print(file=sys.stderr)
+    import matplotlib.pyplot as plt
+
+    fig = plot_wake_frequency(st)
+    atomic_write(IMG / "wake_frequency.png", lambda p: fig.savefig(p, dpi=110, format="png", bbox_inches="tight"))
+    plt.close(fig)
     s = st.settings
     data = load_nek5000()
     t, a1 = data["t"], data["a"][:, 0]

@@ -33,3 +33,15 @@ def test_the_frequency_state_tracks_the_confined_dns_and_the_fixed_filter_drifts
     assert st.training_strouhal == pytest.approx(0.1621, abs=0.001)  # the shipped run's metadata value
     assert freq[5] <= 10.0 and freq[6] <= 15.0  # median and 95th percentile |phase error| after two periods
     assert fixed[5] > 3 * freq[5]
+    # the figure draws the runs' own series, and names a run it does not have
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from lateralline.errors import ConfigError
+    from lateralline.viz.wake_frequency import plot_wake_frequency
+
+    fig = plot_wake_frequency(st, window="limit cycle", n_probes=2)
+    run = next(r for r in st.runs if r.filter == "frequency")
+    np.testing.assert_array_equal(fig.axes[1].lines[0].get_ydata(), run.strouhal)
+    with pytest.raises(ConfigError, match="no run with window"):
+        plot_wake_frequency(st, n_probes=4)
