@@ -30,7 +30,7 @@ def _progress(k, n):
 
 def main():
     t0 = time.perf_counter()
-    st = run_wake_frequency_study(progress=_progress)
+    st = run_wake_frequency_study(n_probes=(1, 2, 4), sigmas=(0.05, 0.1), progress=_progress)
     wall = time.perf_counter() - t0
     print(file=sys.stderr)
     import matplotlib.pyplot as plt
@@ -63,7 +63,8 @@ def main():
     for w, q, n, sg, kind, med, p95, sh, err in st.table():
         print(f"| {w} | {q:g} | {n} | {sg:g} | {kind} | {med:.1f} | {p95:.1f} | {sh:.4f} | {err:+.2f} |")
     start("wake-frequency-transient")
-    runs = [r for r in st.runs if r.window == "transient" and r.filter == "frequency" and r.n_probes == 4 and r.coefficient_std == min(s["coefficient_stds"])]
+    runs = [r for r in st.runs if r.window == "transient" and r.filter == "frequency" and r.n_probes == 4 and r.sigma == 0.05
+            and r.coefficient_std == min(s["coefficient_stds"])]
     print("| t [D/U] | DNS amplitude \\|(a₁, a₂)\\| | DNS St (zero crossings of a₁) | filter St (N = 4, mean over the interval and seeds) |")
     print("|---|---|---|---|")
     for lo, hi in ((55, 70), (70, 85), (85, 100), (100, 150), (150, 300)):
