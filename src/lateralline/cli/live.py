@@ -101,69 +101,113 @@ def build(
     _emit(summary, as_json, None, lines)
 
 
+ON_ERROR = ("stop", "warn")
+
+
 @app.command()
 @_friendly
 def track(
     model_file: Path = typer.Argument(..., metavar="MODEL", help="A model file written by `lateralline build`."),
-    input_: str = typer.Option("-", "--input", metavar="FILE", help="CSV lines 't, p1, ..., pN' (time in seconds, gauge pressures [Pa]); '-' is stdin."),
-    output: Optional[Path] = typer.Option(None, "--output", metavar="FILE", help="Write the JSON lines to this file instead of stdout."),
+    input_: str = typer.Option("-", "--input", metavar="URL", help="CSV lines 't, p1, ..., pN[, omega]' from a FILE or '-' (stdin), serial:///dev/ttyUSB0?baud=115200, udp://127.0.0.1:9870, or a ROS 1 bag, ROS 2 bag or MCAP file (with --topic)."),
+    output: Optional[Path] = typer.Option(None, "--output", metavar="FILE", help="Write the estimates to FILE instead of stdout: JSON lines, or ROS 2 messages for FILE.mcap; grown as FILE.partial, renamed at the end."),
+    topic: List[str] = typer.Option([], "--topic", "--topics", metavar="TOPIC", help="Bags: one std_msgs/Float64MultiArray topic, or one sensor_msgs/FluidPressure topic per sensor in order (repeat, or comma-separated)."),
+    gyro_topic: Optional[str] = typer.Option(None, "--gyro-topic", metavar="TOPIC", help="Bags: a sensor_msgs/Imu topic; its angular_velocity.z is the gyro rate."),
+    on_error: str = typer.Option("stop", "--on-error", metavar="stop|warn", help="A bad line or message: 'stop' the stream (exit 2), or 'warn' on stderr, skip it and go on."),
     scenario: Optional[str] = typer.Option(None, "--scenario", metavar="SCENARIO", help="Refuse the model unless it was built from this scenario."),
     force: ForceOpt = False,
 ):
     """Live estimation: one JSON line per pressure sample (time, POD coefficients, alpha and Q with credible intervals, health).
 
-    Input: CSV lines 't, p1, ..., pN' with the time in seconds and the N sensors' gauge pressures [Pa] in the order of the scenario's sensors, read as UTF-8 bytes from the file or standard input alike (a UTF-8 byte-order mark is dropped). Empty fields and NaN are missing readings (that sensor's pairs are left out); fields may be quoted; blank lines and lines starting with '#' are skipped; the first other line is a header if one of its fields is not a number (the only header allowed); a line with the wrong number of fields, a field that is not a number, bytes that are not UTF-8, or a time that is not finite, not after the previous one or beyond 1e11 s (use seconds, not nanoseconds) stops with an error naming the line. A time gap longer than health.max_gap_s resets the filter to its prior. An input without samples is an error. With --output FILE the JSON lines are written to a temporary file renamed at the end (nothing is written on an error); FILE may not be an input and must be an earlier track output unless --force.
+    Input (--input URL, docs/live.md): a FILE or '-' (standard input); serial:DEVICE?baud=B (a serial port, pyserial URLs such as serial:loop:// too); udp://HOST:PORT (one CSV line per datagram); these carry CSV lines 't, p1, ..., pN' with the time in seconds and the N sensors' gauge pressures [Pa] in the order of the scenario's sensors, optionally a last column omega, the gyro's turn rate [rad/s]; read as UTF-8 bytes (a UTF-8 byte-order mark is dropped). Empty fields and NaN are missing readings (that sensor's pairs are left out); fields may be quoted; blank lines and lines starting with '#' are skipped; the first other line is a header if one of its fields is not a number (the only header allowed); a line with the wrong number of fields, a field that is not a number, bytes that are not UTF-8, a bad gyro rate, or a time that is not finite, not after the previous one or beyond 1e11 s (use seconds, not nanoseconds) is a bad line: with --on-error stop (the default) the stream stops with an error naming the line (exit 2), with --on-error warn it is reported on stderr and skipped. Serial and UDP streams end on Ctrl-C or SIGTERM, or after ?idle=S seconds without data. A ROS 1 bag (.bag), a ROS 2 bag (its directory) or an MCAP file (.mcap): --topic one std_msgs/Float64MultiArray topic, or one sensor_msgs/FluidPressure topic per sensor; the header stamp is the sample time; --gyro-topic a sensor_msgs/Imu topic. A time gap longer than health.max_gap_s resets the filter to its prior. An input without samples is an error. Calibration offsets stored by `lateralline calibrate` are subtracted from the readings.
 
-    Output, one JSON object per sample: t_s, coefficients (MAP), coefficients_mean, alpha_deg and speed_m_s (the mapping of the MAP), alpha_median_deg, alpha_interval_deg, speed_median_m_s, speed_interval_m_s (credible intervals at the scenario's mapping.credibility), credibility, health ("ok"; "missing:<sensor numbers>"; "inconsistent": the readings disagree beyond noise but no single sensor can be blamed; "fault:<sensor numbers>": sensors found stuck, inconsistent with the others over health.window_s, or spiking, and left out of the update; "outside-envelope": MAP on the edge of the filter grid or readings no flow of the model explains; "reset:gap": the filter restarted after a time gap; "no-data": fewer than two readings), faults (sensor number -> "stuck", "inconsistent" or "spike"), misfit (chi-square of the best grid node) and dof, latency_ms. At the end of the stream the per-sample latency (median, 95th percentile, max) is printed on stderr.
+    Output, one JSON object per sample: t_s, coefficients (MAP), coefficients_mean, alpha_deg and speed_m_s (the mapping of the MAP), alpha_median_deg, alpha_interval_deg, speed_median_m_s, speed_interval_m_s (credible intervals at the scenario's mapping.credibility), credibility, health ("ok"; "missing:<sensor numbers>"; "inconsistent": the readings disagree beyond noise but no single sensor can be blamed; "fault:<sensor numbers>": sensors found stuck, inconsistent with the others over health.window_s, or spiking, and left out of the update; "outside-envelope": MAP on the edge of the filter grid or readings no flow of the model explains; "reset:gap": the filter restarted after a time gap; "no-data": fewer than two readings), faults (sensor number -> "stuck", "inconsistent" or "spike"), misfit (chi-square of the best grid node) and dof, latency_ms, and gyro_rad_s when the stream has a gyro. Each line is flushed at once. With --output FILE the lines grow in FILE.partial (tail -F it) and, when the stream ends (normally, interrupted or stopped by a bad line), FILE.partial is renamed to FILE: FILE is the previous output or the complete new one, and every estimate made before a stop is kept; FILE.mcap holds ROS 2 messages instead (docs/live.md). FILE may not be an input and must be an earlier track output unless --force. At the end of the stream the per-sample latency (median, 95th percentile, max) is printed on stderr.
     """
-    import time
-
     from ..estimation import Estimator
     from ..io.model_file import load_model
-    from ..io.stream import read_samples, stream_lines
+    from ..io.sinks import JsonLinesSink
+    from ..io.stream import is_bag, open_stream
     from ..offline import load_scenario
 
+    if on_error not in ON_ERROR:
+        raise ConfigError(f"--on-error {on_error!r}: expected 'stop' or 'warn'")
+    topics = [t.strip() for item in topic for t in item.split(",") if t.strip()]
     expected = load_scenario(scenario) if scenario is not None else None
     est = Estimator(load_model(model_file, expected), source=f"model file {str(model_file)!r}")
-    inputs = [("the model file", model_file), ("the --input file", None if input_ == "-" else input_),
-              ("the --scenario file", scenario)]
+    local = input_ != "-" and not input_.startswith(("serial:", "udp:"))
+    inputs = [("the model file", model_file), ("the --input file", input_ if local else None), ("the --scenario file", scenario)]
     if output is not None:
-        check_output_file(output, _is_track_output, "an output of lateralline track (JSON lines)", force, "--output", inputs)
+        mcap = output.suffix.lower() == ".mcap"
+        check_output_file(output, _is_mcap_output if mcap else _is_track_output,
+                          "an MCAP file of lateralline track" if mcap else "an output of lateralline track (JSON lines)",
+                          force, "--output", inputs)
     else:
         _check_stdout("give --output FILE or redirect it")
-    if input_ != "-" and not Path(input_).is_file():
-        raise ConfigError(f"--input {input_!r} is {'a directory' if Path(input_).is_dir() else 'not a file'}")
-    latencies = []
-
-    def run(dst):
-        tic = time.perf_counter()
-        try:
-            for lineno, t, pressures in read_samples(stream_lines(input_), est.n_sensors):
-                try:
-                    result = est.update(t, pressures)
-                except StreamError as exc:
-                    raise StreamError(f"line {lineno}: {exc}") from None
-                dst.write(json.dumps(result.to_dict()) + "\n")
-                dst.flush()
-                latencies.append(time.perf_counter() - tic)
-                tic = time.perf_counter()
-        except KeyboardInterrupt:
-            pass  # Ctrl-C ends a live stream: what was estimated is kept
-        if not latencies:
-            raise StreamError(f"no samples in the input {'(standard input)' if input_ == '-' else repr(input_)}: "
-                              "expected lines t, p1, ..., pN after at most one header line")
-
+    if local and not is_bag(input_) and not topics and Path(input_).is_dir():
+        raise ConfigError(f"--input {input_!r} is a directory (a ROS 2 bag directory holds metadata.yaml)")
+    described, items = open_stream(input_, est.n_sensors, topics, gyro_topic)
     if output is None:
-        run(sys.stdout)
-    else:
-        def write(path):
-            with open(path, "w", encoding="utf-8") as dst:
-                run(dst)
+        sink = JsonLinesSink(stream=sys.stdout)
+    elif output.suffix.lower() == ".mcap":
+        from ..io.bags import McapSink
 
-        atomic_write(output, write)
+        sink = McapSink(output, est.model)
+    else:
+        sink = JsonLinesSink(output)
+    _run_stream(est, items, sink, on_error, described, output)
+
+
+def _run_stream(est, items, sink, on_error, described, output):
+    """Estimate every sample of ``items`` into ``sink``; bad items stop or warn; the sink is closed (kept) in any case."""
+    import time
+
+    from ..io.stream import Rejected
+    from .app import Interrupted
+
+    latencies, skipped, stop = [], 0, None
+    try:
+        for item in items:
+            tic = time.perf_counter()
+            if not isinstance(item, Rejected):
+                try:
+                    estimate = est.update(item.t, item.pressures)
+                except StreamError as exc:
+                    item = Rejected(item.where, str(exc))
+            if isinstance(item, Rejected):
+                if on_error == "stop":
+                    stop = item.message
+                    break
+                skipped += 1
+                typer.echo(f"warning: {item.message} (skipped)", err=True)
+                continue
+            sink.write(item, estimate)
+            latencies.append(time.perf_counter() - tic)
+    except (KeyboardInterrupt, Interrupted):
+        pass  # Ctrl-C or SIGTERM ends a live stream: what was estimated is kept
+    except StreamError as exc:
+        stop = str(exc)  # the input itself broke (truncated bag, closed port): what was estimated is kept
+    finally:
+        sink.close()
+    where = "standard output" if output is None else repr(str(output))
+    if stop is not None:
+        kept = f"; the {len(latencies)} estimates before it are in {where}" if latencies else ""
+        raise StreamError(f"{stop}{kept}")
+    if not latencies:
+        raise StreamError(f"no samples in the input ({described}): expected lines t, p1, ..., pN after at most one header line"
+                          + (f" ({skipped} bad lines skipped)" if skipped else ""))
     ms = np.array(latencies) * 1e3
-    typer.echo(f"track: {ms.size} samples; per-sample latency (parse, filter, posterior, JSON) median {np.median(ms):.2f} ms, "
+    bad = f", {skipped} bad lines skipped" if skipped else ""
+    typer.echo(f"track: {ms.size} samples{bad}; per-sample latency (filter, posterior, output) median {np.median(ms):.2f} ms, "
                f"95th percentile {np.percentile(ms, 95):.2f} ms, max {ms.max():.2f} ms", err=True)
+
+
+def _is_mcap_output(path):
+    """True for an empty file or an MCAP file that ``track`` wrote (its schemas name lateralline)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(1 << 16)
+    except OSError:
+        return False
+    return not head or (head.startswith(b"\x89MCAP0\r\n") and b"lateralline" in head)
 
 
 def _is_track_output(path):
