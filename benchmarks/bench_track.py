@@ -3,7 +3,8 @@
 Run:  pytest benchmarks/bench_track.py [--smoke]     (or: python benchmarks/bench_track.py [--smoke])
 For the default Joukowski robot (4 sensors) and the tutorial's six-sensor 25 cm foil: builds the model
 file, records the 10 s chapter-4 stream (201 samples at 20 Hz; smoke: 1 s on a coarse grid) with
-`run_estimation_study`, then times (a) `Estimator(load_model(path))`, (b) `Estimator.update` per sample
+`run_estimation_study`, then times (a) `Estimator(load_model(path))` and the first update of a fresh estimator against the
+median of the next twenty (the set-up is done when the estimator is made: at most 2x), (b) `Estimator.update` per sample
 (median and 99th percentile over three passes of the stream), (c) `lateralline track` on the recorded CSV
 in a subprocess: its wall time (start-up and model loading included) and the per-sample latency it reports
 (parse, filter, posterior, JSON). The batch filter step of the study is the reference of (b): the live
@@ -17,6 +18,7 @@ import json
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -68,6 +70,29 @@ def test_estimator_update(compare, recorded):
     out["speedup"] = out["reference_s"] / out["optimised_s"]
     out["info"].update(reference="batch filter step (study)", max_abs_diff_map=state["d_map"], max_abs_diff_alpha_deg=float(np.degrees(state["d_alpha"])))
     assert state["d_map"] < 1e-9
+
+
+def test_first_sample(compare, recorded):
+    """The first update of a fresh estimator against the median of the next ones (target: at most 2x; issue 22)."""
+    label, path, run = recorded
+    model = load_model(path)
+    samples = list(zip(run.times, run.pressures))
+    firsts, later = [], []
+
+    def fresh():
+        est = Estimator(model)  # the set-up is done here, not in the first update
+        tic = time.perf_counter()
+        est.update(*samples[0])
+        firsts.append(time.perf_counter() - tic)
+        for s in samples[1:21]:
+            tic = time.perf_counter()
+            est.update(*s)
+            later.append(time.perf_counter() - tic)
+
+    out = compare(fresh, rounds=7, label=f"[{label}] Estimator(model) and its first 21 updates")
+    first, median = float(np.median(firsts)), float(np.median(later))
+    out["info"].update(first_update_ms=first * 1e3, later_updates_median_ms=median * 1e3, first_over_median=first / median,
+                       target_first_over_median=2.0)
 
 
 def test_track_cli(compare, recorded):

@@ -87,7 +87,8 @@ def test_track_reproduces_the_batch_study_sample_for_sample(study, model_path, t
     lo, hi = np.array([r["alpha_interval_deg"] for r in rows]).T
     a = np.degrees(run.alpha_true)
     assert np.mean((a >= lo) & (a <= hi)) > 0.7
-    assert calls == {"predict": 60, "update": 61}
+    # (plus the one update of a zero reading on a copy of the filter when the estimator is made: the set-up of issue 22)
+    assert calls == {"predict": 60, "update": 61 + 1}
     assert re.search(r"61 samples; per-sample latency .* median [\d.]+ ms, 95th percentile [\d.]+ ms, max [\d.]+ ms", res.stderr)
     # --input FILE and --output FILE give the same lines
     src, dst = tmp_path / "p.csv", tmp_path / "e.jsonl"

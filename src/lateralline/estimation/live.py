@@ -231,7 +231,30 @@ class Estimator:
         self.parameters = model.make_parameters(self.filter)
         self.settings = getattr(model.scenario, "health", None) or HealthSection()  # stand-in models may have no health section
         self.health = SensorHealth(model.measurement, self.settings, model.layout.n_sensors)
+        self._prepare()
         self.reset()
+
+    def _prepare(self):
+        """The set-up the first update would otherwise do lazily, done now (the first sample costs what the others do).
+
+        One update of a zero reading runs on a copy of the filter (every lazy
+        table -- the mapping of the filter's nodes for the (alpha, Q)
+        summaries, the health tests' predictions and whiteners -- is built,
+        and the code paths are warm); the filter itself is untouched, and
+        :meth:`reset` afterwards empties the health windows.
+        """
+        import copy
+
+        real = self.filter
+        self.filter, self._t_prev = copy.deepcopy(real), None
+        try:
+            self.update(0.0, np.zeros(self.n_sensors))
+        finally:
+            self.filter = real
+            self._t_prev = None
+        prior = real.posterior_points()  # the tables keyed by the filter's own points
+        self.parameters.summarise(prior)
+        self.health.assess(0.0, np.zeros(self.n_sensors), prior.points, prior.weights)
 
     @property
     def n_sensors(self):
