@@ -125,7 +125,7 @@ def track(
     from ..estimation import Estimator
     from ..io.model_file import load_model
     from ..io.sinks import JsonLinesSink
-    from ..io.stream import is_bag, open_stream
+    from ..io.inputs import is_bag, open_stream
     from ..offline import load_scenario
 
     if on_error not in ON_ERROR:
@@ -223,3 +223,70 @@ def _is_track_output(path):
         return isinstance(json.loads(first), dict) and "t_s" in json.loads(first)
     except ValueError:
         return False
+
+
+@app.command()
+@_friendly
+def calibrate(
+    model_file: Path = typer.Argument(..., metavar="MODEL", help="The model file to calibrate (written by `lateralline build`)."),
+    input_: str = typer.Option(..., "--input", metavar="URL", help="A recording at rest: any --input of `lateralline track` (CSV file, '-', serial:, udp:, a bag with --topic)."),
+    topic: List[str] = typer.Option([], "--topic", "--topics", metavar="TOPIC", help="Bags: the pressure topic(s), as for `track`."),
+    depths: Optional[str] = typer.Option(None, "--depths", metavar="D1,...,DN", help="Each sensor's depth below the free surface during the recording [m], to split the hydrostatic head from each sensor's own offset."),
+    out: Optional[Path] = typer.Option(None, "--out", metavar="FILE", help="Write the calibrated model here instead of replacing MODEL."),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
+    force: ForceOpt = False,
+):
+    """Calibrate the sensors from a recording at rest (still water, robot held still): per-sensor offsets (tare), noise sigma and the hydrostatic head.
+
+    The tare (each sensor's mean reading) is stored in the model file and subtracted by `track` from every reading; the noise sigma per sensor (sample standard deviation) replaces the model's noise in the likelihood; with --depths the hydrostatic head rho g d of each sensor is reported apart from the sensor's own offset. A recording that is not at rest (block means differing beyond noise: a flow that changes, a robot that moves, a drifting sensor), with fewer than 50 readings per sensor, a stuck sensor, a bad line or times that do not increase is refused in one line and nothing is written. The model file is replaced atomically (or --out FILE is written).
+    """
+    from dataclasses import replace
+
+    from ..estimation import calibrate as calibrate_sensors
+    from ..io.model_file import is_model_file, load_model, save_model
+    from ..io.inputs import open_stream
+    from ..io.stream import Rejected
+    from ..sensors import NoiseModel
+
+    model = load_model(model_file)
+    target = model_file if out is None else out
+    local = input_ != "-" and not input_.startswith(("serial:", "udp:"))
+    if out is not None:
+        check_output_file(out, is_model_file, "a lateralline model file", force, "--out",
+                          [("the model file", model_file), ("the --input file", input_ if local else None)])
+    d = None
+    if depths is not None:
+        try:
+            d = [float(x) for x in depths.split(",")]
+        except ValueError:
+            raise ConfigError(f"--depths {depths!r}: expected {model.n_sensors} numbers [m], comma-separated") from None
+    topics = [t.strip() for item in topic for t in item.split(",") if t.strip()]
+    described, items = open_stream(input_, model.n_sensors, topics)
+    rows, t_prev = [], None
+    for item in items:
+        if isinstance(item, Rejected):
+            raise StreamError(item.message)
+        if t_prev is not None and not item.t > t_prev:
+            raise StreamError(f"{item.where}: sample time {item.t!r} s is not after the previous sample's {t_prev!r} s")
+        t_prev = item.t
+        rows.append(item.pressures)
+    if not rows:
+        raise StreamError(f"no samples in the recording ({described})")
+    cal = calibrate_sensors(np.array(rows), model.measurement.density, d, source=described)
+    calibrated = replace(model, noise=NoiseModel(cal.sigma_pa), calibration=cal)
+
+    def save_checked(path):
+        save_model(calibrated, path)
+        load_model(path)  # the file written must pass every check of `track` before it replaces the old one
+
+    atomic_write(target, save_checked)
+    summary = {"model_file": str(target), "samples": cal.samples, "offset_pa": cal.offset_pa.tolist(),
+               "sensor_offset_pa": cal.sensor_offset_pa.tolist(), "hydrostatic_pa": cal.hydrostatic_pa.tolist(),
+               "depth_m": cal.depth_m.tolist(), "sigma_pa": cal.sigma_pa.tolist(), "previous_sigma_pa": model.noise.sigma.tolist()}
+    lines = [f"calibrated {model.n_sensors} sensors from {cal.samples} readings at rest ({described}):"]
+    for i in range(model.n_sensors):
+        hydro = f" = hydrostatic {cal.hydrostatic_pa[i]:.6g} + own {cal.sensor_offset_pa[i]:.4g}" if d is not None else ""
+        lines.append(f"  sensor {i + 1}: tare {cal.offset_pa[i]:.6g} Pa{hydro}, noise sigma {cal.sigma_pa[i]:.3g} Pa "
+                     f"(model had {model.noise.sigma[i]:.3g})")
+    lines.append(f"wrote {target}; `lateralline track {target}` subtracts the tare from every reading")
+    _emit(summary, as_json, None, lines)

@@ -10,6 +10,7 @@ from .registry import FILTERS
 from .interpolation import InterpolationMapping
 from .live import MISFIT_PROBABILITY, Estimate, Estimator, LiveModel
 from .model import OfflineModel
+from .calibration import SensorCalibration, calibrate
 from .mapping import FittedMapping, check_representable, pod_fingerprint, rmse_report
 from .mlp import MLPMapping
 from .parameters import ParameterPosterior, ParameterSummary
@@ -24,5 +25,5 @@ __all__ = [
     "FILTERS", "LinearStep", "RandomWalk", "Static", "KnownRotation", "LinearDynamics",
     "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "check_representable", "pod_fingerprint", "rmse_report",
     "ParameterPosterior", "ParameterSummary",
-    "Estimator", "Estimate", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel",
+    "Estimator", "Estimate", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel", "SensorCalibration", "calibrate",
 ]

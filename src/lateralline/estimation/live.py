@@ -303,6 +303,7 @@ class Estimator:
         pressures : array_like, shape (N,)
             Gauge pressures of the N sensors [Pa], in the model's sensor
             order; NaN marks a missing reading (its pairs are dropped).
+            A calibrated model's tare (``model.calibration``) is subtracted.
         control : float, optional
             The known input of the filter's transition model over the
             interval since the previous sample: for ``filter.motion =
@@ -335,6 +336,9 @@ class Estimator:
             raise StreamError(f"sample time {t!r} s is not after the previous sample's {self._t_prev!r} s")
         readings = np.asarray(pressures, dtype=float).ravel()
         self.observe(readings)  # checks the number of readings
+        calibration = getattr(self.model, "calibration", None)
+        if calibration is not None:
+            readings = calibration.apply(readings)  # the tare of `lateralline calibrate`
         filt = self.filter
         tic_filter = time.perf_counter()
         gap = self._t_prev is not None and t - self._t_prev > self.settings.max_gap_s

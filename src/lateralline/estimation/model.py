@@ -92,6 +92,10 @@ class OfflineModel:
         lateralline version that built the model.
     created : str
         Creation time (ISO 8601, UTC).
+    calibration : SensorCalibration or None
+        Per-sensor tare, noise and hydrostatic head from ``lateralline
+        calibrate`` (the estimator subtracts the tare from every reading;
+        ``noise`` then holds the measured noise); None if not calibrated.
     """
 
     scenario: Scenario
@@ -122,6 +126,7 @@ class OfflineModel:
     pod: POD | None = None
     version: str = ""
     created: str = ""
+    calibration: object | None = None
 
     @property
     def n_modes(self):

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, LateralLineError, ModelFileError
-from ..estimation import MAPPINGS, LinearDynamics, OfflineModel
+from ..estimation import MAPPINGS, LinearDynamics, OfflineModel, SensorCalibration
 from ..scenario import Scenario, scenario_from_toml, scenario_to_toml
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from .files import write_netcdf
@@ -57,6 +57,10 @@ _VARIABLES = {
     "library_alpha": ("snapshot",),
     "library_speed": ("snapshot",),
 }
+
+
+#: the arrays of a calibrated model (``lateralline calibrate``), one value per sensor
+_CALIBRATION = ("offset_pa", "sigma_pa", "hydrostatic_pa", "depth_m")
 
 
 # ---------------------------------------------------------------- writing
@@ -116,6 +120,14 @@ def save_model(model: OfflineModel, path):
             arr = np.ascontiguousarray(arr, dtype=np.float64)
             key = f"dynamics_{name}"
             data[key] = (tuple(f"{key}_{i}" for i in range(arr.ndim)), arr, {"sha256": _array_digest(key, arr)})
+    calibration = getattr(model, "calibration", None)
+    cal_attrs = {}
+    if calibration is not None:  # lateralline calibrate: per-sensor arrays prefixed "calibration_"
+        for name in _CALIBRATION:
+            arr = np.ascontiguousarray(getattr(calibration, name), dtype=np.float64)
+            key = f"calibration_{name}"
+            data[key] = (("sensor",), arr, {"sha256": _array_digest(key, arr)})
+        cal_attrs = {"calibration_samples": int(calibration.samples), "calibration_source": str(calibration.source)}
     mapping_arrays, mapping_attrs = model.mapping.to_arrays()
     for name, arr in mapping_arrays.items():
         arr = np.ascontiguousarray(arr, dtype=np.float64)
@@ -128,7 +140,7 @@ def save_model(model: OfflineModel, path):
         "n_modes": int(model.n_modes), "n_sensors": int(model.n_sensors), "density_kg_m3": float(model.measurement.density),
         "correlated_noise": int(bool(model.measurement.correlated)), "credibility": float(model.credibility),
         "mapping_kind": model.mapping.kind, "circulation_m2_s": float(model.circulation),
-        **{f"mapping_attr_{k}": v for k, v in mapping_attrs.items()},
+        **{f"mapping_attr_{k}": v for k, v in mapping_attrs.items()}, **cal_attrs,
     }
     attrs["sha256_attrs"] = _attrs_digest(attrs)
     attrs["scenario_toml"] = text
@@ -194,14 +206,18 @@ def _check_header(ds, where):
 def _check_arrays(ds, where):
     """Every array present, float64, with the format's dimensions; checksums match."""
     mapping_vars = [n for n in ds.data_vars if n.startswith(("mapping_", "dynamics_"))]
+    cal = [f"calibration_{n}" for n in _CALIBRATION]
+    if any(n in ds.data_vars for n in cal):  # a calibrated model holds all of them
+        mapping_vars += cal
     for name in list(_VARIABLES) + mapping_vars:
         if name not in ds.data_vars:
             raise ModelFileError(f"{where} lacks the array {name!r} (truncated or edited by hand?)")
         var = ds[name]
         if var.dtype != np.float64:
             raise ModelFileError(f"{where}: array {name!r} has dtype {var.dtype}, expected float64")
-        if name in _VARIABLES and var.dims != _VARIABLES[name]:
-            raise ModelFileError(f"{where}: array {name!r} has dimensions {var.dims}, expected {_VARIABLES[name]}")
+        dims = _VARIABLES.get(name, ("sensor",) if name in cal else None)
+        if dims is not None and var.dims != dims:
+            raise ModelFileError(f"{where}: array {name!r} has dimensions {var.dims}, expected {dims}")
         if _array_digest(name, var.values) != var.attrs.get("sha256"):
             raise ModelFileError(
                 f"{where}: array {name!r} does not match its checksum: the file was changed after lateralline build wrote it"
@@ -333,4 +349,13 @@ def load_model(path, expected: Scenario | None = None) -> OfflineModel:
         library_alpha=v["library_alpha"], library_speed=v["library_speed"],
         circulation=float(ds.attrs.get("circulation_m2_s", 0.0)), dynamics=dynamics,
         version=str(ds.attrs.get("lateralline_version", "")), created=str(ds.attrs.get("created", "")),
+        calibration=_calibration(ds, v),
     )
+
+
+def _calibration(ds, v):
+    """The stored :class:`SensorCalibration`, or None for a model not calibrated."""
+    if "calibration_offset_pa" not in v:
+        return None
+    return SensorCalibration(**{n: v[f"calibration_{n}"] for n in _CALIBRATION},
+                             samples=int(ds.attrs.get("calibration_samples", 0)), source=str(ds.attrs.get("calibration_source", "")))

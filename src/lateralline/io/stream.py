@@ -1,6 +1,6 @@
 """The live sample stream: one reader interface over CSV files, standard input, serial ports, UDP and ROS bags.
 
-:func:`open_stream` turns an ``--input`` URL into an iterator of
+:func:`lateralline.io.inputs.open_stream` turns an ``--input`` URL into an iterator of
 :class:`Sample` (a good sample) and :class:`Rejected` (a bad line or
 message, with the reason; the caller stops or warns and goes on).  Errors
 that end the stream itself (a file that cannot be read, a truncated bag, a
@@ -39,13 +39,12 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import StreamError
 
-__all__ = ["Sample", "Rejected", "open_stream", "csv_samples", "parse_sample", "read_samples", "stream_lines",
+__all__ = ["Sample", "Rejected", "csv_samples", "parse_sample", "read_samples", "stream_lines",
            "MAX_LINE_BYTES", "MAX_GYRO_RAD_S", "BAG_SUFFIXES"]
 
 _BOM = "\ufeff"
@@ -320,63 +319,3 @@ def stream_lines(name):
         return
     with open(name, "rb") as f:
         yield from _bounded_lines(f)
-
-
-def is_bag(url):
-    """True if ``--input url`` names a ROS bag or an MCAP file (by its suffix, or a directory with ``metadata.yaml``).
-
-    Parameters
-    ----------
-    url : str
-        The ``--input`` value.
-
-    Returns
-    -------
-    bool
-    """
-    p = Path(url)
-    return p.suffix.lower() in BAG_SUFFIXES or (p.is_dir() and (p / "metadata.yaml").is_file())
-
-
-def open_stream(url, n_sensors, topics=(), gyro_topic=None):
-    """The samples of an ``--input`` URL (see the module docstring for the kinds).
-
-    Parameters
-    ----------
-    url : str
-        A file name, ``"-"``, ``serial:...``, ``udp://HOST:PORT`` or a bag.
-    n_sensors : int
-        Number of pressures N per sample.
-    topics : sequence of str
-        Bags only: one ``std_msgs/Float64MultiArray`` topic, or N
-        ``sensor_msgs/FluidPressure`` topics in the sensors' order.
-    gyro_topic : str, optional
-        Bags only: a ``sensor_msgs/Imu`` topic whose ``angular_velocity.z``
-        is the gyro rate.
-
-    Returns
-    -------
-    tuple
-        ``(description, iterator of Sample or Rejected)``; the description
-        names the input in messages (``"serial port '/dev/ttyUSB0'"``).
-
-    Raises
-    ------
-    StreamError
-        If the URL or its options are malformed, or the input cannot be
-        opened (raised on opening, or while iterating for a stream that
-        breaks).
-    """
-    if url.startswith("serial:") or url.startswith("udp:"):
-        from .ports import open_port
-
-        if topics or gyro_topic:
-            raise StreamError(f"--topic and --gyro-topic are for bags; --input {url!r} carries CSV lines")
-        return open_port(url, n_sensors)
-    if is_bag(url) or topics or gyro_topic:
-        from .bags import bag_samples
-
-        return f"bag {url!r}", bag_samples(url, n_sensors, topics, gyro_topic)
-    if url != "-" and not Path(url).is_file():
-        raise StreamError(f"--input {url!r} is {'a directory' if Path(url).is_dir() else 'not a file'}")
-    return ("standard input" if url == "-" else repr(url)), csv_samples(stream_lines(url), n_sensors)
