@@ -186,6 +186,9 @@ def _run_stream(est, items, sink, on_error, described, output):
     except StreamError as exc:
         stop = str(exc)  # the input itself broke (truncated bag, closed port): what was estimated is kept
     finally:
+        close = getattr(items, "close", None)
+        if close is not None:
+            close()  # the reader's port, socket or bag, now (not when the generator is collected)
         sink.close()
     where = "standard output" if output is None else repr(str(output))
     if stop is not None:

@@ -88,7 +88,7 @@ def _short(exc):
 
 
 def _stamp(msg):
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    return msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
 
 
 def _connections(reader, path, topics, gyro_topic, n_sensors):
@@ -148,10 +148,11 @@ def bag_samples(path, n_sensors, topics, gyro_topic=None):
     from rosbags.highlevel import AnyReader
 
     reader = AnyReader([Path(path)], default_typestore=store)
-    count = 0
+    count, opened = 0, False
     try:
         try:
             reader.open()
+            opened = True
         except Exception as exc:  # noqa: BLE001 - rosbags raises many kinds for a damaged file
             raise StreamError(f"cannot read bag {path!r} (truncated or not a bag?): {_short(exc)}") from None
         kind, connections = _connections(reader, path, topics, gyro_topic, n_sensors)
@@ -175,7 +176,7 @@ def bag_samples(path, n_sensors, topics, gyro_topic=None):
                 continue
             if kind == ARRAY:
                 data = np.asarray(msg.data, dtype=float).ravel()
-                t = log_ns * 1e-9
+                t = log_ns / 1e9
                 if data.size != n_sensors:
                     yield Rejected(f"message {count} on {conn.topic!r} (t = {t!r} s)",
                                    f"{data.size} values, but the model has {n_sensors} sensors")
@@ -194,7 +195,8 @@ def bag_samples(path, n_sensors, topics, gyro_topic=None):
         for stamp in sorted(pending):
             yield _with_gyro(stamp, pending[stamp][0], gyro, f"stamp {stamp!r} s")
     finally:
-        reader.close()
+        if opened:
+            reader.close()
 
 
 def _with_gyro(t, pressures, gyro, where):
