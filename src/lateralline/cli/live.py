@@ -263,6 +263,8 @@ def calibrate(
             d = [float(x) for x in depths.split(",")]
         except ValueError:
             raise ConfigError(f"--depths {depths!r}: expected {model.n_sensors} numbers [m], comma-separated") from None
+        if len(d) != model.n_sensors or not np.all(np.isfinite(d)):
+            raise ConfigError(f"--depths must give {model.n_sensors} finite depths [m] (one per sensor), got {depths!r}")
     topics = [t.strip() for item in topic for t in item.split(",") if t.strip()]
     described, items = open_stream(input_, model.n_sensors, topics)
     rows, t_prev = [], None
