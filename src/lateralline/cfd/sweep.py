@@ -20,6 +20,7 @@ import errno
 import hashlib
 import json
 import os
+import re
 import shutil
 import socket
 import sys
@@ -37,13 +38,13 @@ from .mesh import Resolution, gmsh_mesh, resolution
 from ..io.files import write_bytes, write_json, write_npz
 from .run import require_openfoam
 
-__all__ = ["Body", "CaseSpec", "library_cases", "run_sweep", "check_scheduler", "load_library"]
+__all__ = ["BodyOutline", "CaseSpec", "library_cases", "run_sweep", "check_scheduler", "load_library"]
 
 _FATAL_IO = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR}
 
 
 @dataclass(frozen=True, eq=False)
-class Body:
+class BodyOutline:
     """A body for the CFD: outline, characteristic length, trailing edge.
 
     Parameters
@@ -89,7 +90,7 @@ class CaseSpec:
     ----------
     name : str
         Unique directory name of the case.
-    body : Body
+    body : BodyOutline
         The body.
     flow : Flow
         Free stream (Q, alpha) and fluid.
@@ -109,7 +110,7 @@ class CaseSpec:
     """
 
     name: str
-    body: Body
+    body: BodyOutline
     flow: Flow
     res: Resolution = field(default_factory=resolution)
     solver: SteadyRANS = field(default_factory=SteadyRANS)
@@ -125,7 +126,7 @@ def library_cases(body, speeds, alphas_deg, res=None, solver=None, field_points=
 
     Parameters
     ----------
-    body : Body
+    body : BodyOutline
         The body.
     speeds : sequence of float
         Free-stream speeds [m/s].
@@ -285,8 +286,17 @@ def check_scheduler(scheduler, timeout=5.0):
     """
     if scheduler is None or scheduler == "serial":
         return
+    _check_address(scheduler)
     client, _ = _connect(scheduler, None, timeout)
     client.close()
+
+
+def _check_address(scheduler):
+    """Refuse in one line an address that is not ``tcp://host:port`` (other schemes need set-up this command does not do)."""
+    m = re.fullmatch(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.\-]+):(\d{1,5})", str(scheduler))
+    if m is None or not 0 < int(m.group(2)) < 65536:
+        raise ConfigError(f"--scheduler {str(scheduler)!r} is not an address tcp://HOST:PORT (an IPv6 host in brackets, "
+                          "tcp://[::1]:8786); other schemes (tls, ucx, inproc) are not supported")
 
 
 def run_sweep(cases, out_dir, scheduler=None, n_workers=None, progress=True, connect_timeout=5.0):

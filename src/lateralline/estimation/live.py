@@ -39,6 +39,12 @@ Health flag of an estimate, in order of precedence:
     The readings of the last ``health.window_s`` disagree with one another
     beyond noise, but no single sensor can be blamed (too few redundant
     sensors to isolate it): treat the estimate with suspicion.
+``"model-mismatch"``
+    The parity residuals (the part of the readings no flow of the model can
+    produce) of the last ``health.mismatch_window_s`` exceed their
+    chi-square level: the model does not describe these readings; the
+    credible intervals are widened by the residual excess
+    (``health.on_mismatch``; :mod:`~lateralline.estimation.adequacy`).
 ``"missing:<i>,<j>..."``
     Those sensors (1-based, the column numbers of ``p1 ... pN``) gave no
     reading (NaN); the others were used.
@@ -53,7 +59,8 @@ timestamps) is refused with a :class:`~lateralline.errors.StreamError`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from enum import StrEnum
 from typing import Protocol
 
 import numpy as np
@@ -61,14 +68,28 @@ from scipy.special import chdtri
 
 from ..errors import ModelFileError, StreamError
 from ..scenario.sections import HealthSection
+from .adequacy import ModelAdequacy
 from .health import SensorHealth
 
-__all__ = ["MISFIT_PROBABILITY", "MAX_TIME_S", "Estimate", "Estimator", "LiveModel"]
+__all__ = ["MISFIT_PROBABILITY", "MAX_TIME_S", "Health", "Estimate", "Estimator", "LiveModel"]
 
 #: false-alarm probability per sample of the misfit test of the health flag
 MISFIT_PROBABILITY = 1e-6
 #: largest sample time accepted [s] (about 3000 years: larger values are milli-, micro- or nanoseconds)
 MAX_TIME_S = 1e11
+
+
+class Health(StrEnum):
+    """The health of an estimate, in order of precedence (the module docstring); the sensors it names are fields of :class:`Estimate`."""
+
+    NO_DATA = "no-data"
+    RESET = "reset"
+    OUTSIDE_ENVELOPE = "outside-envelope"
+    FAULT = "fault"
+    INCONSISTENT = "inconsistent"
+    MODEL_MISMATCH = "model-mismatch"
+    MISSING = "missing"
+    OK = "ok"
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,10 +121,9 @@ class Estimate:
         Credible interval of the speed [m/s].
     credibility : float
         Probability inside the intervals.
-    health : str
-        ``"ok"``, ``"missing:<i>,..."``, ``"inconsistent"``, ``"fault:<i>,..."``,
-        ``"outside-envelope"``, ``"reset:gap"`` or ``"no-data"`` (see the
-        module docstring).
+    status : Health
+        The health of the estimate; the sensors it concerns are ``faults``
+        and ``missing``, the reset ``reset`` (:attr:`health` the text).
     missing : tuple of int
         0-based indices of the sensors without a reading.
     misfit : float
@@ -121,11 +141,14 @@ class Estimate:
     alpha_density : numpy.ndarray, shape (B,)
         Marginal posterior density of alpha on the model's bins [1/rad].
     faults : dict of int to str
-        0-based sensor -> ``"stuck"``, ``"inconsistent"`` or ``"spike"``.
+        0-based sensor -> ``"stuck"``, ``"inconsistent"``, ``"spike"`` or ``"offset"`` (the fault ratios with memory).
     excluded : tuple of int
         0-based sensors left out of this update because they were found faulty.
     reset : bool
         The filter was reset to its prior before this sample (a time gap).
+    inflation : float
+        Factor the credible intervals were widened by on a model mismatch
+        (1: none; :mod:`~lateralline.estimation.adequacy`).
     """
 
     time: float
@@ -139,7 +162,7 @@ class Estimate:
     speed_median: float
     speed_interval: np.ndarray
     credibility: float
-    health: str
+    status: Health
     missing: tuple
     misfit: float
     dof: int
@@ -150,6 +173,24 @@ class Estimate:
     faults: dict | None = None
     excluded: tuple = ()
     reset: bool = False
+    inflation: float = 1.0
+
+    @property
+    def health(self):
+        """The health as text, the ``health`` of ``lateralline track``'s JSON.
+
+        Returns
+        -------
+        str
+            ``"ok"``, ``"missing:<i>,..."``, ``"model-mismatch"``, ``"inconsistent"``,
+            ``"fault:<i>,..."``, ``"outside-envelope"``, ``"reset:gap"`` or
+            ``"no-data"`` (sensors 1-based; see the module docstring).
+        """
+        if self.status is Health.FAULT:
+            return "fault:" + ",".join(str(i + 1) for i in sorted(self.faults or {}))
+        if self.status is Health.MISSING:
+            return "missing:" + ",".join(str(i + 1) for i in self.missing)
+        return "reset:gap" if self.status is Health.RESET else str(self.status)
 
     def to_dict(self):
         """JSON-ready summary (angles in degrees, as ``lateralline track`` prints it).
@@ -231,6 +272,8 @@ class Estimator:
         self.parameters = model.make_parameters(self.filter)
         self.settings = getattr(model.scenario, "health", None) or HealthSection()  # stand-in models may have no health section
         self.health = SensorHealth(model.measurement, self.settings, model.layout.n_sensors)
+        self.adequacy = ModelAdequacy(model.measurement, self.settings, model.layout.n_sensors)
+        self._named = set()  # sensors the fault ratios named, left out while named (with health.exclude)
         self._prepare()
         self.reset()
 
@@ -264,6 +307,8 @@ class Estimator:
         """Forget all samples: uniform prior, no previous time, empty health windows."""
         self.filter.reset()
         self.health.reset()
+        self.adequacy.reset()
+        self._named = set()
         self._t_prev = None
 
     def observe(self, pressures):
@@ -345,6 +390,8 @@ class Estimator:
         if gap:
             filt.reset()
             self.health.reset()
+            self.adequacy.reset()
+            self._named = set()
         elif self._t_prev is not None:
             filt.predict(t - self._t_prev, control)
         self._t_prev = t
@@ -352,31 +399,91 @@ class Estimator:
         verdict = self.health.assess(t, readings, prior.points, prior.weights)
         used = readings.copy()
         used[list(verdict.exclude)] = np.nan
+        if self.settings.exclude:
+            used[sorted(self._named)] = np.nan
+        if np.isfinite(used).sum() < 2:
+            used = readings.copy()  # never exclude down to no data
+            used[list(verdict.exclude)] = np.nan
         est = filt.update(self.observe(used))
         filter_seconds = time.perf_counter() - tic_filter
         summary = self.parameters.summarise(filt.posterior_points())
         alpha, speed = self.model.mapping.predict(est.map)
+        verdict, fit = self._adequacy(t, readings, used, est.map, verdict, float(alpha), control)
+        summary = _widened(summary, fit, self.settings.on_mismatch)
         missing = tuple(int(i) for i in np.flatnonzero(~np.isfinite(readings)))
         misfit, dof, on_edge = est.misfit, est.dof, est.on_boundary
         if dof == 0:
-            health = "no-data"
+            status = Health.NO_DATA
         elif gap:
-            health = "reset:gap"
+            status = Health.RESET
         elif on_edge or misfit > chdtri(dof, MISFIT_PROBABILITY):
-            health = "outside-envelope"
+            status = Health.OUTSIDE_ENVELOPE
         elif verdict.faults:
-            health = "fault:" + ",".join(str(i + 1) for i in sorted(verdict.faults))
-        elif verdict.inconsistent:
-            health = "inconsistent"
+            status = Health.FAULT
+        elif verdict.inconsistent or fit.suspect:
+            status = Health.INCONSISTENT
+        elif fit.mismatch:
+            status = Health.MODEL_MISMATCH
         elif missing:
-            health = "missing:" + ",".join(str(i + 1) for i in missing)
+            status = Health.MISSING
         else:
-            health = "ok"
+            status = Health.OK
         return Estimate(
             time=t, coefficients=est.map, coefficients_mean=est.mean, coefficients_cov=est.cov,
             alpha=float(alpha), alpha_median=summary.alpha_median, alpha_interval=summary.alpha_interval,
             speed=float(speed), speed_median=summary.speed_median, speed_interval=summary.speed_interval,
-            credibility=self.parameters.credibility, health=health, missing=missing, misfit=misfit, dof=dof,
+            credibility=self.parameters.credibility, status=status, missing=missing, misfit=misfit, dof=dof,
             on_edge=on_edge, latency_s=time.perf_counter() - tic, filter_seconds=filter_seconds,
             alpha_density=summary.alpha_density, faults=verdict.faults, excluded=verdict.exclude, reset=bool(gap),
+            inflation=fit.inflation,
         )
+
+    def _adequacy(self, t, readings, used, coefficients, verdict, alpha, rate):
+        """The model-adequacy and fault-memory tests after the update; the sensors they name join the verdict."""
+        stuck = [s for s, kind in verdict.faults.items() if kind == "stuck"]
+        tested = readings.copy()
+        tested[stuck] = np.nan
+        fit = self.model_adequacy(t, tested, used, coefficients, alpha, rate)
+        self._named = set(fit.faults)
+        if not fit.faults:
+            return verdict, fit
+        faults = {**fit.faults, **verdict.faults}
+        exclude = tuple(sorted(set(verdict.exclude) | set(fit.faults))) if self.settings.exclude else verdict.exclude
+        return replace(verdict, faults=faults, exclude=exclude, inconsistent=False), fit
+
+    def model_adequacy(self, t, readings, used, coefficients, alpha=float("nan"), rate=None):
+        """The :class:`~lateralline.estimation.adequacy.ModelAdequacy` test of one update (a hook for other front ends).
+
+        Parameters
+        ----------
+        t : float
+            Sample time [s].
+        readings, used : numpy.ndarray, shape (N,)
+            The sample's readings (stuck sensors NaN) and those the update used [Pa].
+        coefficients : numpy.ndarray, shape (O,)
+            MAP coefficients after the update.
+        alpha : float
+            Their angle of attack [rad].
+        rate : float, optional
+            The known rate of change of alpha (the ``control`` of :meth:`update`) [rad/s].
+
+        Returns
+        -------
+        Adequacy
+        """
+        return self.adequacy.assess(t, readings, used, coefficients, alpha, rate)
+
+
+def _widened(summary, fit, mode):
+    """The credible intervals widened about the median by ``fit.inflation`` and to the gyro's angle (or withheld) on a model mismatch."""
+    if not fit.mismatch or mode == "flag":
+        return summary
+    if mode == "withhold":
+        nan = np.full(2, np.nan)
+        return replace(summary, alpha_interval=nan, speed_interval=nan.copy())
+    k = fit.inflation
+    a = summary.alpha_median + k * (summary.alpha_interval - summary.alpha_median)
+    if np.isfinite(fit.alpha_gyro):  # hold the gyro's angle too, with the interval's width
+        half = 0.5 * (a[1] - a[0])
+        a = np.array([min(a[0], fit.alpha_gyro - half), max(a[1], fit.alpha_gyro + half)])
+    return replace(summary, alpha_interval=a, speed_interval=summary.speed_median + k * (summary.speed_interval - summary.speed_median))
