@@ -12,6 +12,7 @@ from .runner import run_filter
 from .interpolation import InterpolationMapping
 from .live import MISFIT_PROBABILITY, Estimate, Estimator, Health, LiveModel
 from .model import OfflineModel
+from .calibration import SensorCalibration, calibrate
 from .mapping import FittedMapping, check_representable, pod_fingerprint, rmse_report
 from .mlp import MLPMapping
 from .parameters import ParameterPosterior, ParameterSummary
@@ -27,5 +28,5 @@ __all__ = [
     "FrequencyTracker", "RateAugmentedDynamics",
     "FittedMapping", "MLPMapping", "InterpolationMapping", "MAPPINGS", "check_representable", "pod_fingerprint", "rmse_report",
     "ParameterPosterior", "ParameterSummary",
-    "Estimator", "Estimate", "Health", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel",
+    "Estimator", "Estimate", "Health", "LiveModel", "MISFIT_PROBABILITY", "OfflineModel", "SensorCalibration", "calibrate",
 ]
