@@ -108,6 +108,10 @@ def track(
     input_: str = typer.Option("-", "--input", metavar="FILE", help="CSV lines 't, p1, ..., pN' (time in seconds, gauge pressures [Pa]); '-' is stdin."),
     output: Optional[Path] = typer.Option(None, "--output", metavar="FILE", help="Write the JSON lines to this file instead of stdout."),
     scenario: Optional[str] = typer.Option(None, "--scenario", metavar="SCENARIO", help="Refuse the model unless it was built from this scenario."),
+    view: Optional[str] = typer.Option(None, "--view", metavar="[HOST:PORT]", is_flag=False, flag_value="127.0.0.1:8850",
+                                       help="Serve a live page of alpha, Q, health, readings and the flow field (default 127.0.0.1:8850; port 0: any free port)."),
+    foxglove: Optional[str] = typer.Option(None, "--foxglove", metavar="[HOST:PORT]", is_flag=False, flag_value="127.0.0.1:8765",
+                                           help="Publish the same on the Foxglove WebSocket protocol (default 127.0.0.1:8765; needs the foxglove-sdk package)."),
     force: ForceOpt = False,
 ):
     """Live estimation: one JSON line per pressure sample (time, POD coefficients, alpha and Q with credible intervals, health).
@@ -115,6 +119,8 @@ def track(
     Input: CSV lines 't, p1, ..., pN' with the time in seconds and the N sensors' gauge pressures [Pa] in the order of the scenario's sensors, read as UTF-8 bytes from the file or standard input alike (a UTF-8 byte-order mark is dropped). Empty fields and NaN are missing readings (that sensor's pairs are left out); fields may be quoted; blank lines and lines starting with '#' are skipped; the first other line is a header if one of its fields is not a number (the only header allowed); a line with the wrong number of fields, a field that is not a number, bytes that are not UTF-8, or a time that is not finite, not after the previous one or beyond 1e11 s (use seconds, not nanoseconds) stops with an error naming the line. A time gap longer than health.max_gap_s resets the filter to its prior. An input without samples is an error. With --output FILE the JSON lines are written to a temporary file renamed at the end (nothing is written on an error); FILE may not be an input and must be an earlier track output unless --force.
 
     Output, one JSON object per sample: t_s, coefficients (MAP), coefficients_mean, alpha_deg and speed_m_s (the mapping of the MAP), alpha_median_deg, alpha_interval_deg, speed_median_m_s, speed_interval_m_s (credible intervals at the scenario's mapping.credibility), credibility, health ("ok"; "missing:<sensor numbers>"; "inconsistent": the readings disagree beyond noise but no single sensor can be blamed; "fault:<sensor numbers>": sensors found stuck, inconsistent with the others over health.window_s, or spiking, and left out of the update; "outside-envelope": MAP on the edge of the filter grid or readings no flow of the model explains; "reset:gap": the filter restarted after a time gap; "no-data": fewer than two readings), faults (sensor number -> "stuck", "inconsistent" or "spike"), misfit (chi-square of the best grid node) and dof, latency_ms. At the end of the stream the per-sample latency (median, 95th percentile, max) is printed on stderr.
+
+    Live views (their addresses are printed on stderr; they listen on 127.0.0.1, this computer only, unless given another host, and stop when track ends): --view serves a page for a browser that plots alpha and Q with their credible bands, the health flag, the readings and the flow speed around the body, updated with every sample; --foxglove publishes the same on the Foxglove WebSocket protocol (topics /lateralline/estimate, /lateralline/pressures, /lateralline/field, /lateralline/field_image, /lateralline/body).
     """
     import time
 
@@ -134,6 +140,13 @@ def track(
     if input_ != "-" and not Path(input_).is_file():
         raise ConfigError(f"--input {input_!r} is {'a directory' if Path(input_).is_dir() else 'not a file'}")
     latencies = []
+    live = []
+    if view is not None or foxglove is not None:
+        from ..viz.live_view import open_live_outputs
+
+        live = open_live_outputs(est.model, view, foxglove)
+        for out in live:
+            typer.echo(f"track: {'live view' if out.url.startswith('http') else 'Foxglove WebSocket'} at {out.url}", err=True)
 
     def run(dst):
         tic = time.perf_counter()
@@ -145,6 +158,8 @@ def track(
                     raise StreamError(f"line {lineno}: {exc}") from None
                 dst.write(json.dumps(result.to_dict()) + "\n")
                 dst.flush()
+                for out in live:
+                    out.write(t, pressures, result)
                 latencies.append(time.perf_counter() - tic)
                 tic = time.perf_counter()
         except KeyboardInterrupt:
@@ -153,14 +168,18 @@ def track(
             raise StreamError(f"no samples in the input {'(standard input)' if input_ == '-' else repr(input_)}: "
                               "expected lines t, p1, ..., pN after at most one header line")
 
-    if output is None:
-        run(sys.stdout)
-    else:
-        def write(path):
-            with open(path, "w", encoding="utf-8") as dst:
-                run(dst)
+    try:
+        if output is None:
+            run(sys.stdout)
+        else:
+            def write(path):
+                with open(path, "w", encoding="utf-8") as dst:
+                    run(dst)
 
-        atomic_write(output, write)
+            atomic_write(output, write)
+    finally:
+        for out in live:
+            out.close()
     ms = np.array(latencies) * 1e3
     typer.echo(f"track: {ms.size} samples; per-sample latency (parse, filter, posterior, JSON) median {np.median(ms):.2f} ms, "
                f"95th percentile {np.percentile(ms, 95):.2f} ms, max {ms.max():.2f} ms", err=True)

@@ -182,6 +182,21 @@ def _library_vmax(model):
     return float(math.ceil(top / step - 1e-9) * step)
 
 
+def _outline(model, body):
+    """The body outline, complex (400,) [m]; empty if the scenario's body cannot be made (e.g. its contour file is gone)."""
+    from ..bodies import make_body
+    from ..errors import LateralLineError
+
+    if body is None:
+        body = model.body
+    if body is None:
+        try:
+            body = make_body(model.scenario.body)
+        except (LateralLineError, OSError, ValueError):
+            return np.zeros(0, dtype=complex)  # the page still shows the body as the grid's solid points
+    return np.asarray(body.outline(400), dtype=complex)
+
+
 def view_setup(model, body=None):
     """The static part of a robot's live view, sent once (JSON-ready).
 
@@ -197,17 +212,14 @@ def view_setup(model, body=None):
     -------
     dict
         ``scenario``, ``n_sensors``, ``sensor_xy_m`` (N, 2), ``outline_xy_m``
-        (400, 2), ``field`` (``x_m`` (nx,), ``y_m`` (ny,), ``mask`` base64 of
+        (400, 2; empty if the body cannot be made), ``field`` (``x_m`` (nx,), ``y_m`` (ny,), ``mask`` base64 of
         uint8 (ny, nx) row-major, ``n_points`` P, ``channels`` C, ``n_modes``
         O, ``modes`` base64 of float32 (D, O) row-major, ``mean`` base64 of
         float32 (D,), D = C P), ``speed_max_m_s`` (top of the colour scale),
         ``alpha_range_deg`` and ``speed_range_m_s`` (the library's flow
         conditions), ``credibility``, ``colours`` (17 RGB anchors).
     """
-    from ..bodies import make_body
-
-    body = body if body is not None else (model.body if model.body is not None else make_body(model.scenario.body))
-    outline = body.outline(400)
+    outline = _outline(model, body)
     mask = np.asarray(model.field_mask, dtype=bool)
     modes = np.asarray(model.field_modes, dtype=float)
     alpha = np.degrees(np.asarray(model.library_alpha, dtype=float))

@@ -37,7 +37,7 @@ from urllib.parse import urlsplit
 from ..errors import ConfigError
 from .live_frames import sample_frame, view_setup
 
-__all__ = ["BACKLOG", "HISTORY", "LiveView"]
+__all__ = ["BACKLOG", "HISTORY", "LiveView", "open_live_outputs"]
 
 #: samples replayed to a page when it connects
 HISTORY = 2000
@@ -250,3 +250,46 @@ class LiveView:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def open_live_outputs(model, view=None, foxglove=None, body=None):
+    """The live outputs of ``lateralline track --view/--foxglove``, started (each an estimate sink: ``write``, ``close``).
+
+    Parameters
+    ----------
+    model : OfflineModel
+        The model the estimates come from.
+    view : str, optional
+        ``HOST:PORT`` of the browser page (:class:`LiveView`; port 8850 if omitted).
+    foxglove : str, optional
+        ``HOST:PORT`` of the Foxglove WebSocket server
+        (:class:`~lateralline.viz.live_foxglove.FoxglovePublisher`; port 8765 if omitted).
+    body : Body, optional
+        Body for the outline (default: the scenario's).
+
+    Returns
+    -------
+    list
+        The started outputs, in that order (none for ``None`` arguments).
+
+    Raises
+    ------
+    ConfigError
+        For a bad address, one that cannot be listened on, or a missing
+        ``foxglove-sdk``; nothing is left listening then.
+    """
+    from .live_frames import parse_address
+
+    outputs = []
+    try:
+        if view is not None:
+            outputs.append(LiveView(model, *parse_address(view, "--view", 8850), body=body))
+        if foxglove is not None:
+            from .live_foxglove import FoxglovePublisher
+
+            outputs.append(FoxglovePublisher(model, *parse_address(foxglove, "--foxglove", 8765), body=body))
+    except BaseException:
+        for out in outputs:
+            out.close()
+        raise
+    return outputs
