@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
-from typing import List, Optional
+from typing import Annotated, List, Optional
 
 import json
 
@@ -101,6 +102,16 @@ def build(
     _emit(summary, as_json, None, lines)
 
 
+with warnings.catch_warnings():  # typer 0.29 marks flag_value (an option whose value may be left out) deprecated; click has it
+    warnings.simplefilter("ignore", DeprecationWarning)
+    ViewOpt = Annotated[Optional[str], typer.Option(
+        "--view", metavar="[HOST:PORT]", is_flag=False, flag_value="127.0.0.1:8850",
+        help="Serve a live page of alpha, Q, health, readings and the flow field (default 127.0.0.1:8850; port 0: any free port).")]
+    FoxgloveOpt = Annotated[Optional[str], typer.Option(
+        "--foxglove", metavar="[HOST:PORT]", is_flag=False, flag_value="127.0.0.1:8765",
+        help="Publish the same on the Foxglove WebSocket protocol (default 127.0.0.1:8765; needs the foxglove-sdk package).")]
+
+
 @app.command()
 @_friendly
 def track(
@@ -108,10 +119,8 @@ def track(
     input_: str = typer.Option("-", "--input", metavar="FILE", help="CSV lines 't, p1, ..., pN' (time in seconds, gauge pressures [Pa]); '-' is stdin."),
     output: Optional[Path] = typer.Option(None, "--output", metavar="FILE", help="Write the JSON lines to this file instead of stdout."),
     scenario: Optional[str] = typer.Option(None, "--scenario", metavar="SCENARIO", help="Refuse the model unless it was built from this scenario."),
-    view: Optional[str] = typer.Option(None, "--view", metavar="[HOST:PORT]", is_flag=False, flag_value="127.0.0.1:8850",
-                                       help="Serve a live page of alpha, Q, health, readings and the flow field (default 127.0.0.1:8850; port 0: any free port)."),
-    foxglove: Optional[str] = typer.Option(None, "--foxglove", metavar="[HOST:PORT]", is_flag=False, flag_value="127.0.0.1:8765",
-                                           help="Publish the same on the Foxglove WebSocket protocol (default 127.0.0.1:8765; needs the foxglove-sdk package)."),
+    view: ViewOpt = None,
+    foxglove: FoxgloveOpt = None,
     force: ForceOpt = False,
 ):
     """Live estimation: one JSON line per pressure sample (time, POD coefficients, alpha and Q with credible intervals, health).

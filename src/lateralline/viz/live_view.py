@@ -280,14 +280,16 @@ def open_live_outputs(model, view=None, foxglove=None, body=None):
     """
     from .live_frames import parse_address
 
+    view_at = None if view is None else parse_address(view, "--view", 8850)  # both checked before either starts
+    foxglove_at = None if foxglove is None else parse_address(foxglove, "--foxglove", 8765)
     outputs = []
     try:
-        if view is not None:
-            outputs.append(LiveView(model, *parse_address(view, "--view", 8850), body=body))
-        if foxglove is not None:
+        if view_at is not None:
+            outputs.append(LiveView(model, *view_at, body=body))
+        if foxglove_at is not None:
             from .live_foxglove import FoxglovePublisher
 
-            outputs.append(FoxglovePublisher(model, *parse_address(foxglove, "--foxglove", 8765), body=body))
+            outputs.append(FoxglovePublisher(model, *foxglove_at, body=body))
     except BaseException:
         for out in outputs:
             out.close()
