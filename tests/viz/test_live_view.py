@@ -264,3 +264,18 @@ def test_the_options_take_their_default_address_when_given_alone(live_model_file
     res = runner.invoke(app, ["track", str(live_model_file), *args], input="0,1,2,3,4\n")
     assert res.exit_code == 2 and res.stderr.count("\n") == 1, res.output
     assert res.stderr.startswith(f"error: {option} '127.0.0.1:70000': the port"), res.stderr
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["m.nc", "--view"], ["m.nc", "--view", "127.0.0.1:8850"]),
+    (["m.nc", "--view", "--input", "-"], ["m.nc", "--view", "127.0.0.1:8850", "--input", "-"]),
+    (["m.nc", "--foxglove", "--view", ":0"], ["m.nc", "--foxglove", "127.0.0.1:8765", "--view", ":0"]),
+    (["m.nc", "--view", "9000", "--force"], ["m.nc", "--view", "9000", "--force"]),
+    (["m.nc", "--view=:9000"], ["m.nc", "--view=:9000"]),
+    (["m.nc", "--input", "--view"], ["m.nc", "--input", "--view", "127.0.0.1:8850"]),
+    (["m.nc", "--", "--view"], ["m.nc", "--", "--view"]),
+])
+def test_value_less_options_get_their_default(args, expected):
+    from lateralline.cli.live import with_optional_values
+
+    assert with_optional_values(args) == expected

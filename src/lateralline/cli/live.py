@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-import warnings
 from pathlib import Path
 from typing import Annotated, List, Optional
 
@@ -11,6 +10,7 @@ import json
 
 import numpy as np
 import typer
+from typer.core import TyperCommand
 
 from ..errors import ConfigError, StreamError
 from ..io.files import atomic_write, check_output_file, write_text
@@ -102,17 +102,49 @@ def build(
     _emit(summary, as_json, None, lines)
 
 
-with warnings.catch_warnings():  # typer 0.29 marks flag_value (an option whose value may be left out) deprecated; click has it
-    warnings.simplefilter("ignore", DeprecationWarning)
-    ViewOpt = Annotated[Optional[str], typer.Option(
-        "--view", metavar="[HOST:PORT]", is_flag=False, flag_value="127.0.0.1:8850",
-        help="Serve a live page of alpha, Q, health, readings and the flow field (default 127.0.0.1:8850; port 0: any free port).")]
-    FoxgloveOpt = Annotated[Optional[str], typer.Option(
-        "--foxglove", metavar="[HOST:PORT]", is_flag=False, flag_value="127.0.0.1:8765",
-        help="Publish the same on the Foxglove WebSocket protocol (default 127.0.0.1:8765; needs the foxglove-sdk package).")]
+#: options of `track` whose value may be left out, and the value they take then
+OPTIONAL_VALUES = {"--view": "127.0.0.1:8850", "--foxglove": "127.0.0.1:8765"}
+ViewOpt = Annotated[Optional[str], typer.Option(
+    "--view", metavar="[HOST:PORT]",
+    help="Serve a live page of alpha, Q, health, readings and the flow field (alone: 127.0.0.1:8850; port 0: any free port).")]
+FoxgloveOpt = Annotated[Optional[str], typer.Option(
+    "--foxglove", metavar="[HOST:PORT]",
+    help="Publish the same on the Foxglove WebSocket protocol (alone: 127.0.0.1:8765; needs the foxglove-sdk package).")]
 
 
-@app.command()
+def with_optional_values(args, defaults=OPTIONAL_VALUES):
+    """The arguments with each value-less option of ``defaults`` given its default (the end, or another option, follows it).
+
+    Parameters
+    ----------
+    args : list of str
+        Command-line arguments of one command.
+    defaults : dict of str to str
+        Option -> the value it takes when none follows it.
+
+    Returns
+    -------
+    list of str
+    """
+    out = []
+    for k, arg in enumerate(args):
+        if arg == "--":
+            return out + list(args[k:])
+        out.append(arg)
+        following = args[k + 1] if k + 1 < len(args) else None
+        if arg in defaults and (following is None or (following.startswith("-") and len(following) > 1)):
+            out.append(defaults[arg])
+    return out
+
+
+class _OptionalValueCommand(TyperCommand):
+    """A typer command whose options in :data:`OPTIONAL_VALUES` may be given without a value (typer has no such option)."""
+
+    def parse_args(self, ctx, args):
+        return super().parse_args(ctx, with_optional_values(list(args)))
+
+
+@app.command(cls=_OptionalValueCommand)
 @_friendly
 def track(
     model_file: Path = typer.Argument(..., metavar="MODEL", help="A model file written by `lateralline build`."),
