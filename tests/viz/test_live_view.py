@@ -14,6 +14,7 @@ import shutil
 import socket
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -120,7 +121,7 @@ def test_event_stream_replays_the_past_then_streams(live_study):
         host, port = "127.0.0.1", view.port
         for t, p in zip(run.times[:5], run.pressures[:5]):
             results.append(est.update(t, p))
-            view.write(t, p, results[-1])
+            view.write(SimpleNamespace(t=t, pressures=p), results[-1])
         conn = http.client.HTTPConnection(host, port, timeout=60)
         conn.request("GET", "/events")
         resp = conn.getresponse()
@@ -128,7 +129,7 @@ def test_event_stream_replays_the_past_then_streams(live_study):
         first = _events(resp, 5)  # the history
         for t, p in zip(run.times[5:12], run.pressures[5:12]):
             results.append(est.update(t, p))
-            view.write(t, p, results[-1])
+            view.write(SimpleNamespace(t=t, pressures=p), results[-1])
         frames = first + _events(resp, 7)
         np.testing.assert_allclose([f["alpha_deg"] for f in frames], [r.to_dict()["alpha_deg"] for r in results], rtol=0, atol=1e-12)
         np.testing.assert_allclose([f["speed_interval_m_s"] for f in frames], [r.to_dict()["speed_interval_m_s"] for r in results])

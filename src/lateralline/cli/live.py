@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Annotated, List, Optional
 
 import json
@@ -199,8 +200,8 @@ def track(
                     raise StreamError(f"line {lineno}: {exc}") from None
                 dst.write(json.dumps(result.to_dict()) + "\n")
                 dst.flush()
-                for out in live:
-                    out.write(t, pressures, result)
+                for out in live:  # estimate sinks (io.sinks.EstimateSink on the robotio branch: pass its Sample there)
+                    out.write(SimpleNamespace(t=t, pressures=pressures), result)
                 latencies.append(time.perf_counter() - tic)
                 tic = time.perf_counter()
         except KeyboardInterrupt:

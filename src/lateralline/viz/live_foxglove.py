@@ -166,19 +166,17 @@ class FoxglovePublisher:
                                      size=m.Vector3(x=d, y=d, z=d), color=white) for x, y in self.setup["sensor_xy_m"]]
         return m.SceneUpdate(entities=[m.SceneEntity(timestamp=stamp, frame_id="body", id="body", lines=[outline], spheres=sensors)])
 
-    def write(self, t, pressures, estimate):
-        """Publish one sample and its estimate (the estimate sink of ``lateralline track``).
+    def write(self, sample, estimate):
+        """Publish one sample and its estimate (an estimate sink: ``lateralline.io.sinks.EstimateSink``).
 
         Parameters
         ----------
-        t : float
-            Sample time [s].
-        pressures : array_like, shape (N,)
-            The readings [Pa], NaN where missing.
+        sample : lateralline.io.stream.Sample
+            The input sample; its ``pressures`` (N,) [Pa] (NaN missing) are published.
         estimate : Estimate
-            The estimator's result.
+            The estimator's result (its time is the sample's).
         """
-        frame = sample_frame(self._index, pressures, estimate)
+        frame = sample_frame(self._index, sample.pressures, estimate)
         self._index += 1
         stamp = self._stamp(float(estimate.time))
         self._estimate.log(_rename(frame, estimate))

@@ -149,8 +149,8 @@ class LiveView:
     Examples
     --------
     >>> view = LiveView(model, port=0)             # doctest: +SKIP
-    >>> for t, p in samples:                       # doctest: +SKIP
-    ...     view.write(t, p, estimator.update(t, p))
+    >>> for sample in samples:                     # doctest: +SKIP
+    ...     view.write(sample, estimator.update(sample.t, sample.pressures))
     >>> view.close()                               # doctest: +SKIP
     """
 
@@ -215,19 +215,17 @@ class LiveView:
                         except queue.Empty:
                             pass
 
-    def write(self, t, pressures, estimate):
-        """Publish one sample and its estimate (the estimate sink of ``lateralline track``).
+    def write(self, sample, estimate):
+        """Publish one sample and its estimate (an estimate sink: ``lateralline.io.sinks.EstimateSink``).
 
         Parameters
         ----------
-        t : float
-            Sample time [s] (the estimate's own time is shown).
-        pressures : array_like, shape (N,)
-            The readings [Pa], NaN where missing.
+        sample : lateralline.io.stream.Sample
+            The input sample; its ``pressures`` (N,) [Pa] (NaN missing) are shown.
         estimate : Estimate
-            The estimator's result.
+            The estimator's result (its time is the sample's).
         """
-        self.publish(sample_frame(self.n_published, pressures, estimate))
+        self.publish(sample_frame(self.n_published, sample.pressures, estimate))
 
     def close(self):
         """Tell the pages the stream has ended, stop serving and free the port (idempotent)."""
@@ -253,7 +251,7 @@ class LiveView:
 
 
 def open_live_outputs(model, view=None, foxglove=None, body=None):
-    """The live outputs of ``lateralline track --view/--foxglove``, started (each an estimate sink: ``write``, ``close``).
+    """The live outputs of ``lateralline track --view/--foxglove``, started (each an estimate sink: ``write(sample, estimate)``, ``close()``).
 
     Parameters
     ----------
