@@ -84,6 +84,16 @@ def test_joint_fields_leave_the_pressure_channel_out(live_study):
     np.testing.assert_allclose(speed_field_of(joint, c), speed_field_of(model, c), rtol=1e-12)
 
 
+def test_a_body_that_cannot_be_made_leaves_the_outline_out(live_study):
+    """A model file whose scenario names a contour file that is gone: the page shows the grid's solid points only."""
+    from dataclasses import replace
+
+    model = live_study.model
+    sc = replace(model.scenario, body=replace(model.scenario.body, kind="contour", contour="/nonexistent/foil.dat"))
+    setup = view_setup(replace(model, scenario=sc, body=None))  # as read from a file: no body object
+    assert setup["outline_xy_m"] == [] and setup["n_sensors"] == 4
+
+
 def test_setup_carries_the_modes_as_float32(live_study):
     model = live_study.model
     setup = view_setup(model)
@@ -249,6 +259,16 @@ def test_the_page_draws_and_updates_in_chromium(live_study, live_model_file):
             assert track.finish() == 0
             page.wait_for_function("() => window.lateralline.ended", timeout=60_000)
             assert page.text_content("#status") == "ended"
+            # the page's reconstruction for a `speed` POD (one channel: |mean + modes c|), on made-up modes
+            rng = np.random.default_rng(3)
+            modes, mean, c = rng.normal(size=(50, 3)), rng.normal(size=50), rng.normal(size=3)
+            got = page.evaluate("""([modes, mean, c]) => {
+                const s = window.lateralline;
+                s.setup.field = {...s.setup.field, n_points: mean.length, n_modes: c.length, channels: 1};
+                s.modes = Float32Array.from(modes); s.mean = Float32Array.from(mean);
+                return Array.from(reconstruct(c));
+            }""", [modes.ravel().tolist(), mean.tolist(), c.tolist()])
+            np.testing.assert_allclose(got, np.abs(mean + modes @ c), rtol=1e-5, atol=1e-5)
             browser.close()
         assert not errors, errors
         origin = url.rstrip("/")
