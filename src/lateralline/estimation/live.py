@@ -231,7 +231,30 @@ class Estimator:
         self.parameters = model.make_parameters(self.filter)
         self.settings = getattr(model.scenario, "health", None) or HealthSection()  # stand-in models may have no health section
         self.health = SensorHealth(model.measurement, self.settings, model.layout.n_sensors)
+        self._prepare()
         self.reset()
+
+    def _prepare(self):
+        """The set-up the first update would otherwise do lazily, done now (the first sample costs what the others do).
+
+        One update of a zero reading runs on a copy of the filter (every lazy
+        table -- the mapping of the filter's nodes for the (alpha, Q)
+        summaries, the health tests' predictions and whiteners -- is built,
+        and the code paths are warm); the filter itself is untouched, and
+        :meth:`reset` afterwards empties the health windows.
+        """
+        import copy
+
+        real = self.filter
+        self.filter, self._t_prev = copy.deepcopy(real), None
+        try:
+            self.update(0.0, np.zeros(self.n_sensors))
+        finally:
+            self.filter = real
+            self._t_prev = None
+        prior = real.posterior_points()  # the tables keyed by the filter's own points
+        self.parameters.summarise(prior)
+        self.health.assess(0.0, np.zeros(self.n_sensors), prior.points, prior.weights)
 
     @property
     def n_sensors(self):
@@ -280,6 +303,7 @@ class Estimator:
         pressures : array_like, shape (N,)
             Gauge pressures of the N sensors [Pa], in the model's sensor
             order; NaN marks a missing reading (its pairs are dropped).
+            A calibrated model's tare (``model.calibration``) is subtracted.
         control : float, optional
             The known input of the filter's transition model over the
             interval since the previous sample: for ``filter.motion =
@@ -312,6 +336,9 @@ class Estimator:
             raise StreamError(f"sample time {t!r} s is not after the previous sample's {self._t_prev!r} s")
         readings = np.asarray(pressures, dtype=float).ravel()
         self.observe(readings)  # checks the number of readings
+        calibration = getattr(self.model, "calibration", None)
+        if calibration is not None:
+            readings = calibration.apply(readings)  # the tare of `lateralline calibrate`
         filt = self.filter
         tic_filter = time.perf_counter()
         gap = self._t_prev is not None and t - self._t_prev > self.settings.max_gap_s
