@@ -300,3 +300,20 @@ def test_value_less_options_get_their_default(args, expected):
     from lateralline.cli.live import with_optional_values
 
     assert with_optional_values(args) == expected
+
+
+def test_the_readings_shown_are_after_the_models_tare(live_study):
+    """A calibrated model (its ``calibration`` subtracts per-sensor offsets): the page shows the readings the estimator uses."""
+    offsets = np.array([101325.0, 101330.5, 101318.25, 101340.0])
+
+    class Tare:  # the interface of lateralline calibrate's stored calibration
+        def apply(self, p):
+            return np.asarray(p) - offsets
+
+    p = live_study.run.pressures[3]
+    with LiveView(live_study.model, port=0) as view:
+        view.model = SimpleNamespace(calibration=Tare())
+        inbox = view._connect()
+        view.write(SimpleNamespace(t=0.0, pressures=p + offsets), Estimator(live_study.model).update(0.0, p))
+        frame = json.loads(inbox.get_nowait().split(b"data: ")[1])
+    np.testing.assert_allclose(frame["pressures_pa"], p, rtol=0, atol=1e-9)

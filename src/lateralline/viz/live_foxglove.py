@@ -11,7 +11,8 @@ by default; open it in Foxglove with *Open connection -> Foxglove WebSocket
     plot), ``misfit``, ``coefficients``: a Plot panel plots
     ``/lateralline/estimate.alpha_deg`` and its band.
 ``/lateralline/pressures`` (JSON, schema :data:`PRESSURES_SCHEMA`)
-    ``t_s`` and ``pressures_pa`` (the N readings, null where missing).
+    ``t_s`` and ``pressures_pa`` (the N readings after the tare of
+    ``lateralline calibrate`` if the model has one, null where missing).
 ``/lateralline/field`` (``foxglove.Grid``)
     The reconstructed speed [m/s] as one float32 field ``speed`` on the
     field grid (NaN inside the body), in frame ``body`` [m], for the 3D panel.
@@ -34,7 +35,7 @@ import math
 import numpy as np
 
 from ..errors import ConfigError
-from .live_frames import sample_frame, speed_field_of, speed_image, view_setup
+from .live_frames import sample_frame, shown_pressures, speed_field_of, speed_image, view_setup
 
 __all__ = ["ESTIMATE_SCHEMA", "PRESSURES_SCHEMA", "FoxglovePublisher"]
 
@@ -172,11 +173,12 @@ class FoxglovePublisher:
         Parameters
         ----------
         sample : lateralline.io.stream.Sample
-            The input sample; its ``pressures`` (N,) [Pa] (NaN missing) are published.
+            The input sample; its ``pressures`` (N,) [Pa] (NaN missing) are published,
+            after the model's tare (:func:`~lateralline.viz.live_frames.shown_pressures`).
         estimate : Estimate
             The estimator's result (its time is the sample's).
         """
-        frame = sample_frame(self._index, sample.pressures, estimate)
+        frame = sample_frame(self._index, shown_pressures(self.model, sample.pressures), estimate)
         self._index += 1
         stamp = self._stamp(float(estimate.time))
         self._estimate.log(_rename(frame, estimate))

@@ -26,7 +26,8 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["VIRIDIS", "colour_map", "field_channels", "parse_address", "sample_frame", "speed_field_of", "speed_image", "view_setup"]
+__all__ = ["VIRIDIS", "colour_map", "field_channels", "parse_address", "sample_frame", "shown_pressures", "speed_field_of", "speed_image",
+           "view_setup"]
 
 #: matplotlib's viridis table (256 levels), RGB 0-255 as hexadecimal
 _VIRIDIS_HEX = (
@@ -259,6 +260,26 @@ def view_setup(model, body=None):
 def _finite(x):
     x = float(x)
     return x if math.isfinite(x) else None
+
+
+def shown_pressures(model, pressures):
+    """The readings as the estimator uses them: after the tare of ``lateralline calibrate`` when the model has one.
+
+    Parameters
+    ----------
+    model : OfflineModel
+        Its ``calibration`` (if it has one) is applied.
+    pressures : array_like, shape (N,)
+        The readings as they came in [Pa], NaN missing.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,)
+        [Pa]; the readings themselves for a model without calibration.
+    """
+    p = np.asarray(pressures, dtype=float).ravel()
+    calibration = getattr(model, "calibration", None)
+    return p if calibration is None else np.asarray(calibration.apply(p), dtype=float)
 
 
 def sample_frame(index, pressures, estimate):

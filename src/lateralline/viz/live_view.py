@@ -35,7 +35,7 @@ from importlib import resources
 from urllib.parse import urlsplit
 
 from ..errors import ConfigError
-from .live_frames import sample_frame, view_setup
+from .live_frames import sample_frame, shown_pressures, view_setup
 
 __all__ = ["BACKLOG", "HISTORY", "LiveView", "open_live_outputs"]
 
@@ -155,6 +155,7 @@ class LiveView:
     """
 
     def __init__(self, model, host="127.0.0.1", port=8850, body=None):
+        self.model = model
         self.setup_bytes = json.dumps(view_setup(model, body), separators=(",", ":")).encode()
         self.page = resources.files(__package__).joinpath("live_page.html").read_bytes()
         self._lock = threading.Lock()
@@ -221,11 +222,12 @@ class LiveView:
         Parameters
         ----------
         sample : lateralline.io.stream.Sample
-            The input sample; its ``pressures`` (N,) [Pa] (NaN missing) are shown.
+            The input sample; its ``pressures`` (N,) [Pa] (NaN missing) are shown,
+            after the model's tare (:func:`~lateralline.viz.live_frames.shown_pressures`).
         estimate : Estimate
             The estimator's result (its time is the sample's).
         """
-        self.publish(sample_frame(self.n_published, sample.pressures, estimate))
+        self.publish(sample_frame(self.n_published, shown_pressures(self.model, sample.pressures), estimate))
 
     def close(self):
         """Tell the pages the stream has ended, stop serving and free the port (idempotent)."""
