@@ -171,8 +171,10 @@ def test_a_page_that_falls_behind_loses_its_oldest_frames(live_study, monkeypatc
         inbox = view._connect()
         for i in range(10):
             view.publish({"i": i})
-        assert [json.loads(inbox.get_nowait().split(b"data: ")[1]) ["i"] for _ in range(3)] == [7, 8, 9]
+        assert [json.loads(inbox.get_nowait().split(b"data: ")[1])["i"] for _ in range(3)] == [7, 8, 9]
         assert view.n_published == 10
+        late = view._connect()  # a page that connects now: the most recent of the history that fits its backlog
+        assert [json.loads(late.get_nowait().split(b"data: ")[1])["i"] for _ in range(3)] == [7, 8, 9] and late.empty()
 
 
 def test_frames_turn_missing_readings_into_null(live_study):

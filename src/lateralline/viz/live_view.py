@@ -177,7 +177,7 @@ class LiveView:
     def _connect(self):
         inbox = queue.Queue(maxsize=BACKLOG)
         with self._lock:
-            for item in self._history:
+            for item in list(self._history)[-BACKLOG:]:
                 inbox.put_nowait(item)
             self._inboxes.append(inbox)
         return inbox
