@@ -13,7 +13,6 @@ Playwright for Python (``pip install playwright``; no browser download).
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np

@@ -119,7 +119,7 @@ def test_a_protocol_client_receives_the_estimates_and_the_field(live_study, live
     assert channels["/lateralline/field"]["schemaName"] == "foxglove.Grid" and channels["/lateralline/field"]["encoding"] == "protobuf"
     assert channels["/lateralline/field_image"]["schemaName"] == "foxglove.RawImage"
     # alpha and Q as track printed them, sample for sample
-    assert {t: len(m) for t, m in got.items()} == {t: 30 for t in TOPICS}
+    assert {t: len(m) for t, m in got.items()} == dict.fromkeys(TOPICS, 30)
     msgs = [json.loads(m) for m in got["/lateralline/estimate"]]
     np.testing.assert_array_equal([m["t_s"] for m in msgs], run.times[:30])
     np.testing.assert_allclose([m["alpha_deg"] for m in msgs], [r["alpha_deg"] for r in rows], rtol=0, atol=1e-12)

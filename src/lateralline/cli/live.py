@@ -105,10 +105,10 @@ def build(
 
 #: options of `track` whose value may be left out, and the value they take then
 OPTIONAL_VALUES = {"--view": "127.0.0.1:8850", "--foxglove": "127.0.0.1:8765"}
-ViewOpt = Annotated[Optional[str], typer.Option(
+ViewOpt = Annotated[str | None, typer.Option(
     "--view", metavar="[HOST:PORT]",
     help="Serve a live page of alpha, Q, health, readings and the flow field (alone: 127.0.0.1:8850; port 0: any free port).")]
-FoxgloveOpt = Annotated[Optional[str], typer.Option(
+FoxgloveOpt = Annotated[str | None, typer.Option(
     "--foxglove", metavar="[HOST:PORT]",
     help="Publish the same on the Foxglove WebSocket protocol (alone: 127.0.0.1:8765; needs the foxglove-sdk package).")]
 
