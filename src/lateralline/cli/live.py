@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import List, Optional
+from typing import Annotated, List, Optional
 
 import json
 
 import numpy as np
 import typer
+from typer.core import TyperCommand
 
 from ..errors import ConfigError, StreamError
 from ..io.files import atomic_write, check_output_file, write_text
@@ -124,7 +125,49 @@ def build(
 ON_ERROR = ("stop", "warn")
 
 
-@app.command()
+#: options of `track` whose value may be left out, and the value they take then
+OPTIONAL_VALUES = {"--view": "127.0.0.1:8850", "--foxglove": "127.0.0.1:8765"}
+ViewOpt = Annotated[str | None, typer.Option(
+    "--view", metavar="[HOST:PORT]",
+    help="Serve a live page of alpha, Q, health, readings and the flow field (alone: 127.0.0.1:8850; port 0: any free port).")]
+FoxgloveOpt = Annotated[str | None, typer.Option(
+    "--foxglove", metavar="[HOST:PORT]",
+    help="Publish the same on the Foxglove WebSocket protocol (alone: 127.0.0.1:8765; needs the foxglove-sdk package).")]
+
+
+def with_optional_values(args, defaults=OPTIONAL_VALUES):
+    """The arguments with each value-less option of ``defaults`` given its default (the end, or another option, follows it).
+
+    Parameters
+    ----------
+    args : list of str
+        Command-line arguments of one command.
+    defaults : dict of str to str
+        Option -> the value it takes when none follows it.
+
+    Returns
+    -------
+    list of str
+    """
+    out = []
+    for k, arg in enumerate(args):
+        if arg == "--":
+            return out + list(args[k:])
+        out.append(arg)
+        following = args[k + 1] if k + 1 < len(args) else None
+        if arg in defaults and (following is None or (following.startswith("-") and len(following) > 1)):
+            out.append(defaults[arg])
+    return out
+
+
+class _OptionalValueCommand(TyperCommand):
+    """A typer command whose options in :data:`OPTIONAL_VALUES` may be given without a value (typer has no such option)."""
+
+    def parse_args(self, ctx, args):
+        return super().parse_args(ctx, with_optional_values(list(args)))
+
+
+@app.command(cls=_OptionalValueCommand)
 @_friendly
 def track(
     model_file: Path = typer.Argument(..., metavar="MODEL", help="A model file written by `lateralline build`."),
@@ -134,6 +177,8 @@ def track(
     gyro_topic: Optional[str] = typer.Option(None, "--gyro-topic", metavar="TOPIC", help="Bags: a sensor_msgs/Imu topic; its angular_velocity.z is the gyro rate."),
     on_error: str = typer.Option("stop", "--on-error", metavar="stop|warn", help="A bad line or message: 'stop' the stream (exit 2), or 'warn' on stderr, skip it and go on."),
     scenario: Optional[str] = typer.Option(None, "--scenario", metavar="SCENARIO", help="Refuse the model unless it was built from this scenario."),
+    view: ViewOpt = None,
+    foxglove: FoxgloveOpt = None,
     force: ForceOpt = False,
 ):
     """Live estimation: one JSON line per pressure sample (time, POD coefficients, alpha and Q with credible intervals, health).
@@ -141,6 +186,8 @@ def track(
     Input (--input URL, docs/live.md): a FILE or '-' (standard input); serial:DEVICE?baud=B (a serial port, pyserial URLs such as serial:loop:// too); udp://HOST:PORT (one CSV line per datagram); these carry CSV lines 't, p1, ..., pN' with the time in seconds and the N sensors' gauge pressures [Pa] in the order of the scenario's sensors, optionally a last column omega, the gyro's turn rate [rad/s]; read as UTF-8 bytes (a UTF-8 byte-order mark is dropped). Empty fields and NaN are missing readings (that sensor's pairs are left out); fields may be quoted; blank lines and lines starting with '#' are skipped; the first other line is a header if one of its fields is not a number (the only header allowed); a line with the wrong number of fields, a field that is not a number, bytes that are not UTF-8, a bad gyro rate, or a time that is not finite, not after the previous one or beyond 1e11 s (use seconds, not nanoseconds) is a bad line: with --on-error stop (the default) the stream stops with an error naming the line (exit 2), with --on-error warn it is reported on stderr and skipped. Serial and UDP streams end on Ctrl-C or SIGTERM, or after ?idle=S seconds without data. A ROS 1 bag (.bag), a ROS 2 bag (its directory) or an MCAP file (.mcap): --topic one std_msgs/Float64MultiArray topic, or one sensor_msgs/FluidPressure topic per sensor; the header stamp is the sample time; --gyro-topic a sensor_msgs/Imu topic. A time gap longer than health.max_gap_s resets the filter to its prior. An input without samples is an error. Calibration offsets stored by `lateralline calibrate` are subtracted from the readings.
 
     Output, one JSON object per sample: t_s, coefficients (MAP), coefficients_mean, alpha_deg and speed_m_s (the mapping of the MAP), alpha_median_deg, alpha_interval_deg, speed_median_m_s, speed_interval_m_s (credible intervals at the scenario's mapping.credibility), credibility, health ("ok"; "missing:<sensor numbers>"; "inconsistent": the readings disagree beyond noise but no single sensor can be blamed; "fault:<sensor numbers>": sensors found stuck, inconsistent with the others over health.window_s, or spiking, and left out of the update; "outside-envelope": MAP on the edge of the filter grid or readings no flow of the model explains; "reset:gap": the filter restarted after a time gap; "no-data": fewer than two readings), faults (sensor number -> "stuck", "inconsistent" or "spike"), misfit (chi-square of the best grid node) and dof, latency_ms, and gyro_rad_s when the stream has a gyro. Each line is flushed at once. With --output FILE the lines grow in FILE.partial (tail -F it) and, when the stream ends (normally, interrupted or stopped by a bad line), FILE.partial is renamed to FILE: FILE is the previous output or the complete new one, and every estimate made before a stop is kept; FILE.mcap holds ROS 2 messages instead (docs/live.md). FILE may not be an input and must be an earlier track output unless --force. At the end of the stream the per-sample latency (median, 95th percentile, max) is printed on stderr.
+
+    Live views (their addresses are printed on stderr; they listen on 127.0.0.1, this computer only, unless given another host, and stop when track ends): --view serves a page for a browser that plots alpha and Q with their credible bands, the health flag, the readings and the flow speed around the body, updated with every sample; --foxglove publishes the same on the Foxglove WebSocket protocol (topics /lateralline/estimate, /lateralline/pressures, /lateralline/field, /lateralline/field_image, /lateralline/body).
     """
     from ..estimation import Estimator
     from ..io.model_file import load_model
@@ -165,14 +212,30 @@ def track(
     if local and not is_bag(input_) and not topics and Path(input_).is_dir():
         raise ConfigError(f"--input {input_!r} is a directory (a ROS 2 bag directory holds metadata.yaml)")
     described, items = open_stream(input_, est.n_sensors, topics, gyro_topic)
-    if output is None:
-        sink = JsonLinesSink(stream=sys.stdout)
-    elif output.suffix.lower() == ".mcap":
-        from ..io.bags import McapSink
+    live = []
+    if view is not None or foxglove is not None:  # before the output opens: a bad address leaves nothing behind
+        from ..viz.live_view import open_live_outputs
 
-        sink = McapSink(output, est.model)
-    else:
-        sink = JsonLinesSink(output)
+        live = open_live_outputs(est.model, view, foxglove)
+        for out in live:
+            typer.echo(f"track: {'live view' if out.url.startswith('http') else 'Foxglove WebSocket'} at {out.url}", err=True)
+    try:
+        if output is None:
+            sink = JsonLinesSink(stream=sys.stdout)
+        elif output.suffix.lower() == ".mcap":
+            from ..io.bags import McapSink
+
+            sink = McapSink(output, est.model)
+        else:
+            sink = JsonLinesSink(output)
+    except BaseException:
+        for out in live:
+            out.close()
+        raise
+    if live:
+        from ..io.sinks import Sinks
+
+        sink = Sinks([sink, *live])  # the live views are estimate sinks too
     _run_stream(est, items, sink, on_error, described, output)
 
 
