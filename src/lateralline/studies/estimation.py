@@ -197,7 +197,8 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
         "speed_est_frames": np.empty((frames.size, model.snapshots.n_points)),
     }
     recorded = truth
-    at = (lambda t: {"t": t}) if getattr(recorded, "time_dependent", False) else (lambda t: {})  # an unsteady truth wants the time
+    # an unsteady panel truth wants the time; a recorded run is sampled by time through its ``at``
+    at = (lambda t: {"t": t}) if getattr(recorded, "time_dependent", False) and not hasattr(recorded, "at") else (lambda t: {})
     for k, (t, a) in enumerate(zip(times, alpha)):
         truth = recorded.at(t) if hasattr(recorded, "at") else recorded  # a recorded unsteady run is sampled by time
         p = model.noise.sample(truth.sensor_pressure(speed, a, density, **at(t)), rng)
