@@ -25,6 +25,7 @@ from .io.readers import read_library
 from .pod import POD
 from .scenario import Scenario, read_scenario
 from .sensors import NoiseModel, PressureDifferences, SensorLayout
+from .sensors.unsteady import build_tap_model
 from .version import __version__
 
 __all__ = [
@@ -471,13 +472,14 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
     mapping = build_mapping(sc, pod, snaps, progress=progress)
     a_edges, q_edges = parameter_bins(sc)
     noise = build_noise(sc, layout.n_sensors)
+    taps = build_tap_model(sc, body, layout.z) if sc.filter.model == "unsteady" else None
     return OfflineModel(
         scenario=sc, layout=layout, measurement=build_measurement(sc, pod, layout, noise), noise=noise, **filter_grid(sc, pod),
         mapping=mapping,
         alpha_edges=a_edges, speed_edges=q_edges, credibility=sc.mapping.credibility,
         field_x=snaps.x, field_y=snaps.y, field_mask=snaps.mask, field_modes=pod.modes_[:, :o], field_mean=pod.mean_,
         singular_values=pod.singular_values_, library_coefficients=pod.coefficients_[:, :o],
-        library_alpha=snaps.alpha, library_speed=snaps.speed, circulation=circulation_of(sc, body),
+        library_alpha=snaps.alpha, library_speed=snaps.speed, circulation=circulation_of(sc, body), unsteady=taps,
         body=body, snapshots=snaps, pod=pod,
         version=__version__, created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
     )

@@ -53,7 +53,7 @@ timestamps) is refused with a :class:`~lateralline.errors.StreamError`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -228,6 +228,8 @@ class Estimator:
         self.model = model
         self.source = source
         self.filter = model.make_filter()
+        # the filter's own measurement model: an unsteady one keeps the gyro's input state (lateralline.sensors.unsteady)
+        self.measurement = getattr(self.filter, "model", None) or model.measurement
         self.parameters = model.make_parameters(self.filter)
         self.settings = getattr(model.scenario, "health", None) or HealthSection()  # stand-in models may have no health section
         self.health = SensorHealth(model.measurement, self.settings, model.layout.n_sensors)
@@ -241,6 +243,7 @@ class Estimator:
         """Forget all samples: uniform prior, no previous time, empty health windows."""
         self.filter.reset()
         self.health.reset()
+        getattr(self.measurement, "reset", lambda: None)()
         self._t_prev = None
 
     def observe(self, pressures):
@@ -268,7 +271,7 @@ class Estimator:
                 f"{self.source} (scenario {self.model.scenario.name!r}) has {self.n_sensors} sensors, "
                 f"got {p.size} pressures: is it the model of this robot?"
             )
-        return self.model.measurement.observe(p)
+        return self.measurement.observe(p)
 
     def update(self, t, pressures, control=None) -> Estimate:
         """Assimilate one sample.
@@ -285,7 +288,10 @@ class Estimator:
             interval since the previous sample: for ``filter.motion =
             "rotation"`` the robot's mean turn rate, the rate of change of
             the angle of attack it causes [rad/s] (an integrated gyro, or the
-            commanded rotation); ignored by the random walk.
+            commanded rotation); ignored by the random walk.  With
+            ``filter.model = "unsteady"`` it is also the body rate of the
+            unsteady measurement model (its motion pressure and wake lag
+            states); None there means a robot that does not turn.
 
         Returns
         -------
@@ -315,20 +321,29 @@ class Estimator:
         filt = self.filter
         tic_filter = time.perf_counter()
         gap = self._t_prev is not None and t - self._t_prev > self.settings.max_gap_s
+        advance = getattr(self.measurement, "advance", None)  # an unsteady model's body rate and wake lag states
         if gap:
             filt.reset()
             self.health.reset()
+            getattr(self.measurement, "reset", lambda: None)()
         elif self._t_prev is not None:
             filt.predict(t - self._t_prev, control)
+            if advance is not None:
+                advance(t - self._t_prev, control)
         self._t_prev = t
         prior = filt.posterior_points()  # after the prediction: the prior of this sample
-        verdict = self.health.assess(t, readings, prior.points, prior.weights)
+        motion = getattr(self.measurement, "offset_", 0.0)  # the body-motion pressure an unsteady model predicts [Pa]
+        verdict = self.health.assess(t, readings - motion, prior.points, prior.weights)
         used = readings.copy()
         used[list(verdict.exclude)] = np.nan
         est = filt.update(self.observe(used))
         filter_seconds = time.perf_counter() - tic_filter
         summary = self.parameters.summarise(filt.posterior_points())
         alpha, speed = self.model.mapping.predict(est.map)
+        shift = getattr(self.measurement, "alpha_shift_", 0.0)  # an unsteady model's state is the effective flow's
+        if shift:
+            alpha = alpha - shift
+            summary = replace(summary, alpha_median=summary.alpha_median - shift, alpha_interval=summary.alpha_interval - shift)
         missing = tuple(int(i) for i in np.flatnonzero(~np.isfinite(readings)))
         misfit, dof, on_edge = est.misfit, est.dof, est.on_boundary
         if dof == 0:

@@ -17,6 +17,7 @@ from ..pod import POD
 from ..scenario import Scenario
 from ..errors import ConfigError
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
+from ..sensors.unsteady import UnsteadyPressureDifferences
 from .dynamics import KnownRotation
 from .health import residuals_of
 from .parameters import ParameterPosterior
@@ -82,6 +83,9 @@ class OfflineModel:
     dynamics : LinearDynamics or None
         Coefficient dynamics fitted from time-resolved data, the transition
         of ``filter.motion = "linear"`` (None otherwise).
+    unsteady : UnsteadyTapModel or None
+        The identified unsteady tap model of ``filter.model = "unsteady"``
+        (:func:`lateralline.sensors.unsteady.build_tap_model`; None otherwise).
     body : Body or None
         The robot body (None when read from a file).
     snapshots : SnapshotSet or None
@@ -117,6 +121,7 @@ class OfflineModel:
     library_speed: np.ndarray
     circulation: float = 0.0
     dynamics: object | None = None
+    unsteady: object | None = None
     body: Body | None = None
     snapshots: SnapshotSet | None = None
     pod: POD | None = None
@@ -182,9 +187,23 @@ class OfflineModel:
         Filter
             The dense :class:`~lateralline.estimation.GridBayesFilter` over
             the stored grid by default, with its prior (uniform over the
-            stored bounds).
+            stored bounds).  With ``filter.model = "unsteady"`` its
+            measurement model is a fresh
+            :class:`~lateralline.sensors.unsteady.UnsteadyPressureDifferences`
+            (it keeps the body rate's input state).
+
+        Raises
+        ------
+        ConfigError
+            For ``filter.model = "unsteady"`` without an identified tap model.
         """
-        return make_filter(self.scenario.filter.kind, self.measurement, self.filter_lower, self.filter_upper, self.filter_points,
+        measurement = self.measurement
+        if self.scenario.filter.model == "unsteady":
+            if self.unsteady is None:
+                raise ConfigError("filter.model = 'unsteady' needs the unsteady tap model identified by build_model "
+                                  "(a model file does not keep it yet): rebuild the model from the scenario")
+            measurement = UnsteadyPressureDifferences(self.measurement, self.unsteady)
+        return make_filter(self.scenario.filter.kind, measurement, self.filter_lower, self.filter_upper, self.filter_points,
                            self.make_transition(), self.scenario.filter, self.branch, residuals_of(self.scenario.health))
 
     def make_parameters(self, filt=None):

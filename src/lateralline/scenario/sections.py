@@ -112,6 +112,8 @@ class FilterSection:
     particles: int = 2000  #: particle filter: number of particles
     roughening: float = 0.2  #: particle filter: jitter after resampling, K in sd = K E N^(-1/O) (E: particle spread per coefficient)
     seed: int = 0  #: seeds the particle filter
+    model: str = "quasi_steady"  #: measurement model: "quasi_steady" (the thesis' Bernoulli) or "unsteady" (body-rate input, added mass and Wagner lag states, identified from unsteady panel runs of unsteady_training; the rate is `control`, the gyro)
+    unsteady_training: list = dc_field(default_factory=lambda: [[3.0, 0.07], [7.0, 0.14], [3.0, 0.28], [7.0, 0.55]])  #: filter.model = "unsteady": training pitch motions [amplitude deg, frequency Hz] about truth.pivot_fraction at motion.speed_m_s
 
 
 @dataclass(frozen=True)
@@ -322,6 +324,7 @@ LIST_ELEMENTS = {
     ("sensors", "coordinates_m"): "pair",
     ("sensors", "arc_fractions"): "number",
     ("filter", "diffusion"): "number",
+    ("filter", "unsteady_training"): "pair",
     ("placement", "weights"): "number",
 }
 
@@ -334,6 +337,7 @@ CHOICES = {
     ("filter", "likelihood"): ("correlated", "independent"),
     ("filter", "kind"): ("grid", "moving_grid", "particle", "ukf", "ekf", "kalman"),
     ("filter", "motion"): ("random_walk", "rotation", "linear"),
+    ("filter", "model"): ("quasi_steady", "unsteady"),
     ("mapping", "kind"): ("mlp", "interpolation"),
     ("truth", "reference"): ("potential", "none"),
     ("truth", "kind"): ("steady", "unsteady_panel"),

@@ -134,7 +134,7 @@ def check_run(speed, duration, sample_rate=None):
 
 
 def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, speed, duration, sample_rate,
-                        rng: np.random.Generator, progress=None, field_times=FIELD_TIMES_S, truth=None):
+                        rng: np.random.Generator, progress=None, field_times=FIELD_TIMES_S, truth=None, history=0.0):
     """Run the chapter-4 estimation study on an offline model.
 
     Parameters
@@ -165,6 +165,11 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
         sensors (and ``pressure_field`` for a joint POD); a truth with
         ``at(t)`` (a recorded unsteady run) is asked at each sample time.
         Default: the closed-form flow past ``model.body``.
+    history : float
+        The robot has been rotating along ``rotation`` for this long before
+        t = 0 [s] (a recorded run's window starts after its start-up): an
+        unsteady measurement model (``filter.model = "unsteady"``) is
+        advanced over that rate history first, as its gyro would have been.
 
     Returns
     -------
@@ -184,6 +189,11 @@ def simulate_estimation(model: OfflineModel, rotation: SinusoidalRotation, *, sp
     truth = make_truth(model) if truth is None else truth
     joint = pod.formulation == "joint"
     estimator = Estimator(model)
+    advance = getattr(estimator.measurement, "advance", None)
+    if advance is not None and history > 0:  # the gyro's record before the study's window (from rest at -history)
+        past = rotation.alpha(np.arange(-int(round(history * sample_rate)), 1) / sample_rate)
+        for da in np.diff(past):
+            advance(1.0 / sample_rate, da * sample_rate)
     t_n = times.size
     frames = np.unique([int(np.argmin(np.abs(times - t))) for t in field_times if t <= times[-1] + 1e-9])
     n_bins = model.alpha_edges.size - 1

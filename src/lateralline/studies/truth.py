@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bodies import Body, from_conformal, make_body, panel_body
-from ..bodies.panel import PanelBody
+from ..bodies import Body, make_body
 from ..errors import ConfigError, GeometryError
 from ..flow import SinusoidalRotation, SnapshotSet, TrueFlow, UnsteadyTruth, ViscousTruth, wall_projection
 from ..flow.recorded import RecordedTruth
 from ..io.viscous import library_path, read_truth_library
 from ..scenario import Scenario
+from ..sensors.unsteady import robot_panels
 
 __all__ = ["SENSOR_WALL_TOLERANCE", "truth_library", "check_on_wall", "make_truth", "viscous_truth", "unsteady_truth",
            "urans_truth", "recorded_truth"]
@@ -207,12 +207,9 @@ def unsteady_truth(model):
     sc = model.scenario
     if model.pod.formulation == "joint":
         raise ConfigError("truth.kind = 'unsteady_panel' has no field pressure: use pod.formulation = 'components' or 'speed'")
-    body = model.body if isinstance(model.body, PanelBody) else panel_body(from_conformal(model.body), n_panels=sc.truth.panels)
+    body, pivot = robot_panels(model.body, sc)
     m = sc.motion
     times = np.arange(int(np.floor(m.duration_s * m.sample_rate_hz + 1e-9)) + 1) / m.sample_rate_hz
-    x = body.nodes.real
-    head = body.nodes[int(np.argmin(x))]
-    pivot = complex(x.min() + sc.truth.pivot_fraction * np.ptp(x), head.imag)
     rotation = SinusoidalRotation(np.radians(m.amplitude_deg), m.frequency_hz, np.radians(m.offset_deg))
     return UnsteadyTruth(body, rotation, m.speed_m_s, times, body.angles_from_coordinates(model.layout.z),
                          model.snapshots.points(), pivot=pivot, steps_per_sample=sc.truth.steps_per_sample,
