@@ -150,12 +150,36 @@ class UnsteadyTapModel:
     fit_rms: float = float("nan")
 
     def angle_features(self, omega, lag):
-        """``(c Omega / Q, x_1, x_2)`` [rad], shape (..., 3), of rates (...) [rad/s] and lag states (..., 2) [rad]."""
+        """The features of the effective-angle shift.
+
+        Parameters
+        ----------
+        omega : float or numpy.ndarray, shape (...)
+            Body rate [rad/s].
+        lag : numpy.ndarray, shape (..., 2)
+            Lag states [rad].
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 3)
+            ``(c Omega / Q, x_1, x_2)`` [rad].
+        """
         lag = np.asarray(lag, dtype=float)
         return np.stack([self.chord * np.asarray(omega, dtype=float) / self.speed, lag[..., 0], lag[..., 1]], axis=-1)
 
     def motion_features(self, omega, omega_dot):
-        """``(rho c Q Omega, rho c^2 dOmega/dt)`` [Pa], shape (..., 2), of rates [rad/s] and their derivatives [rad/s^2]."""
+        """The features of the motion pressures.
+
+        Parameters
+        ----------
+        omega, omega_dot : float or numpy.ndarray, shape (...)
+            Body rate [rad/s] and its derivative [rad/s^2].
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 2)
+            ``(rho c Q Omega, rho c^2 dOmega/dt)`` [Pa].
+        """
         rho, c = self.density, self.chord
         return np.stack([rho * c * self.speed * np.asarray(omega, dtype=float),
                          rho * c * c * np.asarray(omega_dot, dtype=float)], axis=-1)

@@ -31,7 +31,19 @@ ESTIMATORS = {"quasi-steady": "quasi_steady", "unsteady": "unsteady"}
 
 
 def reduced_frequency(sc: Scenario, chord):
-    """``k = pi f c / Q`` of the scenario's motion for a chord ``c`` [m] (dimensionless)."""
+    """The reduced frequency ``k = pi f c / Q`` of the scenario's motion.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its motion's frequency [Hz] and speed [m/s].
+    chord : float
+        c [m].
+
+    Returns
+    -------
+    float
+    """
     return np.pi * sc.motion.frequency_hz * chord / sc.motion.speed_m_s
 
 
@@ -108,6 +120,8 @@ class SensorsOnly:
     truth : UnsteadyTruth or RecordedTruth
     n_points : int
         Field points P.
+    t : float, optional
+        The sample time [s] of this instant (:meth:`at`).
     """
 
     def __init__(self, truth, n_points, t=None):
@@ -118,13 +132,41 @@ class SensorsOnly:
         return SensorsOnly(self.truth, self.n, float(t))
 
     def sensor_pressure(self, speed, alpha, density):
-        """The wrapped truth's sensor pressures at this instant [Pa], shape (N,)."""
+        """The wrapped truth's sensor pressures at this instant.
+
+        Parameters
+        ----------
+        speed : float
+            Q [m/s].
+        alpha : float
+            [rad]
+        density : float
+            [kg/m^3]
+
+        Returns
+        -------
+        numpy.ndarray, shape (N,)
+            [Pa]
+        """
         if hasattr(self.truth, "at"):
             return self.truth.at(self.t).sensor_pressure(speed, alpha, density)
         return self.truth.sensor_pressure(speed, alpha, density, t=self.t)
 
     def field(self, speed, alpha):
-        """A uniform unit stream at the P field points (u, v), shape (P,) each [m/s]."""
+        """A uniform unit stream at the P field points (not the truth's field).
+
+        Parameters
+        ----------
+        speed : float
+            Q [m/s] (unused).
+        alpha : float
+            [rad] (unused).
+
+        Returns
+        -------
+        u, v : numpy.ndarray, shape (P,)
+            [m/s]
+        """
         return np.ones(self.n), np.zeros(self.n)
 
 
