@@ -75,7 +75,7 @@ def figure(runs):
     import matplotlib.pyplot as plt
 
     keys = sorted({k for k, _ in runs}, key=lambda s: (s.startswith("URANS"), s))
-    fig, axs = plt.subplots(len(keys), 1, figsize=(9, 2.2 * len(keys)), sharex=False)
+    fig, axs = plt.subplots(len(keys), 1, figsize=(9, 2.3 * len(keys)), layout="constrained")
     for ax, key in zip(np.atleast_1d(axs), keys):
         r = runs[(key, "unsteady")]
         ax.plot(r.times, np.degrees(r.alpha_true), "k-", lw=1.5, label="α (truth)")
