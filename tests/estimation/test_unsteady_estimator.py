@@ -1,6 +1,6 @@
 """filter.model = "unsteady" in the filters: exact quasi-steady limit, refusals, and the gap closed on a held-out truth.
 
-The held-out truth is the unsteady panel method on a motion (+-5 deg at 0.3 Hz, k = 0.6) whose frequency and
+The held-out truth is the unsteady panel method on a motion (+-5 deg at 0.3 Hz, k = 0.6; training +-3 deg at 0.6 Hz and +-7 deg at 0.25 Hz) whose frequency and
 amplitude are in neither training motion; the reference for the quasi-steady limit is the quasi-steady filter.
 """
 
@@ -57,15 +57,15 @@ def test_refusals_are_one_line(model):
 
 def test_the_unsteady_estimator_closes_the_gap_on_a_held_out_motion(model):
     sc = model.scenario
-    base = replace(model, scenario=replace(sc, filter=replace(sc.filter, unsteady_training=[[3.0, 0.5], [7.0, 0.15]])))
+    base = replace(model, scenario=replace(sc, filter=replace(sc.filter, unsteady_training=[[3.0, 0.6], [7.0, 0.25]])))
     models = estimator_pair(base)
-    motion = replace(sc.motion, amplitude_deg=5.0, frequency_hz=0.3, duration_s=1.0 + 2.0 / 0.3)
+    motion = replace(sc.motion, amplitude_deg=5.0, frequency_hz=0.3, duration_s=1.0 + 1.0 / 0.3)
     cases = {k: replace(m, scenario=replace(m.scenario, motion=motion, truth=replace(m.scenario.truth, kind="unsteady_panel")))
              for k, m in models.items()}
     truth = make_truth(cases["unsteady"])
     qs, un = (run_case(cases[k], truth, seeds=[0]) for k in ("quasi-steady", "unsteady"))
-    # measured: quasi-steady 1.70 deg RMS, amplitude 0.686, lag +23.7 deg; unsteady 0.32 deg, 1.049, +2.3 deg
+    # measured: quasi-steady 1.76 deg RMS, amplitude 0.654, lag +24.1 deg; unsteady 0.32 deg, 0.992, +0.4 deg
     assert qs["phase_lag_deg"][0] > 15.0 and qs["alpha_rmse_deg"][0] > 1.2
-    assert abs(un["phase_lag_deg"][0]) < 4.0
-    assert un["alpha_rmse_deg"][0] < 0.35 * qs["alpha_rmse_deg"][0]
-    assert 0.9 < un["amplitude_ratio"][0] < 1.1
+    assert abs(un["phase_lag_deg"][0]) < 3.0
+    assert un["alpha_rmse_deg"][0] < 0.25 * qs["alpha_rmse_deg"][0]
+    assert 0.95 < un["amplitude_ratio"][0] < 1.05
