@@ -23,6 +23,7 @@ from ..io.viscous import library_path, read_truth_library
 from ..pod import POD
 from ..scenario import Scenario, filter_kind, read_scenario
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
+from ..sensors.unsteady import build_tap_model
 from ..version import __version__
 
 __all__ = ["OfflineModel", "load_scenario", "resolve_scenario", "build_model", "build_reduced_model", "with_layout", "circulation_of",
@@ -243,9 +244,8 @@ def build_noise(sc: Scenario, n_sensors) -> NoiseModel:
     Parameters
     ----------
     sc : Scenario
-        Uses ``sensors.noise_pa`` [Pa], or else ``sensors.noise_fraction``
-        of ``rho Q^2 / 2`` with ``Q = motion.speed_m_s`` [m/s] and
-        ``rho = fluid.density_kg_m3`` [kg/m^3].
+        Uses ``sensors.noise_pa`` [Pa], or else ``sensors.noise_fraction`` of ``rho Q^2 / 2`` with
+        ``Q = motion.speed_m_s`` [m/s] and ``rho = fluid.density_kg_m3`` [kg/m^3].
     n_sensors : int
         Number of sensors N.
 
@@ -257,8 +257,7 @@ def build_noise(sc: Scenario, n_sensors) -> NoiseModel:
     Raises
     ------
     ConfigError
-        If the fraction or the speed is not positive (a negative ``noise_pa``
-        is refused when the scenario is read).
+        If the fraction or the speed is not positive (a negative ``noise_pa`` is refused when the scenario is read).
     """
     if sc.sensors.noise_pa > 0:
         return NoiseModel.absolute(sc.sensors.noise_pa, n_sensors)
@@ -289,8 +288,7 @@ def build_measurement(sc: Scenario, pod: POD, layout: SensorLayout, noise: Noise
 def filter_grid(sc: Scenario, pod: POD):
     """The grid filter's domain and random walk over the first ``pod.n_modes`` coefficients, bounds from the library.
 
-    The grid spans the range of the training coefficients, widened on each
-    side by ``filter.margin`` times that range.
+    The grid spans the range of the training coefficients, widened on each side by ``filter.margin`` times that range.
 
     Parameters
     ----------
@@ -303,10 +301,9 @@ def filter_grid(sc: Scenario, pod: POD):
     Returns
     -------
     dict
-        ``filter_lower``, ``filter_upper`` (O,), ``filter_points`` (O,) of
-        int, ``filter_diffusion`` (O,): the standard deviation per sqrt(s) of
-        the :class:`~lateralline.estimation.RandomWalk`, ``filter.diffusion``
-        times each coefficient's grid range.
+        ``filter_lower``, ``filter_upper`` (O,), ``filter_points`` (O,) of int, ``filter_diffusion`` (O,): the
+        standard deviation per sqrt(s) of the :class:`~lateralline.estimation.RandomWalk`, ``filter.diffusion`` times
+        each coefficient's grid range.
 
     Raises
     ------
@@ -491,12 +488,13 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
     mapping = build_mapping(sc, pod, snaps, progress=progress)
     a_edges, q_edges = parameter_bins(sc)
     noise = build_noise(sc, layout.n_sensors)
+    taps = build_tap_model(sc, body, layout.z) if sc.filter.model == "unsteady" else None
     return OfflineModel(
         scenario=sc, layout=layout, measurement=build_measurement(sc, pod, layout, noise), noise=noise, **filter_grid(sc, pod), mapping=mapping,
         alpha_edges=a_edges, speed_edges=q_edges, credibility=sc.mapping.credibility,
         field_x=snaps.x, field_y=snaps.y, field_mask=snaps.mask, field_modes=pod.modes_[:, :o], field_mean=pod.mean_,
         singular_values=pod.singular_values_, library_coefficients=pod.coefficients_[:, :o],
-        library_alpha=snaps.alpha, library_speed=snaps.speed, circulation=circulation_of(sc, body),
+        library_alpha=snaps.alpha, library_speed=snaps.speed, circulation=circulation_of(sc, body), unsteady=taps,
         body=body, snapshots=snaps, pod=pod,
         version=__version__, created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
     )
