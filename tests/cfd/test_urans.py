@@ -151,4 +151,4 @@ def test_cli_runs_the_scenarios_motion_and_writes_a_readable_file(tmp_path):
     # the stagnation point near the nose: the largest wall pressure is close to 0.5 rho Q^2
     assert np.max(run.wall_p[-1]) == pytest.approx(0.5 * 1000.0 * 0.3**2, rel=0.1)
     bad = subprocess.run([*args[:-2], "--turbulence", "kEpsilon"], capture_output=True, text=True, timeout=600)
-    assert bad.returncode == 2 and "kEpsilon" in bad.stderr and len([ln for ln in bad.stderr.splitlines() if ln.startswith("error")]) == 1
+    assert bad.returncode == 3 and "kEpsilon" in bad.stderr and len([ln for ln in bad.stderr.splitlines() if ln.startswith("error")]) == 1

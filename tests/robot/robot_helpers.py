@@ -46,8 +46,8 @@ def jsonl(path):
 
 
 def one_line_error(res, pattern):
-    """Exit 2, one line on stderr, matching ``pattern``, no traceback."""
-    assert res.exit_code == 2, (res.exit_code, res.output)
+    """Exit 3 (bad input), one line on stderr, matching ``pattern``, no traceback."""
+    assert res.exit_code == 3, (res.exit_code, res.output)  # bad input or data (lateralline.cli.app.EXIT_CODES)
     text = res.stderr.strip().splitlines()
     assert len(text) == 1 and "Traceback" not in res.output, res.output
     assert re.search(pattern, text[0]), text[0]

@@ -153,6 +153,6 @@ def test_without_the_sdk_the_option_is_refused_in_one_line(live_model_file, monk
     monkeypatch.setitem(sys.modules, "foxglove", None)  # as if foxglove-sdk were not installed
     out = tmp_path / "est.jsonl"
     res = runner.invoke(app, ["track", str(live_model_file), "--foxglove", "--output", str(out)], input="0,1,2,3,4\n")
-    assert res.exit_code == 2 and res.stderr.count("\n") == 1, res.output
+    assert res.exit_code == 3 and res.stderr.count("\n") == 1, res.output
     assert "--foxglove needs the foxglove-sdk package: pip install 'lateralline[robot]'" in res.stderr
     assert not out.exists()

@@ -191,7 +191,7 @@ def test_bad_view_address_is_one_line_and_nothing_written(live_model_file, tmp_p
     out = tmp_path / "est.jsonl"
     out.write_text('{"t_s": 0}\n')
     res = runner.invoke(app, ["track", str(live_model_file), "--view", "127.0.0.1:70000", "--output", str(out)], input="0,1,2,3,4\n")
-    assert res.exit_code == 2 and res.stderr.count("\n") == 1, res.output
+    assert res.exit_code == 3 and res.stderr.count("\n") == 1, res.output
     assert "--view '127.0.0.1:70000': the port must be an integer from 0 to 65535" in res.stderr
     assert out.read_text() == '{"t_s": 0}\n'
 
@@ -202,7 +202,7 @@ def test_a_port_in_use_is_one_line(live_model_file):
         s.listen()
         port = s.getsockname()[1]
         res = runner.invoke(app, ["track", str(live_model_file), "--view", f"127.0.0.1:{port}"], input="0,1,2,3,4\n")
-    assert res.exit_code == 2 and res.stderr.count("\n") == 1, res.output
+    assert res.exit_code == 3 and res.stderr.count("\n") == 1, res.output
     assert f"the live view cannot listen on 127.0.0.1:{port}: Address already in use" in res.stderr
 
 
@@ -285,7 +285,7 @@ def test_the_page_draws_and_updates_in_chromium(live_study, live_model_file):
 def test_the_options_take_their_default_address_when_given_alone(live_model_file, args, option):
     """``--view`` followed by another option is the default address, not a value (the error names the other option)."""
     res = runner.invoke(app, ["track", str(live_model_file), *args], input="0,1,2,3,4\n")
-    assert res.exit_code == 2 and res.stderr.count("\n") == 1, res.output
+    assert res.exit_code == 3 and res.stderr.count("\n") == 1, res.output
     assert res.stderr.startswith(f"error: {option} '127.0.0.1:70000': the port"), res.stderr
 
 
