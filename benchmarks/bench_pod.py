@@ -38,9 +38,9 @@ import numpy as np
 import pytest
 from scipy.linalg import subspace_angles
 
+from lateralline.bodies import make_body
 from lateralline.flow import FieldGrid, generate_library
 from lateralline.io.files import atomic_write
-from lateralline.bodies import make_body
 from lateralline.offline import build_grid, build_layout, build_library, load_scenario
 from lateralline.pod import decompose
 

@@ -35,10 +35,10 @@ from lateralline.cfd.case import Flow, TransientLaminar, vortex_perturbation
 from lateralline.cfd.geometry import circle_outline
 from lateralline.cfd.mesh import Resolution, gmsh_mesh
 from lateralline.cfd.read import PointInterpolator, read_fields, read_probes
-from lateralline.io.openfoam import time_directories
 from lateralline.cfd.run import require_openfoam
-from lateralline.io.files import write_json, write_npz
 from lateralline.cfd.solve import solve_transient
+from lateralline.io.files import write_json, write_npz
+from lateralline.io.openfoam import time_directories
 
 ROOT = Path(__file__).resolve().parent.parent
 DNS = ROOT.parent.parent / "shared" / "data" / "cylinder-re100-nek5000" / "cyl_re100_nek_pod.npz"

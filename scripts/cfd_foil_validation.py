@@ -34,8 +34,8 @@ import numpy as np
 from lateralline.cfd.case import SteadyRANS
 from lateralline.cfd.geometry import joukowski_outline
 from lateralline.cfd.mesh import resolution
-from lateralline.io.files import write_bytes, write_json, write_text
 from lateralline.cfd.sweep import BodyOutline, library_cases, load_library, run_sweep
+from lateralline.io.files import write_bytes, write_json, write_text
 
 ROOT = Path(__file__).resolve().parent.parent
 CHORD, THICK, Q, NU, RHO = 0.192, 0.038, 0.3, 1.0e-6, 1000.0

@@ -37,8 +37,8 @@ import numpy as np
 from lateralline.cfd.case import SteadyRANS
 from lateralline.cfd.geometry import joukowski_outline, naca4_outline
 from lateralline.cfd.mesh import resolution
-from lateralline.io.files import write_json, write_npz
 from lateralline.cfd.sweep import BodyOutline, library_cases, load_library, run_sweep
+from lateralline.io.files import write_json, write_npz
 
 ROOT = Path(__file__).resolve().parent.parent
 CHORD, THICK, NU, RHO = 0.192, 0.038, 1.0e-6, 1000.0

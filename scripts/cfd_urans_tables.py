@@ -23,7 +23,6 @@ from pages import page, start  # noqa: E402
 from lateralline.io.urans import read_steady_holdouts, read_urans_run, urans_runs  # noqa: E402
 from lateralline.io.viscous import library_path  # noqa: E402
 
-
 #: runs continued from another with other settings (one period kept): compared in the convergence table only
 BRANCHED = ("thesis_sst_dt2",)
 

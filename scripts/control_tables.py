@@ -11,11 +11,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pages import page, record, start
 
 from lateralline import load_scenario
 from lateralline import viz as plotting
 from lateralline.studies import run_control_study, run_estimation_study, run_mapping_study
-from pages import page, record, start
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 SPEED4 = ["pod.formulation='speed'", "pod.n_modes=4", "filter.kind='grid'", "filter.grid_points=31", "filter.diffusion=[0.002,0.04,0.04,0.04]"]

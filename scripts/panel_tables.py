@@ -10,13 +10,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from pages import page, record, start
 
 from lateralline import load_scenario
 from lateralline import viz as plotting
 from lateralline.bodies import from_conformal, joukowski_foil, load_contour, naca4, panel_body
 from lateralline.flow import basis_fields, combine_basis, default_field_grid, surface_complex_velocity
 from lateralline.studies import run_estimation_study
-from pages import page, record, start
 
 ROOT = Path(__file__).resolve().parent.parent
 IMG = ROOT / "docs" / "img"

@@ -32,7 +32,12 @@ import numpy as np  # noqa: E402
 from lateralline import load_scenario  # noqa: E402
 from lateralline import viz as plotting  # noqa: E402
 from lateralline.estimation import (  # noqa: E402
-    ExtendedKalmanFilter, GridBayesFilter, MovingGridFilter, ParticleFilter, RandomWalk, UnscentedKalmanFilter,
+    ExtendedKalmanFilter,
+    GridBayesFilter,
+    MovingGridFilter,
+    ParticleFilter,
+    RandomWalk,
+    UnscentedKalmanFilter,
 )
 from lateralline.io.files import atomic_write  # noqa: E402
 from lateralline.offline import build_model  # noqa: E402

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from pages import page, record, start
 
 from lateralline import load_scenario
 from lateralline import viz as plotting
@@ -19,8 +20,8 @@ from lateralline.flow import TrueFlow
 from lateralline.offline import build_layout, build_library, build_noise, build_pod
 from lateralline.sensors import PressureDifferences
 from lateralline.studies import run_estimation_study, run_pod_study
-from lateralline.studies.thesis import FIG_3_4_OPTIMA_DEG as THESIS_OPTIMA_DEG, TABLE_3_1, TABLE_4_1, TABLE_4_2
-from pages import page, record, start
+from lateralline.studies.thesis import FIG_3_4_OPTIMA_DEG as THESIS_OPTIMA_DEG
+from lateralline.studies.thesis import TABLE_3_1, TABLE_4_1, TABLE_4_2
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 

@@ -21,10 +21,17 @@ from pathlib import Path
 import numpy as np
 
 from lateralline import load_scenario
+from lateralline.estimation.adequacy import parity_residual
 from lateralline.io.files import write_text
 from lateralline.offline import build_model
-from lateralline.estimation.adequacy import parity_residual
-from lateralline.studies.reliability import FAULTS, clean_readings, gyro_rates, inject_fault, run_fault_trial, viscous_readings
+from lateralline.studies.reliability import (
+    FAULTS,
+    clean_readings,
+    gyro_rates,
+    inject_fault,
+    run_fault_trial,
+    viscous_readings,
+)
 
 ROBOTS = {
     "4 sensors (default joukowski)": [],

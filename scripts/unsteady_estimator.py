@@ -15,13 +15,13 @@ import os
 import time
 
 import numpy as np
+from pages import ROOT, page, start
 
 from lateralline import load_scenario
 from lateralline.io.files import write_bytes
 from lateralline.io.urans import read_urans_run
 from lateralline.offline import build_model
 from lateralline.studies.unsteady_estimator import ESTIMATORS, estimator_pair, panel_case, run_case, urans_case
-from pages import ROOT, page, start
 
 SEEDS = range(10)
 KS = (0.1, 0.2, 0.4, 0.8)

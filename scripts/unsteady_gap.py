@@ -14,12 +14,12 @@ import os
 import time
 
 import numpy as np
+from pages import page, start
 
 from lateralline import load_scenario
 from lateralline.offline import build_model
 from lateralline.studies.estimation import rotation_of, simulate_estimation
 from lateralline.studies.truth import make_truth
-from pages import page, start
 
 SEEDS = range(10)
 

@@ -13,12 +13,12 @@ import os
 import time
 
 import numpy as np
+from pages import page, start
 from scipy.integrate import quad
 from scipy.special import hankel2
 
 from lateralline.bodies import panel_body
 from lateralline.flow import Harmonic, RigidMotion, simulate_unsteady
-from pages import page, start
 
 AMP = np.radians(1.0)
 S_REPORT = (1.0, 2.0, 5.0, 10.0)

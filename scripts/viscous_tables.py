@@ -14,12 +14,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pages import page, record, start
 
 from lateralline import load_scenario
 from lateralline import viz as plotting
 from lateralline.io import write_text
 from lateralline.studies import GAP_ROWS, VISCOUS_BODIES, run_viscous_study, shipped_viscous_bodies
-from pages import page, record, start
 
 ROOT = Path(__file__).resolve().parent.parent
 IMG = ROOT / "docs" / "img"

@@ -16,13 +16,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pages import page, start
 
 from lateralline import load_scenario
 from lateralline.io.files import atomic_write
 from lateralline.studies.placement_viscous import run_viscous_placement_study
 from lateralline.studies.wake_taps import run_wake_taps_study
 from lateralline.viz.wake_taps import plot_viscous_placement, plot_wake_taps, plot_wake_taps_series
-from pages import page, start
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 

@@ -14,12 +14,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pages import page, start
 
+from lateralline.io.files import atomic_write
 from lateralline.studies.wake import load_nek5000
 from lateralline.studies.wake_frequency import run_wake_frequency_study, zero_crossing_strouhal
-from lateralline.io.files import atomic_write
 from lateralline.viz.wake_frequency import plot_wake_frequency
-from pages import page, start
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 

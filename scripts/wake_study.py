@@ -10,8 +10,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from lateralline.io.files import atomic_write, write_text
 from lateralline.studies.wake import run_wake_study
 from lateralline.viz.wake import plot_wake_vorticity

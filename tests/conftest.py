@@ -30,7 +30,6 @@ from lateralline.flow import FieldGrid, generate_library, parameter_grid  # noqa
 from lateralline.pod import POD  # noqa: E402
 
 
-
 def _modules(*names):
     """None when every module is importable, else what to install."""
     missing = [n for n in names if importlib.util.find_spec(n) is None]

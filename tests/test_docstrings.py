@@ -6,7 +6,7 @@ import inspect
 import pkgutil
 
 import pytest
-from numpydoc.docscrape import FunctionDoc, ClassDoc
+from numpydoc.docscrape import ClassDoc, FunctionDoc
 
 import lateralline
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from lateralline.errors import ConfigError, GeometryError
 from lateralline.bodies import circle, joukowski_foil
+from lateralline.errors import ConfigError, GeometryError
 from lateralline.pod import POD
 from lateralline.sensors import NoiseModel, PressureDifferences, SensorLayout, difference_matrix, pair_indices
 

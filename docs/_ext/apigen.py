@@ -16,7 +16,6 @@ import pkgutil
 from pathlib import Path
 
 
-
 def _layers():
     """The stages in the order the data flows: the import-linter ``stages`` contract of pyproject.toml, reversed."""
     import tomllib

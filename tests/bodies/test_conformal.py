@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from lateralline.errors import GeometryError, LateralLineError
 from lateralline.bodies import circle, joukowski_foil, solve_joukowski_parameters
+from lateralline.errors import GeometryError, LateralLineError
 
 CHORD = 0.192
 THICKNESS = 0.038

@@ -13,12 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lateralline.bodies import from_conformal, naca4
+from lateralline.bodies import circle, from_conformal, joukowski_foil, naca4, panel_body
 from lateralline.errors import GeometryError
-from lateralline.bodies import circle, joukowski_foil
-from lateralline.bodies import panel_body
-from lateralline.flow.potential import basis_fields, combine_basis, surface_complex_velocity
 from lateralline.flow import default_field_grid
+from lateralline.flow.potential import basis_fields, combine_basis, surface_complex_velocity
 
 XFOIL = Path(__file__).resolve().parents[1] / "data" / "xfoil"
 

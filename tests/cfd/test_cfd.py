@@ -19,14 +19,19 @@ import time
 import numpy as np
 import pytest
 
-from lateralline.errors import ConfigError, GeometryError, LateralLineError
 from lateralline.cfd.analysis import limit_cycle, steady_convergence
 from lateralline.cfd.case import Flow, SteadyRANS, TransientLaminar, vortex_perturbation, wind_axes
 from lateralline.cfd.foamdict import write_foam_dict
-from lateralline.cfd.geometry import (as_outline, circle_outline, joukowski_outline, naca4_outline,
-                                           polygon_area, read_outline)
+from lateralline.cfd.geometry import (
+    as_outline,
+    circle_outline,
+    joukowski_outline,
+    naca4_outline,
+    polygon_area,
+    read_outline,
+)
 from lateralline.cfd.run import fatal_message, foam_env, parse_residuals, require_openfoam
-
+from lateralline.errors import ConfigError, GeometryError, LateralLineError
 
 needs_cfd = pytest.mark.requires("cfd")
 

@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-
 needs_cfd = pytest.mark.requires("cfd")
 EXE = str(Path(sys.executable).with_name("lateralline"))
 ONE_CASE = ["--set", "library.speed_min_m_s=0.3", "--set", "library.speed_max_m_s=0.3", "--set", "library.alpha_min_deg=4",

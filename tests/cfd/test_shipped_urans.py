@@ -34,7 +34,7 @@ def test_steady_holdouts_are_new_and_consistent():
     assert not pairs & set(got)  # in no shipped library
     assert h["converged"].all()
     cl = {(round(float(q), 6), round(float(a), 6)): float(c) for q, a, c in zip(lib["speed"], lib["alpha_deg"], lib["cl"])}
-    for q, a, c in zip(h["speed"], h["alpha_deg"], h["cl"]):
+    for _q, a, c in zip(h["speed"], h["alpha_deg"], h["cl"]):
         if a > 0:
             lo, hi = 4.0 * np.floor(a / 4), 4.0 * np.floor(a / 4) + 4
             assert cl[(0.3, lo)] < c < cl[(0.3, hi)]

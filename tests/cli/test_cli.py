@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from lateralline import load_scenario
 from lateralline.cli import app
 from lateralline.errors import ConfigError
-from lateralline import load_scenario
 from lateralline.scenario import scenario_to_toml
 
 runner = CliRunner()
@@ -153,8 +153,8 @@ def test_control_converges_as_in_the_thesis(tmp_path):
 
 
 def test_mapping_command_writes_a_loadable_mapping(tmp_path):
-    from lateralline.io import load_mapping
     from lateralline.bodies import make_body
+    from lateralline.io import load_mapping
     from lateralline.offline import build_layout, build_library, build_pod
 
     args = ["--set", "mapping.compare_hidden=[2, 10]", "--set", "mapping.restarts=2", "--set", "mapping.test_points=100"]

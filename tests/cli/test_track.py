@@ -12,14 +12,14 @@ import pytest
 from typer.testing import CliRunner
 
 import lateralline
+from lateralline import load_scenario
 from lateralline.cli import app
 from lateralline.errors import ModelFileError, StreamError
 from lateralline.estimation import Estimator
 from lateralline.io import load_model, save_model
 from lateralline.offline import build_model
-from lateralline.studies import run_estimation_study
-from lateralline import load_scenario
 from lateralline.scenario import SECTIONS, scenario_template
+from lateralline.studies import run_estimation_study
 
 runner = CliRunner()
 SRC = Path(lateralline.__file__).parent
@@ -66,7 +66,7 @@ def test_track_reproduces_the_batch_study_sample_for_sample(study, model_path, t
     calls = {"predict": 0, "update": 0}
     cls = type(study.model.make_filter())
     for name in calls:
-        def counted(self, *args, _real=getattr(cls, name), _name=name, **kwargs):
+        def counted(self, *args, _real=getattr(cls, name), _name=name, **kwargs):  # noqa: B008
             calls[_name] += 1
             return _real(self, *args, **kwargs)
         monkeypatch.setattr(cls, name, counted)

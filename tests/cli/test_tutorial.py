@@ -9,8 +9,8 @@ import tomllib
 import warnings
 from pathlib import Path
 
-from lateralline.cli.docs import cli_reference
 from lateralline import load_scenario
+from lateralline.cli.docs import cli_reference
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 BLOCK = re.compile(r"(?:<!-- tutorial: (?P<marker>[^>]*?) -->\n)?```(?P<lang>\w+)\n(?P<code>.*?)```", re.S)

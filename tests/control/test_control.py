@@ -253,11 +253,11 @@ class _ScriptedFilter:
 def test_closed_loop_feeds_the_mapped_map_estimate_to_the_pid():
     from types import SimpleNamespace
 
-    from lateralline.scenario.sections import HealthSection
-    from lateralline.studies.closed_loop import simulate_closed_loop
-    from lateralline.estimation.parameters import ParameterPosterior
     from lateralline.bodies import circle
+    from lateralline.estimation.parameters import ParameterPosterior
+    from lateralline.scenario.sections import HealthSection
     from lateralline.sensors import SensorLayout
+    from lateralline.studies.closed_loop import simulate_closed_loop
 
     body = circle(0.058)
     layout = SensorLayout.from_angles(body, [160.0, 170.0, 190.0, 200.0])

@@ -19,7 +19,6 @@ from lateralline.io import load_model, save_model
 from lateralline.offline import build_model
 
 
-
 @pytest.fixture(scope="module")
 def foil():
     sc = load_scenario("joukowski", ["field.nx=41", "field.ny=21", "mapping.restarts=1", "motion.duration_s=4"])

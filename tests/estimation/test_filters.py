@@ -17,12 +17,17 @@ import pytest
 from lateralline import load_scenario
 from lateralline.errors import ConfigError
 from lateralline.estimation import (
-    ExtendedKalmanFilter, GridBayesFilter, KalmanFilter, MovingGridFilter, ParticleFilter, RandomWalk, Static,
+    ExtendedKalmanFilter,
+    GridBayesFilter,
+    KalmanFilter,
+    MovingGridFilter,
+    ParticleFilter,
+    RandomWalk,
+    Static,
     UnscentedKalmanFilter,
 )
 from lateralline.estimation.lattice import refine_peak
 from lateralline.offline import build_model
-from lateralline.pod import percent_error
 from lateralline.sensors import NoiseModel, difference_matrix
 from lateralline.studies.estimation import rotation_of, simulate_estimation
 
@@ -267,7 +272,8 @@ def test_moving_grid_equals_stone_soup():
 
     from stonesoup.functions import grid_creation
     from stonesoup.models.measurement.linear import LinearGaussian
-    from stonesoup.models.transition.linear import CombinedLinearGaussianTransitionModel, RandomWalk as SSRandomWalk
+    from stonesoup.models.transition.linear import CombinedLinearGaussianTransitionModel
+    from stonesoup.models.transition.linear import RandomWalk as SSRandomWalk
     from stonesoup.predictor.pointmass import PointMassPredictor
     from stonesoup.types.detection import Detection
     from stonesoup.types.hypothesis import SingleHypothesis

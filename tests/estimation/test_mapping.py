@@ -10,14 +10,13 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
-from lateralline.errors import ConfigError, ModelFileError
-from lateralline.estimation import PosteriorPoints
-from lateralline.estimation.parameters import ParameterPosterior
 from lateralline.bodies import joukowski_foil
-from lateralline.estimation import InterpolationMapping, MLPMapping
+from lateralline.errors import ConfigError, ModelFileError
+from lateralline.estimation import InterpolationMapping, MLPMapping, PosteriorPoints
+from lateralline.estimation.parameters import ParameterPosterior
+from lateralline.flow import FieldGrid, generate_library, parameter_grid
 from lateralline.io import load_mapping, save_mapping
 from lateralline.pod import POD
-from lateralline.flow import FieldGrid, generate_library, parameter_grid
 
 ROT = np.array([[0.8, -0.3], [0.25, 1.1]])  # an arbitrary invertible linear map, like the POD's
 

@@ -15,8 +15,8 @@ from lateralline.estimation import Estimator
 from lateralline.flow import TrueFlow
 from lateralline.offline import build_model
 from lateralline.sensors.unsteady import UnsteadyTapModel, build_tap_model
-from lateralline.studies.unsteady_estimator import estimator_pair, run_case
 from lateralline.studies.truth import make_truth
+from lateralline.studies.unsteady_estimator import estimator_pair, run_case
 
 
 @pytest.fixture(scope="module")

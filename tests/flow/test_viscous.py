@@ -3,12 +3,20 @@
 import numpy as np
 import pytest
 
-from lateralline.bodies import joukowski_foil
 from lateralline.errors import ConfigError
-from lateralline.flow import FieldGrid, TrueFlow, ViscousTruth, generate_library, leave_out_errors, parameter_grid, subset, wall_projection
+from lateralline.flow import (
+    FieldGrid,
+    TrueFlow,
+    ViscousTruth,
+    generate_library,
+    leave_out_errors,
+    parameter_grid,
+    subset,
+    wall_projection,
+)
 from lateralline.io import library_path, read_truth_library, save_snapshots
 from lateralline.pod import POD
-from lateralline.sensors import PressureDifferences, QuadraticTaps, SensorLayout, NoiseModel
+from lateralline.sensors import NoiseModel, PressureDifferences, QuadraticTaps, SensorLayout
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 from foam_cases import run, write_cavity  # noqa: E402
+
 from lateralline.errors import ModelFileError
 from lateralline.io import import_snapshots, load_snapshots, read_snapshots
 

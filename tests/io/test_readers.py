@@ -6,9 +6,9 @@ Malformed inputs: one line naming the file and the problem, nothing written.
 import numpy as np
 import pytest
 
+from lateralline.bodies import joukowski_foil
 from lateralline.errors import ModelFileError
 from lateralline.flow import FieldGrid, SnapshotSet, generate_library
-from lateralline.bodies import joukowski_foil
 from lateralline.io import import_snapshots, load_snapshots, read_snapshots, save_snapshots
 
 RNG = np.random.default_rng(7)
@@ -250,8 +250,8 @@ def test_cli_import_error_is_one_line_and_writes_nothing(tmp_path):
 
 
 def test_scenario_library_file_is_the_imported_library(tmp_path):
-    from lateralline.offline import build_layout, build_library, load_scenario
     from lateralline.bodies import make_body
+    from lateralline.offline import build_layout, build_library, load_scenario
 
     sc = load_scenario("joukowski", ["field.nx=21", "field.ny=11", "library.alpha_step_deg=10"])
     body = make_body(sc.body)

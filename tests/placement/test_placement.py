@@ -14,22 +14,31 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from lateralline import load_scenario
 from lateralline.cli import app
 from lateralline.errors import ConfigError
-from lateralline.placement import gramian
-
+from lateralline.flow import FieldGrid, TrueFlow, generate_library, parameter_grid
 from lateralline.placement import (
-    SurfaceSensitivity, circular_distance_deg, empirical_gramian, gramian_measures, measure_costs,
-    output_gramians, placement_costs, separation_ok, surface_sensitivity, sweep_symmetric, symmetric_placements,
-    thesis_gramians, thesis_indices,
+    SurfaceSensitivity,
+    circular_distance_deg,
+    empirical_gramian,
+    feasible_combinations,
+    gramian,
+    gramian_measures,
+    measure_costs,
+    optimise_placement,
+    output_gramians,
+    placement_costs,
+    separation_ok,
+    surface_sensitivity,
+    sweep_symmetric,
+    symmetric_placements,
+    thesis_gramians,
+    thesis_indices,
 )
-from lateralline.placement import feasible_combinations, optimise_placement
-from lateralline.studies.placement import Candidate, MonteCarloTable, rank_correlations, run_monte_carlo
 from lateralline.pod import POD
-from lateralline import load_scenario
 from lateralline.sensors import NoiseModel, PressureDifferences, SensorLayout
-from lateralline.flow import FieldGrid, generate_library, parameter_grid
-from lateralline.flow import TrueFlow
+from lateralline.studies.placement import Candidate, MonteCarloTable, rank_correlations, run_monte_carlo
 
 RHO = 1000.0
 SIGMA = 4.5

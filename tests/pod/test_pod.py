@@ -10,11 +10,11 @@ velocity, and hand-computed percent errors.
 import numpy as np
 import pytest
 
-from lateralline.errors import ConfigError
 from lateralline.bodies import joukowski_foil
-from lateralline.pod import POD, percent_error, select_n_modes, thin_pod
-from lateralline.flow.potential import surface_complex_velocity
+from lateralline.errors import ConfigError
 from lateralline.flow import FieldGrid, generate_library, parameter_grid
+from lateralline.flow.potential import surface_complex_velocity
+from lateralline.pod import POD, percent_error, select_n_modes, thin_pod
 
 EXTRA_PROBES_DEG = [163.0, 197.0]
 

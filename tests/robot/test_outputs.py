@@ -14,7 +14,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 from robot_helpers import cli_command, cli_env, csv_text, jsonl, one_line_error, robot_extra, track  # noqa: E402

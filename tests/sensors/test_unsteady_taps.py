@@ -16,8 +16,13 @@ from lateralline.errors import ConfigError
 from lateralline.flow import Harmonic, RigidMotion, simulate_unsteady
 from lateralline.flow.potential import gauge_pressure
 from lateralline.sensors import NoiseModel, PressureDifferences, SensorLayout
-from lateralline.sensors.unsteady import (UnsteadyPressureDifferences, UnsteadyTapModel, identify_tap_model, lag_step,
-                                          wagner_jones)
+from lateralline.sensors.unsteady import (
+    UnsteadyPressureDifferences,
+    UnsteadyTapModel,
+    identify_tap_model,
+    lag_step,
+    wagner_jones,
+)
 
 RHO, Q, FS = 1000.0, 0.3, 20.0
 

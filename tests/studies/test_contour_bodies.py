@@ -7,17 +7,15 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from lateralline import load_scenario
+from lateralline.bodies import circle, make_body, panel_body
 from lateralline.cli import app
 from lateralline.errors import ConfigError
-from lateralline.bodies import circle
-from lateralline.bodies import panel_body
-from lateralline.bodies import make_body
-from lateralline.offline import build_layout, build_library, build_pod
-from lateralline.studies import run_estimation_study
 from lateralline.flow.potential import basis_fields, surface_complex_velocity
-from lateralline import load_scenario
+from lateralline.offline import build_layout, build_library, build_pod
 from lateralline.scenario import scenario_to_toml
 from lateralline.sensors import SensorLayout
+from lateralline.studies import run_estimation_study
 
 runner = CliRunner()
 

@@ -17,7 +17,10 @@ from lateralline.errors import ConfigError
 from lateralline.placement import sweep_symmetric
 from lateralline.pod import POD
 from lateralline.studies.placement_viscous import (
-    leave_one_out_errors, load_viscous_library, run_viscous_placement_study, viscous_sensitivities,
+    leave_one_out_errors,
+    load_viscous_library,
+    run_viscous_placement_study,
+    viscous_sensitivities,
 )
 
 

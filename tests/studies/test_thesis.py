@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from lateralline import load_scenario
 from lateralline.bodies import circle, joukowski_foil
 from lateralline.studies import run_pod_study
-from lateralline import load_scenario
 
 
 def test_table_3_1_speed_formulation_on_a_wide_grid():

@@ -9,10 +9,10 @@ from typer.testing import CliRunner
 from lateralline import load_scenario
 from lateralline.bodies import make_body
 from lateralline.cli import app
-from lateralline.offline import build_layout
 from lateralline.errors import GeometryError
 from lateralline.flow import FieldGrid, generate_library, parameter_grid
 from lateralline.io import save_snapshots
+from lateralline.offline import build_layout
 from lateralline.studies import GAP_ROWS, run_viscous_study, truth_library
 
 VISCOUS = "truth.file='library:joukowski_viscous'"

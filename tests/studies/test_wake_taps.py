@@ -17,7 +17,11 @@ from lateralline.errors import ConfigError
 from lateralline.estimation import LinearDynamics
 from lateralline.pod import POD
 from lateralline.studies.wake_taps import (
-    dynamics_strouhal, even_layout, load_openfoam_wake, run_wake_taps_study, wall_pressure_strouhal,
+    dynamics_strouhal,
+    even_layout,
+    load_openfoam_wake,
+    run_wake_taps_study,
+    wall_pressure_strouhal,
 )
 
 RECORD = json.loads((Path(__file__).resolve().parents[2] / "docs" / "data" / "cfd_cylinder_re100.json").read_text())

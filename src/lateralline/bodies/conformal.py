@@ -312,7 +312,7 @@ def joukowski_foil(chord=0.192, thickness=0.038):
     return ConformalBody("joukowski", a * (1 + eps), complex(-eps * a), a, True, float(chord))
 
 
-def kutta_circulation(body: "ConformalBody", speed, alpha):
+def kutta_circulation(body: ConformalBody, speed, alpha):
     """Circulation that puts the stagnation point on the trailing edge.
 
     Parameters
@@ -335,7 +335,7 @@ def kutta_circulation(body: "ConformalBody", speed, alpha):
     return 4.0 * np.pi * speed * body.radius * np.sin(alpha - theta_te)
 
 
-def _basis_zeta(body: "ConformalBody", zeta, derivative=False):
+def _basis_zeta(body: ConformalBody, zeta, derivative=False):
     """Circle-plane basis velocities (or their zeta-derivatives), shape (3, ...)."""
     s = zeta - body.center
     r2 = body.radius**2
@@ -357,7 +357,7 @@ def _basis_zeta(body: "ConformalBody", zeta, derivative=False):
     return np.stack([wx, wy, vortex])
 
 
-def _basis_from_zeta(body: "ConformalBody", zeta):
+def _basis_from_zeta(body: ConformalBody, zeta):
     zeta = np.asarray(zeta, dtype=complex)
     basis = _basis_zeta(body, zeta)
     if body.a == 0:

@@ -23,9 +23,9 @@ import numpy as np
 
 from lateralline.errors import ConfigError, ModelFileError
 
+from ..io.files import write_json
 from .foamdict import nonuniform_field, write_foam_dict
 from .mesh import read_mesh_meta
-from ..io.files import write_json
 
 CASE_META = "lateralline_case.json"
 

@@ -29,10 +29,10 @@ import numpy as np
 
 from lateralline.errors import ConfigError, GeometryError
 
+from ..io.files import write_json, write_text
 from .canonical import canonical_msh
 from .foamdict import write_foam_dict
 from .geometry import as_outline, polygon_area, polygon_centroid, resample_outline
-from ..io.files import write_json, write_text
 from .run import OpenFOAMError, run_foam
 
 __all__ = ["Resolution", "resolution", "MeshInfo", "gmsh_mesh", "check_mesh", "read_mesh_meta"]

@@ -29,10 +29,10 @@ import numpy as np
 
 from lateralline.errors import ConfigError, ModelFileError
 
+from ..flow.recorded import harmonic_fit  # noqa: F401  (re-exported: the fits of the URANS records)
 from .case import SteadyRANS, write_case, write_control_dict
 from .foamdict import write_foam_dict
 from .mesh import read_mesh_meta
-from ..flow.recorded import harmonic_fit  # noqa: F401  (re-exported: the fits of the URANS records)
 
 __all__ = ["PitchMotion", "URANS", "write_urans_case", "write_motion_dict", "copy_initial_fields", "motion_from_table", "harmonic_fit"]
 

@@ -33,9 +33,9 @@ import numpy as np
 
 from lateralline.errors import ConfigError, LateralLineError, ModelFileError
 
+from ..io.files import write_bytes, write_json, write_npz
 from .case import Flow, SteadyRANS
 from .mesh import Resolution, gmsh_mesh, resolution
-from ..io.files import write_bytes, write_json, write_npz
 from .run import require_openfoam
 
 __all__ = ["BodyOutline", "CaseSpec", "library_cases", "run_sweep", "check_scheduler", "load_library"]

@@ -298,9 +298,9 @@ def write_urans_file(path, case_dir, flow, motion, solver, x, y, length, keep_pe
     import json
     import os
 
+    from ..io.files import write_npz
     from .mesh import read_mesh_meta
     from .motion import harmonic_fit
-    from ..io.files import write_npz
 
     case = Path(case_dir)
     pack = (lambda a: np.asarray(a, dtype=np.float32)) if pack is None else pack
@@ -403,10 +403,10 @@ def run_motion_case(body, grid, flow, motion, out_dir, turbulence="kOmegaSST", p
     """
     import json
 
+    from ..errors import ConfigError
     from .library import cfd_body
     from .mesh import gmsh_mesh, resolution
     from .motion import URANS
-    from ..errors import ConfigError
 
     out = Path(out_dir)
     n20 = field_rate_hz * motion.period

@@ -24,7 +24,7 @@ import re
 import signal
 import sys
 from pathlib import Path
-from typing import Annotated, List, Optional
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -35,8 +35,8 @@ try:  # typer >= 0.2x carries its own copy of click
 except ImportError:  # older typer: click itself
     from click import exceptions as _click_errors
 
-from ..errors import ConfigError, LateralLineError, WorkerError
-from ..io.files import _json_default, output_directory, write_bytes, write_text
+from ..errors import LateralLineError, WorkerError
+from ..io.files import output_directory, write_bytes, write_text
 from ..version import __version__
 
 SCENARIO_HELP = "'circle', 'joukowski', 'naca0012', 'fish' or a scenario TOML file."
@@ -45,8 +45,8 @@ SET_HELP = "Override a scenario value, e.g. --set sensors.noise_fraction=0.05 (r
 
 #: The arguments every study command takes.
 ScenarioArg = Annotated[str, typer.Argument(help=SCENARIO_HELP)]
-SetOpt = Annotated[List[str], typer.Option("--set", metavar="KEY=VALUE", help=SET_HELP)]
-OutOpt = Annotated[Optional[Path], typer.Option("--out", help="Directory for figures and results.")]
+SetOpt = Annotated[list[str], typer.Option("--set", metavar="KEY=VALUE", help=SET_HELP)]
+OutOpt = Annotated[Path | None, typer.Option("--out", help="Directory for figures and results.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print a JSON summary on stdout.")]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Replace an existing output that is not this command's own.")]
 
@@ -315,7 +315,7 @@ def _print(summary, as_json: bool, lines):
             typer.echo(line)
 
 
-def _emit(summary, as_json: bool, out: Optional[Path], lines):
+def _emit(summary, as_json: bool, out: Path | None, lines):
     if out is not None:
         write_text(out / "summary.json", json.dumps(summary, indent=None) + "\n")
     _print(summary, as_json, lines)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 import typer
@@ -19,9 +18,9 @@ __all__ = []
 def cfd(
     scenario: ScenarioArg,
     out: Path = typer.Option(..., "--out", help="Sweep directory: finished cases are kept there; DIR/library.nc is the result."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
+    scheduler: str | None = typer.Option(None, "--scheduler", metavar="ADDRESS",
                                             help="A running Dask scheduler (tcp://host:8786); default: a local cluster."),
-    workers: Optional[int] = typer.Option(None, "--workers", metavar="N", help="Workers of the local cluster (default: one per core)."),
+    workers: int | None = typer.Option(None, "--workers", metavar="N", help="Workers of the local cluster (default: one per core)."),
     quick: bool = typer.Option(False, "--quick", help="Coarse mesh and short runs (tests, trials): not for results."),
     motion: bool = typer.Option(False, "--motion", help="Instead of the library: one moving-mesh URANS run of the scenario's "
                                 "[motion] (amplitude, frequency, offset, speed), pitching about mid-chord; DIR/urans.npz."),
@@ -42,8 +41,7 @@ def cfd(
     (apt-get install -y openfoam) and pip install 'lateralline[cfd]'.
     """
     from ..bodies import make_body
-    from ..cfd.library import run_library
-    from ..cfd.library import check_workers
+    from ..cfd.library import check_workers, run_library
     from ..flow.snapshots import parameter_grid
     from ..io.files import check_not_input, write_json
     from ..io.snapshot_file import save_snapshots

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -17,18 +16,18 @@ __all__ = []
 @app.command("import")
 @_friendly
 def import_(
-    source: List[str] = typer.Argument(..., help="A file, a directory of files, a glob pattern, an OpenFOAM case, or several files."),
+    source: list[str] = typer.Argument(..., help="A file, a directory of files, a glob pattern, an OpenFOAM case, or several files."),
     out: Path = typer.Option(..., "--out", help="The netCDF file to write (our layout, docs/snapshot-format.md)."),
-    format: Optional[str] = typer.Option(None, "--format", help="netcdf, mat, npz, csv, vtk or openfoam (default: from the files)."),
-    parameters: Optional[Path] = typer.Option(None, "--parameters", help="CSV side table: file, speed, alpha_deg (or alpha), time."),
-    pattern: Optional[str] = typer.Option(None, "--pattern", help="File-name regex with groups speed, alpha_deg, alpha, time."),
-    patch: Optional[str] = typer.Option(None, "--patch", help="OpenFOAM: the wall patch of the surface data (default body)."),
-    density: Optional[float] = typer.Option(None, "--density", help="Converts a kinematic pressure to Pa [kg/m^3] (OpenFOAM: default 1000)."),
+    format: str | None = typer.Option(None, "--format", help="netcdf, mat, npz, csv, vtk or openfoam (default: from the files)."),
+    parameters: Path | None = typer.Option(None, "--parameters", help="CSV side table: file, speed, alpha_deg (or alpha), time."),
+    pattern: str | None = typer.Option(None, "--pattern", help="File-name regex with groups speed, alpha_deg, alpha, time."),
+    patch: str | None = typer.Option(None, "--patch", help="OpenFOAM: the wall patch of the surface data (default body)."),
+    density: float | None = typer.Option(None, "--density", help="Converts a kinematic pressure to Pa [kg/m^3] (OpenFOAM: default 1000)."),
     float32: bool = typer.Option(False, "--float32", help="Store the fields in single precision."),
     force: ForceOpt = False,
 ):
     """Convert CFD or PIV snapshots into a lateralline snapshot file, file by file (never all in memory)."""
-    from ..io.readers import detect_format, import_snapshots, source_files
+    from ..io.readers import import_snapshots, source_files
 
     if out.suffix.lower() not in (".nc", ".nc4"):
         raise ConfigError(f"--out {str(out)!r} must be a netCDF file (*.nc)")

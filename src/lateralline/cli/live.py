@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
-from typing import Annotated, List, Optional
-
-import json
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -14,7 +13,18 @@ from typer.core import TyperCommand
 
 from ..errors import ConfigError, StreamError
 from ..io.files import atomic_write, check_output_file, write_text
-from .app import SCENARIO_HELP, SET_HELP, ForceOpt, _check_stdout, _emit, _friendly, _progress, app, config_app, scenario_inputs
+from .app import (
+    SCENARIO_HELP,
+    SET_HELP,
+    ForceOpt,
+    _check_stdout,
+    _emit,
+    _friendly,
+    _progress,
+    app,
+    config_app,
+    scenario_inputs,
+)
 
 __all__ = []
 
@@ -23,7 +33,7 @@ __all__ = []
 @_friendly
 def config_show(
     scenario: str = typer.Argument(..., help=SCENARIO_HELP),
-    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+    set_: list[str] = typer.Option([], "--set", help=SET_HELP),
 ):
     """Print the fully resolved scenario as TOML."""
     from ..offline import load_scenario
@@ -72,7 +82,7 @@ def init(
 def build(
     scenario: str = typer.Argument(..., help=SCENARIO_HELP),
     out: Path = typer.Option(..., "--out", metavar="FILE", help="The model file to write (netCDF-4, e.g. model.nc)."),
-    set_: List[str] = typer.Option([], "--set", help=SET_HELP),
+    set_: list[str] = typer.Option([], "--set", help=SET_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
     force: ForceOpt = False,
 ):
@@ -172,11 +182,11 @@ class _OptionalValueCommand(TyperCommand):
 def track(
     model_file: Path = typer.Argument(..., metavar="MODEL", help="A model file written by `lateralline build`."),
     input_: str = typer.Option("-", "--input", metavar="URL", help="CSV lines 't, p1, ..., pN[, omega]' from a FILE or '-' (stdin), serial:///dev/ttyUSB0?baud=115200, udp://127.0.0.1:9870, or a ROS 1 bag, ROS 2 bag or MCAP file (with --topic)."),
-    output: Optional[Path] = typer.Option(None, "--output", metavar="FILE", help="Write the estimates to FILE instead of stdout: JSON lines, or ROS 2 messages for FILE.mcap; grown as FILE.partial, renamed at the end."),
-    topic: List[str] = typer.Option([], "--topic", "--topics", metavar="TOPIC", help="Bags: one std_msgs/Float64MultiArray topic, or one sensor_msgs/FluidPressure topic per sensor in order (repeat, or comma-separated)."),
-    gyro_topic: Optional[str] = typer.Option(None, "--gyro-topic", metavar="TOPIC", help="Bags: a sensor_msgs/Imu topic; its angular_velocity.z is the gyro rate."),
+    output: Path | None = typer.Option(None, "--output", metavar="FILE", help="Write the estimates to FILE instead of stdout: JSON lines, or ROS 2 messages for FILE.mcap; grown as FILE.partial, renamed at the end."),
+    topic: list[str] = typer.Option([], "--topic", "--topics", metavar="TOPIC", help="Bags: one std_msgs/Float64MultiArray topic, or one sensor_msgs/FluidPressure topic per sensor in order (repeat, or comma-separated)."),
+    gyro_topic: str | None = typer.Option(None, "--gyro-topic", metavar="TOPIC", help="Bags: a sensor_msgs/Imu topic; its angular_velocity.z is the gyro rate."),
     on_error: str = typer.Option("stop", "--on-error", metavar="stop|warn", help="A bad line or message: 'stop' the stream (exit 2), or 'warn' on stderr, skip it and go on."),
-    scenario: Optional[str] = typer.Option(None, "--scenario", metavar="SCENARIO", help="Refuse the model unless it was built from this scenario."),
+    scenario: str | None = typer.Option(None, "--scenario", metavar="SCENARIO", help="Refuse the model unless it was built from this scenario."),
     view: ViewOpt = None,
     foxglove: FoxgloveOpt = None,
     force: ForceOpt = False,
@@ -190,9 +200,9 @@ def track(
     Live views (their addresses are printed on stderr; they listen on 127.0.0.1, this computer only, unless given another host, and stop when track ends): --view serves a page for a browser that plots alpha and Q with their credible bands, the health flag, the readings and the flow speed around the body, updated with every sample; --foxglove publishes the same on the Foxglove WebSocket protocol (topics /lateralline/estimate, /lateralline/pressures, /lateralline/field, /lateralline/field_image, /lateralline/body).
     """
     from ..estimation import Estimator
+    from ..io.inputs import is_bag, open_stream
     from ..io.model_file import load_model
     from ..io.sinks import JsonLinesSink
-    from ..io.inputs import is_bag, open_stream
     from ..offline import load_scenario
 
     if on_error not in ON_ERROR:
@@ -316,9 +326,9 @@ def _is_track_output(path):
 def calibrate(
     model_file: Path = typer.Argument(..., metavar="MODEL", help="The model file to calibrate (written by `lateralline build`)."),
     input_: str = typer.Option(..., "--input", metavar="URL", help="A recording at rest: any --input of `lateralline track` (CSV file, '-', serial:, udp:, a bag with --topic)."),
-    topic: List[str] = typer.Option([], "--topic", "--topics", metavar="TOPIC", help="Bags: the pressure topic(s), as for `track`."),
-    depths: Optional[str] = typer.Option(None, "--depths", metavar="D1,...,DN", help="Each sensor's depth below the free surface during the recording [m], to split the hydrostatic head from each sensor's own offset."),
-    out: Optional[Path] = typer.Option(None, "--out", metavar="FILE", help="Write the calibrated model here instead of replacing MODEL."),
+    topic: list[str] = typer.Option([], "--topic", "--topics", metavar="TOPIC", help="Bags: the pressure topic(s), as for `track`."),
+    depths: str | None = typer.Option(None, "--depths", metavar="D1,...,DN", help="Each sensor's depth below the free surface during the recording [m], to split the hydrostatic head from each sensor's own offset."),
+    out: Path | None = typer.Option(None, "--out", metavar="FILE", help="Write the calibrated model here instead of replacing MODEL."),
     as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
     force: ForceOpt = False,
 ):
@@ -329,8 +339,8 @@ def calibrate(
     from dataclasses import replace
 
     from ..estimation import calibrate as calibrate_sensors
-    from ..io.model_file import is_model_file, load_model, save_model
     from ..io.inputs import open_stream
+    from ..io.model_file import is_model_file, load_model, save_model
     from ..io.stream import Rejected
     from ..sensors import NoiseModel
 

@@ -5,14 +5,28 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 import typer
 
 from ..errors import ConfigError
 from ..io.files import _json_default, output_directory, write_netcdf, write_text
-from .app import CONTOUR_HELP, ForceOpt, JsonOpt, OutOpt, ScenarioArg, SetOpt, _check_stdout, _emit, _friendly, _progress, _save_fig, _stages, _study, app
+from .app import (
+    CONTOUR_HELP,
+    ForceOpt,
+    JsonOpt,
+    OutOpt,
+    ScenarioArg,
+    SetOpt,
+    _check_stdout,
+    _emit,
+    _friendly,
+    _progress,
+    _save_fig,
+    _stages,
+    _study,
+    app,
+)
 from .text import control_lines, cp_lines, estimate_lines, mapping_lines, placement_lines, pod_lines
 
 __all__ = []
@@ -92,7 +106,7 @@ def control(scenario: ScenarioArg, set_: SetOpt = [], out: OutOpt = None, as_jso
 @_friendly
 def mapping(
     scenario: ScenarioArg, set_: SetOpt = [],
-    out: Optional[Path] = typer.Option(None, "--out", help="Directory for figures, results and the trained mapping."),
+    out: Path | None = typer.Option(None, "--out", help="Directory for figures, results and the trained mapping."),
     as_json: JsonOpt = False, force: ForceOpt = False,
 ):
     """Section 3.2: coefficient -> (alpha, Q) networks of each size in mapping.compare_hidden vs the interpolation baseline."""
@@ -115,7 +129,7 @@ def cp(
     contour: str = typer.Argument(..., help=CONTOUR_HELP),
     alpha: float = typer.Option(0.0, "--alpha", help="Angle of attack [deg], counter-clockwise."),
     panels: int = typer.Option(200, "--panels", help="Number of panels."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Directory for cp.png and summary.json."),
+    out: Path | None = typer.Option(None, "--out", help="Directory for cp.png and summary.json."),
     as_json: JsonOpt = False, force: ForceOpt = False,
 ):
     """Inviscid surface pressure coefficient and lift of any 2-D contour (panel method)."""
@@ -194,7 +208,7 @@ def reproduce(
     quick: bool = typer.Option(False, "--quick", help="Reduced grids and durations (a smoke test, well under a minute)."),
     as_json: bool = typer.Option(False, "--json", help="Print the results as JSON on stdout."),
     force: ForceOpt = False,
-    workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Processes for the independent study groups (default: the cores this process may use; 1: all in this process)."),
+    workers: int | None = typer.Option(None, "--workers", min=1, help="Processes for the independent study groups (default: the cores this process may use; 1: all in this process)."),
 ):
     """Every study of the thesis end to end: a self-contained HTML report with the thesis' values beside ours."""
     import time

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Optional
 
 import typer
 
 from ..errors import ConfigError
-from ..io.files import output_directory, write_text
-from ..io.files import _json_default
+from ..io.files import _json_default, output_directory, write_text
 from .app import ForceOpt, _check_stdout, _friendly, _print, _progress, _save_fig, app
 
 __all__ = ["wake_lines"]
@@ -67,11 +65,11 @@ MAX_RUNS = 1e5
 @_friendly
 def wake(
     case: str = typer.Option("openfoam", "--case", help="openfoam (shipped OpenFOAM run, wall pressure taps) or nek5000 (the Nek5000 DNS, not shipped; velocity probes)."),
-    data: Optional[Path] = typer.Option(None, "--data", help="The case's .npz file (default: the shipped one; nek5000, not shipped: $LATERALLINE_NEK5000)."),
+    data: Path | None = typer.Option(None, "--data", help="The case's .npz file (default: the shipped one; nek5000, not shipped: $LATERALLINE_NEK5000)."),
     sensors: str = typer.Option("2,3,4,5,6,7,8", "--sensors", help="Sensor counts N, comma-separated (nek5000 default: 2,4,8)."),
     noise: str = typer.Option("0.01,0.05,0.1", "--noise", help="Noise levels: fractions of rho U^2 / 2 (openfoam) or of U (nek5000)."),
     seeds: int = typer.Option(5, "--seeds", help="Noise seeds 0 .. seeds-1 (openfoam)."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Directory for figures and summary.json."),
+    out: Path | None = typer.Option(None, "--out", help="Directory for figures and summary.json."),
     as_json: bool = typer.Option(False, "--json", help="Print a JSON summary on stdout."),
     force: ForceOpt = False,
 ):

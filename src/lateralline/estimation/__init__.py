@@ -1,21 +1,21 @@
 """Pressures to coefficients to (alpha, Q): recursive Bayesian filters, transition models, mappings, live estimation."""
 
 from .base import Filter, FilterEstimate, Mapping, PosteriorPoints, RecursiveFilter, TransitionModel
+from .calibration import SensorCalibration, calibrate
 from .dynamics import KnownRotation, LinearDynamics
 from .frequency import FrequencyTracker, RateAugmentedDynamics
 from .grid import GridBayesFilter
+from .interpolation import InterpolationMapping
 from .kalman import ExtendedKalmanFilter, KalmanFilter, UnscentedKalmanFilter
+from .live import MISFIT_PROBABILITY, Estimate, Estimator, Health, LiveModel
+from .mapping import FittedMapping, check_representable, pod_fingerprint, rmse_report
+from .mlp import MLPMapping
+from .model import OfflineModel
+from .parameters import ParameterPosterior, ParameterSummary
 from .particle import ParticleFilter
 from .pointmass import MovingGridFilter
 from .registry import FILTERS
 from .runner import run_filter
-from .interpolation import InterpolationMapping
-from .live import MISFIT_PROBABILITY, Estimate, Estimator, Health, LiveModel
-from .model import OfflineModel
-from .calibration import SensorCalibration, calibrate
-from .mapping import FittedMapping, check_representable, pod_fingerprint, rmse_report
-from .mlp import MLPMapping
-from .parameters import ParameterPosterior, ParameterSummary
 from .transition import LinearStep, RandomWalk, Static
 
 #: The mappings by ``mapping.kind`` (the names of :data:`lateralline.scenario.CHOICES`).

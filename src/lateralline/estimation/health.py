@@ -245,7 +245,7 @@ class SensorHealth:
         p = np.asarray(readings, dtype=float)
         have = np.isfinite(p)
         stuck = self._stuck(p)
-        faults = {s: "stuck" for s in stuck}
+        faults = dict.fromkeys(stuck, "stuck")
         delta = np.full(self._n, np.nan)
         usable = have.copy()
         usable[list(stuck)] = False
@@ -291,5 +291,5 @@ class SensorHealth:
             if kind != "spike":
                 self._excluded[s] = kind
         exclude = tuple(sorted(set(self._excluded) | set(faults))) if self.settings.exclude else ()
-        report = {**{s: k for s, k in self._excluded.items()}, **faults}
+        report = {**dict(self._excluded), **faults}
         return Assessment(exclude=exclude, faults=report, inconsistent=inconsistent and not report, statistic=delta)

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..bodies import Body
+from ..errors import ConfigError
 from ..flow.snapshots import SnapshotSet
 from ..pod import POD
 from ..scenario import Scenario, filter_kind
-from ..errors import ConfigError
 from ..sensors import NoiseModel, PressureDifferences, SensorLayout
 from ..sensors.unsteady import UnsteadyPressureDifferences
 from .dynamics import KnownRotation

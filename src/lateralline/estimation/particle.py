@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._docstrings import fill
 from ..errors import ConfigError
 from ..sensors import MeasurementModel
-from .._docstrings import fill
 from .base import FROM_SETTINGS_SECTIONS, PosteriorPoints, RecursiveFilter
 from .grid import check_bounds
 from .health import GaussianResiduals

@@ -1,6 +1,13 @@
 """The water: potential flow past a body, snapshot libraries of it, and the true flow of a simulation."""
 
-from .potential import basis_fields, combine_basis, complex_velocity, gauge_pressure, pressure_coefficient, surface_complex_velocity
+from .potential import (
+    basis_fields,
+    combine_basis,
+    complex_velocity,
+    gauge_pressure,
+    pressure_coefficient,
+    surface_complex_velocity,
+)
 from .snapshots import FieldGrid, SnapshotSet, default_field_grid, generate_library, parameter_grid
 from .truth import SinusoidalRotation, TrueFlow
 from .unsteady import FlowState, Harmonic, RigidMotion, Signal, UnsteadyResult

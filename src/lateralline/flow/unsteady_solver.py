@@ -13,8 +13,16 @@ from ..constants import WATER_DENSITY
 from ..errors import ConfigError, GeometryError
 from .unsteady import FlowState, RigidMotion, UnsteadyResult
 from .unsteady_kernels import (
-    _uniform_panel_psi, blob_psi, blob_velocity, body_moments, local_psi, multipole_velocity, patch_psi, patch_velocity,
-    ray_rule, sheet_velocity,
+    _uniform_panel_psi,
+    blob_psi,
+    blob_velocity,
+    body_moments,
+    local_psi,
+    multipole_velocity,
+    patch_psi,
+    patch_velocity,
+    ray_rule,
+    sheet_velocity,
 )
 
 __all__ = ["simulate_unsteady"]
@@ -201,7 +209,7 @@ def simulate_unsteady(body, motion, dt, n_steps, *, start="rest", core=0.02, far
             total = float(sysm.weights @ g0 + 2.0 * omega * sysm.area)
         phi_hist = [sysm.potential(g0, vp, omega, pivot, 0.0, 0.0, wake_x, wake_g)] * 2
     x_pivot, t0 = 1j * float(motion.heave.value(0.0)), time.perf_counter()
-    keep, states = set(int(k) for k in keep), []
+    keep, states = {int(k) for k in keep}, []
     for i in range(n_steps):
         t_prev, t = i * dt, (i + 1) * dt
         q3 = [float(motion.speed.value(s)) for s in (t_prev, t_prev + 0.5 * dt, t)]

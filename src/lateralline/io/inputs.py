@@ -56,7 +56,7 @@ def open_stream(url, n_sensors, topics=(), gyro_topic=None):
         opened (raised on opening, or while iterating for a stream that
         breaks).
     """
-    if url.startswith("serial:") or url.startswith("udp:"):
+    if url.startswith(("serial:", "udp:")):
         if topics or gyro_topic:
             raise StreamError(f"--topic and --gyro-topic are for bags; --input {url!r} carries CSV lines")
         from .ports import open_port

@@ -91,7 +91,7 @@ def _parse(path, field=False):
         if not field:
             return fl.FoamFile(path)[None]
         parsed = fl.FoamFieldFile(path)
-        parsed.internal_field, parsed.boundary_field, parsed.dimensions  # foamlib parses lazily: force it here
+        parsed.internal_field, parsed.boundary_field, parsed.dimensions  # noqa: B018  (foamlib parses lazily: force it here)
         return parsed
     except Exception as exc:  # foamlib's parse errors are of several types
         text = str(exc).strip()

@@ -161,7 +161,7 @@ def _datagram_lines(sock, idle):
         while True:
             try:
                 data = sock.recv(65536)
-            except socket.timeout:
+            except TimeoutError:
                 return
             except OSError as exc:
                 raise StreamError(f"UDP socket failed: {_reason(exc)}") from None

@@ -312,8 +312,7 @@ def stream_lines(name):
             raise StreamError("standard input is closed; give --input FILE")
         buffer = getattr(stdin, "buffer", None)
         if buffer is None:
-            for line in iter(stdin.readline, ""):
-                yield line
+            yield from iter(stdin.readline, "")
             return
         yield from _bounded_lines(buffer)
         return

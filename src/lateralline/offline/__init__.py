@@ -9,7 +9,7 @@ one step of it.  :func:`load_scenario` reads a scenario and resolves the setting
 from __future__ import annotations
 
 from dataclasses import replace
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import numpy as np
 
@@ -496,5 +496,5 @@ def build_model(sc: Scenario, progress=None) -> OfflineModel:
         singular_values=pod.singular_values_, library_coefficients=pod.coefficients_[:, :o],
         library_alpha=snaps.alpha, library_speed=snaps.speed, circulation=circulation_of(sc, body), unsteady=taps,
         body=body, snapshots=snaps, pod=pod,
-        version=__version__, created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        version=__version__, created=datetime.now(UTC).isoformat(timespec="seconds"),
     )

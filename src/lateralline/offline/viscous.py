@@ -20,21 +20,29 @@ cfd`` sweep's ``library.nc``, an imported OpenFOAM case with wall pressure).
 from __future__ import annotations
 
 from dataclasses import replace
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import numpy as np
 
 from ..bodies import make_body
-from ..errors import ConfigError
+from ..errors import ConfigError, GeometryError
 from ..estimation import OfflineModel
-from ..errors import GeometryError
 from ..flow import SnapshotSet, ViscousTruth, along_wall, subset, wall_projection
 from ..flow.scattered import interpolate_scattered
 from ..pod import select_n_modes
 from ..scenario import Scenario
 from ..sensors import LinearSensors, PressureTaps, QuadraticTaps, SensorLayout
 from ..version import __version__
-from . import build_grid, build_layout, build_mapping, build_noise, build_pod, filter_grid, parameter_bins, resolve_scenario
+from . import (
+    build_grid,
+    build_layout,
+    build_mapping,
+    build_noise,
+    build_pod,
+    filter_grid,
+    parameter_bins,
+    resolve_scenario,
+)
 
 __all__ = ["TAPS", "training_rectangle", "interpolated_library", "fitted_taps", "build_cfd_model", "on_field_grid", "build_library_model"]
 
@@ -223,7 +231,7 @@ def build_cfd_model(sc: Scenario, lib: SnapshotSet, body, sensor_z, train, speed
         field_x=snaps.x, field_y=snaps.y, field_mask=snaps.mask, field_modes=pod.modes_[:, :o], field_mean=pod.mean_,
         singular_values=pod.singular_values_, library_coefficients=pod.coefficients_[:, :o], library_alpha=snaps.alpha,
         library_speed=snaps.speed, circulation=0.0, body=body, snapshots=snaps, pod=pod, version=__version__,
-        created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        created=datetime.now(UTC).isoformat(timespec="seconds"),
     )
 
 

@@ -16,7 +16,15 @@ from .placement import PlacementStudy, run_placement_study
 from .pod import PodStudy, run_pod_study
 from .thesis import THESIS
 from .truth import make_truth, truth_library
-from .viscous import GAP_ROWS, VISCOUS_BODIES, GapRun, ViscousStudy, leave_out_table, run_viscous_study, shipped_viscous_bodies
+from .viscous import (
+    GAP_ROWS,
+    VISCOUS_BODIES,
+    GapRun,
+    ViscousStudy,
+    leave_out_table,
+    run_viscous_study,
+    shipped_viscous_bodies,
+)
 from .viscous_model import build_cfd_model, held_out
 
 __all__ = [

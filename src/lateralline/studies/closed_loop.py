@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..bodies import make_body
 from ..control import PIDController, RotationDynamics, check_stability
 from ..errors import ConfigError
 from ..estimation import Estimator, OfflineModel
 from ..flow import TrueFlow
-from ..bodies import make_body
 from ..offline import build_layout, build_model
 from ..scenario import Scenario, check_within_library
 from .estimation import check_run

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..bodies import make_body
 from ..errors import ConfigError
 from ..estimation import Estimator, OfflineModel
 from ..flow import SinusoidalRotation
-from ..bodies import make_body
 from ..offline import build_layout, build_model
 from ..pod import percent_error
 from ..scenario import Scenario, check_within_library

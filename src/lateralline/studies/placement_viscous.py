@@ -33,12 +33,19 @@ from ..flow import TrueFlow, subset
 from ..flow.snapshots import SnapshotSet
 from ..io.viscous import library_path, read_truth_library
 from ..offline import build_noise, circulation_of
-from ..placement import COSTS, linear_sensitivity, optimise_placement, placement_costs, surface_sensitivity, sweep_symmetric
+from ..placement import (
+    COSTS,
+    linear_sensitivity,
+    optimise_placement,
+    placement_costs,
+    surface_sensitivity,
+    sweep_symmetric,
+)
 from ..pod import POD, percent_error
 from ..scenario import Scenario
 from ..sensors import PressureTaps
-from .placement import SCORINGS, Candidate, run_monte_carlo, run_placement_study
 from .estimation import run_estimation_study
+from .placement import SCORINGS, Candidate, run_monte_carlo, run_placement_study
 
 __all__ = ["VISCOUS_LIBRARY_FILE", "load_viscous_library", "viscous_sensitivities", "leave_one_out_errors", "ViscousPlacementStudy",
            "run_viscous_placement_study"]

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..bodies import Body
-from ..flow import SnapshotSet
 from ..estimation import OfflineModel
+from ..flow import SnapshotSet
 from ..offline import build_reduced_model, resolve_scenario
 from ..pod import POD, percent_error
 from ..scenario import Scenario

@@ -33,11 +33,11 @@ import numpy as np
 from ..bodies import make_body
 from ..errors import ConfigError
 from ..flow import TrueFlow, leave_out_errors
+from ..io.viscous import library_path
 from ..offline import build_layout, build_model, resolve_scenario, with_layout
 from ..scenario import Scenario
 from .closed_loop import build_control, simulate_closed_loop
 from .estimation import rotation_of, simulate_estimation
-from ..io.viscous import library_path
 from .truth import make_truth, truth_library, viscous_truth
 from .viscous_model import build_cfd_model, held_out
 

@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..estimation import KalmanFilter, LinearDynamics, RandomWalk, run_filter
 from ..errors import ConfigError, ModelFileError
+from ..estimation import KalmanFilter, LinearDynamics, RandomWalk, run_filter
 from ..flow.scattered import interpolate_scattered
 from ..flow.snapshots import SnapshotSet
 from ..io.arrays import read_npz

@@ -38,7 +38,14 @@ from ..errors import ConfigError, ModelFileError
 from ..estimation import KalmanFilter, LinearDynamics, run_filter
 from ..flow.snapshots import SnapshotSet
 from ..io.arrays import read_npz
-from ..placement import COSTS, circular_distance_deg, linear_sensitivity, optimise_placement, output_gramians, placement_costs
+from ..placement import (
+    COSTS,
+    circular_distance_deg,
+    linear_sensitivity,
+    optimise_placement,
+    output_gramians,
+    placement_costs,
+)
 from ..pod import POD, percent_error
 from ..sensors import PressureTaps
 from .wake import leading_phase_deg, relative_rms_error

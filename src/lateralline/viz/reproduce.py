@@ -30,12 +30,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import viz as plotting
-from ..io.results import control_dataset, estimation_dataset
 from ..errors import ConfigError, WorkerError
+from ..io.results import control_dataset, estimation_dataset
 from ..offline import build_model, load_scenario
 from ..scenario import scenario_to_toml
-from ..studies import GAP_ROWS, run_control_study, run_estimation_study, run_mapping_study, run_placement_study, run_pod_study
-from ..studies import run_viscous_study, shipped_viscous_bodies
+from ..studies import (
+    GAP_ROWS,
+    run_control_study,
+    run_estimation_study,
+    run_mapping_study,
+    run_placement_study,
+    run_pod_study,
+    run_viscous_study,
+    shipped_viscous_bodies,
+)
 from ..studies.thesis import THESIS
 from ..version import __version__
 from .report import Figure, Report, Section, Table, figure_png
