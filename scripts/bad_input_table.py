@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import os
 import subprocess
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -209,9 +210,9 @@ def _bad_files(root: Path):
             f[key][...] = a
     (root / "new\nline.csv").write_text("t,p1\n0,1\n")
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "io"))
-    from foam_cases import have_openfoam, run, write_cavity
+    from foam_cases import run, write_cavity
 
-    if not have_openfoam():
+    if not (shutil.which("blockMesh") and shutil.which("icoFoam")):
         return False
     case = write_cavity(root / "cav", n=10, end=0.02, every=2)
     run(case, "blockMesh")
