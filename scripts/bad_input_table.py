@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import hashlib
 import os
-import subprocess
 import shutil
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -185,7 +185,6 @@ def _sandbox(root: Path):
 def _bad_files(root: Path):
     """The malformed inputs of issue 25; an OpenFOAM cavity and damaged copies of it where OpenFOAM is installed."""
     import re
-    import shutil
 
     import h5py
     import numpy as np
