@@ -162,6 +162,16 @@ def _state(root: Path):
     return out
 
 
+
+def _kept_output(before, after, args):
+    """True when the one change is a new ``track --output`` file (the estimates made before the bad line)."""
+    if "--output" not in args:
+        return False
+    name = args[args.index("--output") + 1]
+    (b, bf), (a, af) = before, after
+    added = set(a) - set(b)
+    return bf == af and added == {name} and all(a.get(k) == v for k, v in b.items())
+
 def _sandbox(root: Path):
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     run = lambda *a: subprocess.run([str(BIN), *a], cwd=root, env=env, capture_output=True, text=True, check=True)  # noqa: E731
@@ -257,14 +267,15 @@ def main(argv):
                                  text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"), timeout=600)
             after = _state(root), (_state(full) if full else {})
             lines = [ln for ln in res.stderr.strip().splitlines() if ln.strip()]
-            ok = res.returncode in (2, 3, 4) and len(lines) == 1 and before == after and "Traceback" not in res.stderr
+            kept = _kept_output(before, after, args)
+            ok = res.returncode in (2, 3, 4) and len(lines) == 1 and (before == after or kept) and "Traceback" not in res.stderr
             bad += not ok
             message = (lines[-1] if lines else "(nothing on stderr)").replace("|", "\\|").replace(str(root), "<dir>")
             if full:
                 message = message.replace(str(full), "<full disk>")
                 shell = shell.replace(str(full), "<full disk>")
             rows.append(f"| `{cmd}` | {kind} | `{(shell + ' ' + redirect).strip().replace('|', '/').replace(chr(10), chr(92) + 'n')}` | {res.returncode} | {len(lines)} | "
-                        f"{'unchanged' if before == after else '**CHANGED**'} | {message} |")
+                        f"{'unchanged' if before == after else 'kept: the estimates before it' if kept else '**CHANGED**'} | {message} |")
     if full:
         subprocess.run(["umount", str(full)], capture_output=True)
     text = [
@@ -277,7 +288,8 @@ def main(argv):
         "(`old-est/`), and a directory of the user's own files (`mine/`). "
         "*Files*: whether every file of the sandbox (and of the full disk) is byte for byte as before. "
         "The rule every row must follow: exit status 2 (usage error), 3 (bad input or data) or 4 (the system failed: "
-        "[exit statuses](cli.md)), never 0 or 1 (a bug); one line on stderr; nothing written or overwritten.",
+        "[exit statuses](cli.md)), never 0 or 1 (a bug); one line on stderr; nothing written or overwritten, but for "
+        "a stream that stops at a bad line: its new `--output` file keeps the estimates made before it (issue 25).",
         "",
         f"{len(rows)} cases, {len(rows) - bad} follow the rule." + ("" if full else " (The full-disk rows need root to mount a tmpfs; they were skipped.)"),
         "",
