@@ -15,7 +15,7 @@ import sys
 
 import pytest
 
-from lateralline.cli.app import _json_default
+from lateralline.io.files import _json_default
 from lateralline.viz.reproduce import default_workers, run_reproduction
 
 
