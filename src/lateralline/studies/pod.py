@@ -134,8 +134,9 @@ def run_pod_study(sc: Scenario, formulation=None, model: OfflineModel | None = N
     --------
     >>> import lateralline as ll
     >>> study = ll.run_pod_study(ll.load_scenario("joukowski", ["field.nx=41"]))
-    >>> print(study.formulation, study.n_modes[:2], [f"{e:.1e}" for e in study.ebar_mean[:2]])   # Ē [%] with 1 and 2 modes
-    components [1 2] ['1.3e+01', '3.1e-14']
+    >>> e1, e2 = study.ebar_mean[:2]   # Ē [%] with 1 and 2 modes: two modes are exact (rounding only)
+    >>> print(study.formulation, study.n_modes[:2], f"{e1:.1f} %", e2 < 1e-10)
+    components [1 2] 12.8 % True
     """
     sc = resolve_scenario(sc)
     body, layout, snaps, pod = build_reduced_model(sc, formulation, model)
