@@ -29,6 +29,7 @@ import numpy as np
 
 from lateralline.errors import ConfigError, ModelFileError
 
+from ..flow import SinusoidalRotation
 from ..flow.recorded import harmonic_fit  # noqa: F401  (re-exported: the fits of the URANS records)
 from .case import SteadyRANS, write_case, write_control_dict
 from .foamdict import write_foam_dict
@@ -91,7 +92,8 @@ class PitchMotion:
         ndarray, shape (T,)
             alpha [deg].
         """
-        return self.offset_deg + self.amplitude_deg * np.sin(self.omega * np.asarray(t, dtype=float))
+        rotation = SinusoidalRotation(np.radians(self.amplitude_deg), self.frequency_hz, np.radians(self.offset_deg))
+        return np.degrees(rotation.alpha(t))
 
     def rate_deg_s(self, t):
         """Pitch rate d(alpha)/dt at times t.

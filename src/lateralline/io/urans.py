@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, ModelFileError
+from ..flow.truth import SinusoidalRotation
 from .arrays import read_npz
 
 __all__ = ["UransRun", "urans_runs", "read_urans_run", "read_steady_holdouts", "DATA"]
@@ -102,7 +103,8 @@ class UransRun:
             alpha [deg].
         """
         m = self.meta["motion"]
-        return m.get("offset_deg", 0.0) + m["amplitude_deg"] * np.sin(2 * np.pi * m["frequency_hz"] * np.asarray(t, float))
+        rotation = SinusoidalRotation(np.radians(m["amplitude_deg"]), m["frequency_hz"], np.radians(m.get("offset_deg", 0.0)))
+        return np.degrees(rotation.alpha(t))
 
 
 def urans_runs():
